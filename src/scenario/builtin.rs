@@ -1,0 +1,86 @@
+//! The four scenarios of SPEC section 10 (reconstructions of the paper's figures).
+
+use super::*;
+
+pub const BUILTIN_NAMES: [&str; 4] = ["free", "obstacle", "obstacle-fine", "obstacle-refined"];
+
+/// The 13-point path shared by all built-ins: every table I point and (-20, 70).
+pub const PAPER_PATH: [[f64; 2]; 13] = [
+    [0.0, 40.0],
+    [-10.0, 40.0],
+    [-20.0, 40.0],
+    [-30.0, 50.0],
+    [-30.0, 60.0],
+    [-20.0, 70.0],
+    [-20.0, 80.0],
+    [-10.0, 80.0],
+    [0.0, 80.0],
+    [10.0, 80.0],
+    [20.0, 80.0],
+    [30.0, 80.0],
+    [40.0, 80.0],
+];
+
+fn paper_arm() -> Arm {
+    Arm { links: vec![25.0; 7], joint_limits_deg: JointLimits::All(120.0) }
+}
+
+fn paper_area(tile: f64) -> Area {
+    Area { x: [-90.0, 90.0], y: [20.0, 120.0], tile }
+}
+
+pub fn builtin(name: &str) -> Option<Scenario> {
+    let obstacle = |name: &str, description: &str, tile: f64, keep: usize, rounds: u32| Scenario {
+        name: name.into(),
+        description: description.into(),
+        arm: paper_arm(),
+        area: paper_area(tile),
+        active: Some(Region { x: [-50.0, 50.0], y: [20.0, 100.0] }),
+        obstacles: vec![Obstacle::rect([10.0, 50.0], [20.0, 70.0])],
+        path: PAPER_PATH.to_vec(),
+        feasibility: Feasibility::default(),
+        fitness: Some(Fitness { clearance_sum: 1.0, ..Fitness::default() }),
+        sampling: Sampling::default(),
+        smoothing: Smoothing { delta: 0.5, keep, start: [20.0, 72.0] },
+        refinement: Refinement { rounds, per_tile: 20_000 },
+    };
+    let s = match name {
+        "free" => Scenario {
+            name: name.into(),
+            description: "No obstacle; all 180 tiles of side 10; least bending".into(),
+            arm: paper_arm(),
+            area: paper_area(10.0),
+            active: None,
+            obstacles: vec![],
+            path: PAPER_PATH.to_vec(),
+            feasibility: Feasibility { approach_from_above: false, ..Feasibility::default() },
+            fitness: Some(Fitness { least_bending: 1.0, ..Fitness::default() }),
+            sampling: Sampling::default(),
+            smoothing: Smoothing { delta: 0.5, keep: 3, start: [0.0, 70.0] },
+            refinement: Refinement { rounds: 1, per_tile: 20_000 },
+        },
+        "obstacle" => obstacle(
+            name,
+            "Rectangle obstacle on the bottom edge; 60 tiles of side 10; clearance sum",
+            10.0,
+            10,
+            0,
+        ),
+        "obstacle-fine" => obstacle(
+            name,
+            "The obstacle scenario with tiles of side 5: 240 tiles, keep 7",
+            5.0,
+            7,
+            0,
+        ),
+        "obstacle-refined" => obstacle(
+            name,
+            "obstacle-fine plus 2 refinement rounds (the paper's final network)",
+            5.0,
+            7,
+            2,
+        ),
+        _ => return None,
+    };
+    Some(s)
+}

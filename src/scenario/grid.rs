@@ -1,0 +1,113 @@
+//! The tile grid of the working area and its active mask (SPEC section 2).
+
+use super::Scenario;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Grid {
+    pub x_min: f64,
+    pub y_min: f64,
+    pub side: f64,
+    pub cols: usize,
+    pub rows: usize,
+    /// Row-major: index = row * cols + col.
+    pub active: Vec<bool>,
+}
+
+/// Tolerance for "the tile lies inside the region" on tile-aligned coordinates.
+const ALIGN_EPS: f64 = 1e-9;
+
+impl Grid {
+    pub fn new(s: &Scenario) -> Self {
+        let a = s.area;
+        let count = |lo: f64, hi: f64| (((hi - lo) / a.tile) - ALIGN_EPS).ceil().max(1.0) as usize;
+        let (cols, rows) = (count(a.x[0], a.x[1]), count(a.y[0], a.y[1]));
+        let region = s.active.unwrap_or(super::Region { x: a.x, y: a.y });
+        let polygons = s.polygons();
+        let mut active = vec![false; cols * rows];
+        for r in 0..rows {
+            for c in 0..cols {
+                let [x0, y0, x1, y1] = tile_rect(a.x[0], a.y[0], a.tile, c, r);
+                let eps = ALIGN_EPS * a.tile.max(1.0);
+                let inside = x0 >= region.x[0] - eps
+                    && x1 <= region.x[1] + eps
+                    && y0 >= region.y[0] - eps
+                    && y1 <= region.y[1] + eps;
+                let blocked = polygons
+                    .iter()
+                    .any(|p| clipped_area(p, [x0, y0, x1, y1]) > 1e-9 * a.tile * a.tile);
+                active[r * cols + c] = inside && !blocked;
+            }
+        }
+        Self { x_min: a.x[0], y_min: a.y[0], side: a.tile, cols, rows, active }
+    }
+
+    pub fn len(&self) -> usize {
+        self.cols * self.rows
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    pub fn index(&self, col: usize, row: usize) -> usize {
+        row * self.cols + col
+    }
+
+    pub fn col_row(&self, index: usize) -> (usize, usize) {
+        (index % self.cols, index / self.cols)
+    }
+
+    /// The tile containing a point, if it lies in the grid.
+    pub fn tile_of(&self, x: f64, y: f64) -> Option<usize> {
+        let c = ((x - self.x_min) / self.side).floor();
+        let r = ((y - self.y_min) / self.side).floor();
+        if c < 0.0 || r < 0.0 || c >= self.cols as f64 || r >= self.rows as f64 {
+            return None;
+        }
+        Some(self.index(c as usize, r as usize))
+    }
+
+    /// [x0, y0, x1, y1] of a tile.
+    pub fn rect(&self, index: usize) -> [f64; 4] {
+        let (c, r) = self.col_row(index);
+        tile_rect(self.x_min, self.y_min, self.side, c, r)
+    }
+
+    pub fn active_count(&self) -> usize {
+        self.active.iter().filter(|&&a| a).count()
+    }
+}
+
+fn tile_rect(x_min: f64, y_min: f64, s: f64, c: usize, r: usize) -> [f64; 4] {
+    let x0 = x_min + c as f64 * s;
+    let y0 = y_min + r as f64 * s;
+    [x0, y0, x0 + s, y0 + s]
+}
+
+/// Area of a convex polygon clipped to a rectangle (Sutherland-Hodgman).
+pub fn clipped_area(poly: &[[f64; 2]], rect: [f64; 4]) -> f64 {
+    let mut pts: Vec<[f64; 2]> = poly.to_vec();
+    // Each half-plane as (axis, bound, keep_greater).
+    for (axis, bound, greater) in
+        [(0, rect[0], true), (0, rect[2], false), (1, rect[1], true), (1, rect[3], false)]
+    {
+        let inside = |p: &[f64; 2]| if greater { p[axis] >= bound } else { p[axis] <= bound };
+        let mut out = Vec::with_capacity(pts.len() + 2);
+        for i in 0..pts.len() {
+            let (a, b) = (pts[i], pts[(i + 1) % pts.len()]);
+            let (ia, ib) = (inside(&a), inside(&b));
+            if ia {
+                out.push(a);
+            }
+            if ia != ib {
+                let t = (bound - a[axis]) / (b[axis] - a[axis]);
+                out.push([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
+            }
+        }
+        pts = out;
+        if pts.is_empty() {
+            return 0.0;
+        }
+    }
+    super::signed_area(&pts).abs()
+}

@@ -1,0 +1,260 @@
+//! Scenarios: the arm, the working area and its tiles, obstacles, the path and every knob of
+//! the method (SPEC sections 1-7, 10). Loaded from TOML or taken from the built-ins, then
+//! validated once, so later stages can trust every field.
+
+mod builtin;
+mod grid;
+mod validate;
+
+pub use builtin::{BUILTIN_NAMES, builtin};
+pub use grid::{Grid, clipped_area};
+pub use validate::ScenarioError;
+
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Longest arm the fixed-size kernel parameter blocks (CPU and WGSL) can hold.
+pub const MAX_LINKS: usize = 16;
+/// Total polygon vertices the kernel parameter block can hold.
+pub const MAX_VERTICES: usize = 64;
+
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    pub name: String,
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub description: String,
+    pub arm: Arm,
+    pub area: Area,
+    /// End-point region whose tiles are active (minus obstacle tiles); absent: the whole area.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub active: Option<Region>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub obstacles: Vec<Obstacle>,
+    pub path: Vec<[f64; 2]>,
+    #[serde(default)]
+    pub feasibility: Feasibility,
+    /// Absent: clearance sum with obstacles, least bending without (SPEC 5).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fitness: Option<Fitness>,
+    #[serde(default)]
+    pub sampling: Sampling,
+    pub smoothing: Smoothing,
+    #[serde(default)]
+    pub refinement: Refinement,
+}
+
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Arm {
+    /// Link lengths a_1..a_n.
+    pub links: Vec<f64>,
+    /// Symmetric limits |beta_i| <= limit, degrees: one value for all joints or one per joint.
+    pub joint_limits_deg: JointLimits,
+}
+
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(untagged)]
+pub enum JointLimits {
+    All(f64),
+    Each(Vec<f64>),
+}
+
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Area {
+    pub x: [f64; 2],
+    pub y: [f64; 2],
+    /// Side of the square tiles.
+    pub tile: f64,
+}
+
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Region {
+    pub x: [f64; 2],
+    pub y: [f64; 2],
+}
+
+/// A convex obstacle: an axis-aligned rectangle (shorthand) or a convex polygon.
+#[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Obstacle {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rect: Option<Region>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub polygon: Option<Vec<[f64; 2]>>,
+}
+
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Feasibility {
+    /// F4: above an obstacle the last joint is higher than the end point.
+    pub approach_from_above: bool,
+    /// F5: |beta_n| >= margin and |beta_{n-1}| <= limit - margin.
+    pub readjustment: bool,
+    pub readjustment_margin_deg: f64,
+}
+
+impl Default for Feasibility {
+    fn default() -> Self {
+        Self { approach_from_above: true, readjustment: false, readjustment_margin_deg: 20.0 }
+    }
+}
+
+/// Fitness weights; the fitness is their weighted sum (higher is better).
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Fitness {
+    /// Sum over p_1..p_n of the distance to the nearest obstacle (the paper's choice).
+    pub clearance_sum: f64,
+    /// Minimum of those distances (the paper's failed first attempt, kept for comparison).
+    pub clearance_min: f64,
+    /// -(sum of beta_i^2): the least bent arm.
+    pub least_bending: f64,
+}
+
+impl Default for Fitness {
+    fn default() -> Self {
+        Self { clearance_sum: 0.0, clearance_min: 0.0, least_bending: 0.0 }
+    }
+}
+
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Sampling {
+    /// Best samples kept per tile while sampling.
+    pub pool: usize,
+    /// Most raw samples drawn in the generation stage.
+    pub budget: u64,
+    pub seed: u64,
+}
+
+impl Default for Sampling {
+    fn default() -> Self {
+        Self { pool: 5000, budget: 1_000_000_000, seed: 1 }
+    }
+}
+
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Smoothing {
+    /// Compatibility threshold, radians.
+    #[serde(default = "default_delta")]
+    pub delta: f64,
+    /// Rows per tile in the training set.
+    pub keep: usize,
+    /// A point in the start tile.
+    pub start: [f64; 2],
+}
+
+fn default_delta() -> f64 {
+    0.5
+}
+
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Refinement {
+    pub rounds: u32,
+    /// Samples drawn inside each tile's allowed box per round.
+    pub per_tile: u32,
+}
+
+impl Default for Refinement {
+    fn default() -> Self {
+        Self { rounds: 0, per_tile: 20_000 }
+    }
+}
+
+impl Scenario {
+    /// Parses TOML text and validates it.
+    pub fn from_toml_str(text: &str) -> Result<Self, ScenarioError> {
+        let s: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Toml(e.to_string()))?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    pub fn from_file(path: &Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ScenarioError::Io(format!("cannot read {}: {e}", path.display())))?;
+        Self::from_toml_str(&text).map_err(|e| e.in_file(path))
+    }
+
+    /// A built-in name, or else a path to a TOML file.
+    pub fn resolve(name_or_path: &str) -> Result<Self, ScenarioError> {
+        if let Some(s) = builtin(name_or_path) {
+            return Ok(s);
+        }
+        let p = Path::new(name_or_path);
+        if p.exists() {
+            return Self::from_file(p);
+        }
+        Err(ScenarioError::Unknown(name_or_path.to_string()))
+    }
+
+    /// TOML with every default made explicit; loads back to an equal scenario.
+    pub fn to_toml(&self) -> String {
+        let mut s = self.clone();
+        s.fitness = Some(self.fitness());
+        toml::to_string(&s).expect("a scenario always serialises")
+    }
+
+    pub fn n_links(&self) -> usize {
+        self.arm.links.len()
+    }
+
+    /// Joint limits in radians, one per joint.
+    pub fn limits_rad(&self) -> Vec<f64> {
+        match &self.arm.joint_limits_deg {
+            JointLimits::All(v) => vec![v.to_radians(); self.n_links()],
+            JointLimits::Each(v) => v.iter().map(|d| d.to_radians()).collect(),
+        }
+    }
+
+    pub fn fitness(&self) -> Fitness {
+        self.fitness.unwrap_or(if self.obstacles.is_empty() {
+            Fitness { least_bending: 1.0, ..Fitness::default() }
+        } else {
+            Fitness { clearance_sum: 1.0, ..Fitness::default() }
+        })
+    }
+
+    /// Obstacles as counter-clockwise convex polygons.
+    pub fn polygons(&self) -> Vec<Vec<[f64; 2]>> {
+        self.obstacles.iter().map(Obstacle::ccw_vertices).collect()
+    }
+
+    pub fn reach(&self) -> f64 {
+        self.arm.links.iter().sum()
+    }
+}
+
+impl Obstacle {
+    pub fn rect(x: [f64; 2], y: [f64; 2]) -> Self {
+        Self { rect: Some(Region { x, y }), polygon: None }
+    }
+
+    /// Vertices counter-clockwise (the file may give either orientation).
+    pub fn ccw_vertices(&self) -> Vec<[f64; 2]> {
+        if let Some(r) = self.rect {
+            return vec![[r.x[0], r.y[0]], [r.x[1], r.y[0]], [r.x[1], r.y[1]], [r.x[0], r.y[1]]];
+        }
+        let mut v = self.polygon.clone().unwrap_or_default();
+        if signed_area(&v) < 0.0 {
+            v.reverse();
+        }
+        v
+    }
+}
+
+/// Shoelace area, positive for counter-clockwise vertices.
+pub fn signed_area(v: &[[f64; 2]]) -> f64 {
+    let n = v.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (v[i], v[(i + 1) % n]);
+            a[0] * b[1] - b[0] * a[1]
+        })
+        .sum::<f64>()
+        / 2.0
+}

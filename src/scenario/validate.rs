@@ -1,0 +1,250 @@
+//! Every rule a scenario must satisfy, each failure naming the field, the value and the rule.
+
+use super::*;
+
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum ScenarioError {
+    #[error("scenario field `{field}` = {value}: {rule}")]
+    Invalid { field: String, value: String, rule: String },
+    #[error("not a valid scenario TOML: {0}")]
+    Toml(String),
+    #[error("{0}")]
+    Io(String),
+    #[error(
+        "`{0}` is neither a built-in scenario ({names}) nor an existing TOML file",
+        names = BUILTIN_NAMES.join(", ")
+    )]
+    Unknown(String),
+    #[error("{file}: {inner}")]
+    InFile { file: String, inner: Box<ScenarioError> },
+}
+
+impl ScenarioError {
+    pub(super) fn in_file(self, path: &Path) -> Self {
+        Self::InFile { file: path.display().to_string(), inner: Box::new(self) }
+    }
+}
+
+fn bad(field: impl Into<String>, value: impl std::fmt::Debug, rule: &str) -> ScenarioError {
+    ScenarioError::Invalid { field: field.into(), value: format!("{value:?}"), rule: rule.into() }
+}
+
+fn finite(field: &str, v: f64) -> Result<(), ScenarioError> {
+    if v.is_finite() { Ok(()) } else { Err(bad(field, v, "must be a finite number")) }
+}
+
+fn positive(field: &str, v: f64) -> Result<(), ScenarioError> {
+    finite(field, v)?;
+    if v > 0.0 { Ok(()) } else { Err(bad(field, v, "must be positive")) }
+}
+
+fn range(field: &str, r: [f64; 2]) -> Result<(), ScenarioError> {
+    finite(&format!("{field}[0]"), r[0])?;
+    finite(&format!("{field}[1]"), r[1])?;
+    if r[0] < r[1] {
+        Ok(())
+    } else {
+        Err(bad(field, r, "must be a range [min, max] with min < max"))
+    }
+}
+
+fn point_in_area(field: &str, p: [f64; 2], a: &Area) -> Result<(), ScenarioError> {
+    finite(&format!("{field}[0]"), p[0])?;
+    finite(&format!("{field}[1]"), p[1])?;
+    if p[0] < a.x[0] || p[0] > a.x[1] || p[1] < a.y[0] || p[1] > a.y[1] {
+        return Err(bad(
+            field,
+            p,
+            &format!(
+                "must lie inside the working area x in {:?}, y in {:?}",
+                a.x, a.y
+            ),
+        ));
+    }
+    Ok(())
+}
+
+impl Scenario {
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        let n = self.arm.links.len();
+        if n < 2 {
+            return Err(bad("arm.links", &self.arm.links, "needs at least 2 links"));
+        }
+        if n > MAX_LINKS {
+            return Err(bad("arm.links", n, &format!("at most {MAX_LINKS} links are supported")));
+        }
+        for (i, &l) in self.arm.links.iter().enumerate() {
+            positive(&format!("arm.links[{i}]"), l)?;
+        }
+        let limits: Vec<(String, f64)> = match &self.arm.joint_limits_deg {
+            JointLimits::All(v) => vec![("arm.joint_limits_deg".into(), *v)],
+            JointLimits::Each(v) => {
+                if v.len() != n {
+                    return Err(bad(
+                        "arm.joint_limits_deg",
+                        v,
+                        &format!("needs one limit per link ({n}) or a single value"),
+                    ));
+                }
+                v.iter().enumerate().map(|(i, &d)| (format!("arm.joint_limits_deg[{i}]"), d)).collect()
+            }
+        };
+        for (field, d) in &limits {
+            finite(field, *d)?;
+            if !(*d > 0.0 && *d <= 180.0) {
+                return Err(bad(field.as_str(), d, "a joint limit must lie in (0, 180] degrees"));
+            }
+        }
+
+        let a = &self.area;
+        range("area.x", a.x)?;
+        range("area.y", a.y)?;
+        positive("area.tile", a.tile)?;
+        let tiles = ((a.x[1] - a.x[0]) / a.tile).ceil() * ((a.y[1] - a.y[0]) / a.tile).ceil();
+        if tiles > 1_000_000.0 {
+            return Err(bad("area.tile", a.tile, "gives more than 1 000 000 tiles"));
+        }
+        if let Some(r) = &self.active {
+            range("active.x", r.x)?;
+            range("active.y", r.y)?;
+            point_in_area("active (lower corner)", [r.x[0], r.y[0]], a)?;
+            point_in_area("active (upper corner)", [r.x[1], r.y[1]], a)?;
+        }
+
+        let mut vertices = 0;
+        for (k, o) in self.obstacles.iter().enumerate() {
+            let field = format!("obstacles[{k}]");
+            match (&o.rect, &o.polygon) {
+                (Some(r), None) => {
+                    range(&format!("{field}.rect.x"), r.x)?;
+                    range(&format!("{field}.rect.y"), r.y)?;
+                }
+                (None, Some(p)) => check_polygon(&format!("{field}.polygon"), p)?,
+                _ => {
+                    return Err(bad(field, "", "give exactly one of `rect` or `polygon`"));
+                }
+            }
+            let v = o.ccw_vertices();
+            for (i, p) in v.iter().enumerate() {
+                point_in_area(&format!("{field} vertex {i}"), *p, a)?;
+            }
+            vertices += v.len();
+        }
+        if vertices > MAX_VERTICES {
+            return Err(bad(
+                "obstacles",
+                vertices,
+                &format!("at most {MAX_VERTICES} polygon vertices in all are supported"),
+            ));
+        }
+
+        if self.path.is_empty() {
+            return Err(bad("path", "[]", "needs at least one point"));
+        }
+        for (i, p) in self.path.iter().enumerate() {
+            point_in_area(&format!("path[{i}]"), *p, a)?;
+        }
+
+        let f = &self.feasibility;
+        finite("feasibility.readjustment_margin_deg", f.readjustment_margin_deg)?;
+        let min_limit = limits.iter().map(|l| l.1).fold(f64::INFINITY, f64::min);
+        if f.readjustment && !(f.readjustment_margin_deg >= 0.0 && f.readjustment_margin_deg < min_limit) {
+            return Err(bad(
+                "feasibility.readjustment_margin_deg",
+                f.readjustment_margin_deg,
+                "must lie in [0, the smallest joint limit)",
+            ));
+        }
+
+        let w = self.fitness();
+        for (field, v) in [
+            ("fitness.clearance_sum", w.clearance_sum),
+            ("fitness.clearance_min", w.clearance_min),
+            ("fitness.least_bending", w.least_bending),
+        ] {
+            finite(field, v)?;
+        }
+        if w.clearance_sum == 0.0 && w.clearance_min == 0.0 && w.least_bending == 0.0 {
+            return Err(bad("fitness", "all weights 0", "at least one weight must be non-zero"));
+        }
+        if self.obstacles.is_empty() && (w.clearance_sum != 0.0 || w.clearance_min != 0.0) {
+            return Err(bad(
+                "fitness.clearance_sum",
+                w.clearance_sum,
+                "clearance needs an obstacle; use fitness.least_bending in a free scenario",
+            ));
+        }
+
+        let s = &self.sampling;
+        if s.pool == 0 {
+            return Err(bad("sampling.pool", s.pool, "must be at least 1"));
+        }
+        if s.budget == 0 {
+            return Err(bad("sampling.budget", s.budget, "must be at least 1"));
+        }
+        let m = &self.smoothing;
+        positive("smoothing.delta", m.delta)?;
+        if m.keep == 0 {
+            return Err(bad("smoothing.keep", m.keep, "must be at least 1"));
+        }
+        if m.keep > s.pool {
+            return Err(bad(
+                "smoothing.keep",
+                m.keep,
+                &format!("must not exceed sampling.pool ({})", s.pool),
+            ));
+        }
+        point_in_area("smoothing.start", m.start, a)?;
+        if self.refinement.rounds > 0 && self.refinement.per_tile == 0 {
+            return Err(bad("refinement.per_tile", 0, "must be at least 1 when rounds > 0"));
+        }
+
+        let grid = Grid::new(self);
+        if grid.active_count() == 0 {
+            return Err(bad(
+                "active",
+                self.active,
+                "leaves no active tile (every tile is outside the region or overlaps an obstacle)",
+            ));
+        }
+        match grid.tile_of(m.start[0], m.start[1]) {
+            Some(t) if grid.active[t] => {}
+            _ => {
+                return Err(bad("smoothing.start", m.start, "must lie in an active tile"));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn check_polygon(field: &str, p: &[[f64; 2]]) -> Result<(), ScenarioError> {
+    if p.len() < 3 {
+        return Err(bad(field, p, "a polygon needs at least 3 vertices"));
+    }
+    for (i, v) in p.iter().enumerate() {
+        finite(&format!("{field}[{i}][0]"), v[0])?;
+        finite(&format!("{field}[{i}][1]"), v[1])?;
+    }
+    let area = signed_area(p);
+    let scale = p.iter().flat_map(|v| v.iter()).fold(0.0f64, |m, c| m.max(c.abs())).max(1.0);
+    if area.abs() <= 1e-12 * scale * scale {
+        return Err(bad(field, p, "is degenerate (zero area)"));
+    }
+    let sign = area.signum();
+    let n = p.len();
+    for i in 0..n {
+        let (a, b, c) = (p[i], p[(i + 1) % n], p[(i + 2) % n]);
+        let cross = (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0]);
+        if cross * sign <= 1e-12 * scale * scale {
+            return Err(bad(
+                field,
+                p,
+                &format!(
+                    "must be strictly convex; the turn at vertex {} is not (repeated, collinear or reflex vertex)",
+                    (i + 1) % n
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
