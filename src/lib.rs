@@ -4,4 +4,5 @@
 //! Pipeline, one module per stage: [`scenario`] -> [`sampling`] (cpu | gpu) -> [`tiles`]
 //! (pools) -> [`smoothing`] (smoothing, refinement) -> [`dataset`].
 
+pub mod arm;
 pub mod scenario;
