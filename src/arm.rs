@@ -28,15 +28,17 @@ pub fn end_jacobian(links: &[f64], beta: &[f64]) -> Vec<[f64; 2]> {
     let p = forward(links, beta);
     let e = p[p.len() - 1];
     // Rotating joint i swings everything after p_{i-1} about p_{i-1}.
-    (0..beta.len()).map(|i| [-(e[1] - p[i][1]), e[0] - p[i][0]]).collect()
+    (0..beta.len())
+        .map(|i| [-(e[1] - p[i][1]), e[0] - p[i][0]])
+        .collect()
 }
 
 // Cody-Waite split of pi/2 (sum exact to ~1e-15) and Cephes minimax polynomials on
 // [-pi/4, pi/4]: about 1e-7 absolute error for |a| < 20.
-pub const TWO_OVER_PI: f32 = 0.636_619_77;
+pub const TWO_OVER_PI: f32 = std::f32::consts::FRAC_2_PI;
 pub const PIO2_HI: f32 = 1.570_312_5;
 pub const PIO2_MID: f32 = 4.837_513e-4;
-pub const PIO2_LO: f32 = 7.549_790e-8;
+pub const PIO2_LO: f32 = 7.549_79e-8;
 pub const S1: f32 = -1.666_665_5e-1;
 pub const S2: f32 = 8.332_161e-3;
 pub const S3: f32 = -1.951_529_6e-4;
@@ -54,7 +56,10 @@ pub fn sin_cos(a: f32) -> (f32, f32) {
     r = (-k).mul_add(PIO2_LO, r);
     let z = r * r;
     let s = S3.mul_add(z, S2).mul_add(z, S1).mul_add(z * r, r);
-    let c = C3.mul_add(z, C2).mul_add(z, C1).mul_add(z * z, (-0.5f32).mul_add(z, 1.0));
+    let c = C3
+        .mul_add(z, C2)
+        .mul_add(z, C1)
+        .mul_add(z * z, (-0.5f32).mul_add(z, 1.0));
     match (k as i32) & 3 {
         0 => (s, c),
         1 => (c, -s),
@@ -106,7 +111,11 @@ mod tests {
             let (ep, em) = (end_point(&links, &bp), end_point(&links, &bm));
             for d in 0..2 {
                 let fd = (ep[d] - em[d]) / 2e-6;
-                assert!((fd - j[i][d]).abs() < 1e-6, "joint {i} dim {d}: {fd} vs {}", j[i][d]);
+                assert!(
+                    (fd - j[i][d]).abs() < 1e-6,
+                    "joint {i} dim {d}: {fd} vs {}",
+                    j[i][d]
+                );
             }
         }
     }

@@ -5,4 +5,10 @@
 //! (pools) -> [`smoothing`] (smoothing, refinement) -> [`dataset`].
 
 pub mod arm;
+pub mod dataset;
+pub mod generate;
+pub mod geometry;
+pub mod sampling;
 pub mod scenario;
+pub mod smoothing;
+pub mod tiles;

@@ -1,1 +1,218 @@
-fn main(){}
+//! The `preselect` command line: parse, validate into a config, call the library.
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use preselect::dataset;
+use preselect::generate::{self, Generated};
+use preselect::sampling::{Backend, BackendChoice};
+use preselect::scenario::{BUILTIN_NAMES, Scenario, ScenarioError, builtin};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "preselect",
+    version,
+    about = "Neural inverse kinematics of redundant planar arms, trained on Monte-Carlo data \
+             preselected by feasibility and fitness functions",
+    long_about = None
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Sample, smooth, refine and select a training set; writes dataset.csv, pools.csv and
+    /// summary.json.
+    Generate(GenerateArgs),
+    /// List the built-in scenarios.
+    Scenarios,
+    /// Inspect a scenario.
+    Scenario {
+        #[command(subcommand)]
+        what: ScenarioCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum ScenarioCommand {
+    /// Print a scenario (built-in name or TOML file) as TOML with every default explicit;
+    /// the output loads back to the same scenario.
+    Show {
+        /// Built-in name or path to a TOML file.
+        name: String,
+    },
+}
+
+#[derive(clap::Args, Clone)]
+struct SamplingArgs {
+    /// Scenario: a built-in name (see `preselect scenarios`) or a TOML file.
+    #[arg(long, short, default_value = "obstacle-refined")]
+    scenario: String,
+    /// Seed of the random stream (overrides the scenario's sampling.seed).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Most raw samples to draw in generation (overrides sampling.budget).
+    #[arg(long)]
+    budget: Option<u64>,
+    /// Which executor samples: auto (a hardware GPU, else the CPU), gpu (any adapter,
+    /// software included) or cpu.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    backend: BackendChoice,
+    /// CPU sampler threads (0: one per core). Results do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// No progress output on stderr.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+#[derive(clap::Args)]
+struct GenerateArgs {
+    #[command(flatten)]
+    sampling: SamplingArgs,
+    /// Output directory (default: outputs/<scenario name>).
+    #[arg(long, short)]
+    out: Option<PathBuf>,
+    /// Exit with an error (code 3) if any active tile has fewer than `keep` rows.
+    #[arg(long)]
+    require_full: bool,
+}
+
+/// Bad input (exit code 2), as opposed to a failure while working (exit code 1).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+struct BadInput(String);
+
+fn load_scenario(a: &SamplingArgs) -> Result<Scenario> {
+    let mut s = Scenario::resolve(&a.scenario)?;
+    if let Some(seed) = a.seed {
+        s.sampling.seed = seed;
+    }
+    if let Some(b) = a.budget {
+        s.sampling.budget = b;
+    }
+    s.validate()?;
+    Ok(s)
+}
+
+fn run_generate(a: &GenerateArgs) -> Result<ExitCode> {
+    let s = load_scenario(&a.sampling)?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("outputs").join(&s.name));
+    check_writable(&out)?;
+    let mut backend = Backend::choose(a.sampling.backend, a.sampling.threads, a.sampling.quiet)?;
+    let g = generate::generate(&s, &mut backend, a.sampling.quiet)?;
+    let files =
+        dataset::write_all(&out, &g, &s).with_context(|| format!("writing {}", out.display()))?;
+    report(&g, &s);
+    for f in files {
+        println!("wrote {}", f.display());
+    }
+    if a.require_full && !g.short_tiles().is_empty() {
+        eprintln!(
+            "error: {} active tiles have fewer than {} rows (--require-full)",
+            g.short_tiles().len(),
+            s.smoothing.keep
+        );
+        return Ok(ExitCode::from(3));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Fails early, before any work, if `dir` cannot be created or written.
+fn check_writable(dir: &std::path::Path) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| {
+        BadInput(format!(
+            "cannot create output directory {}: {e}",
+            dir.display()
+        ))
+    })?;
+    let probe = dir.join(".preselect-write-test");
+    std::fs::write(&probe, b"").map_err(|e| {
+        BadInput(format!(
+            "output directory {} is not writable: {e}",
+            dir.display()
+        ))
+    })?;
+    let _ = std::fs::remove_file(probe);
+    Ok(())
+}
+
+fn report(g: &Generated, s: &Scenario) {
+    println!(
+        "scenario {}: {} active tiles, backend {}",
+        s.name,
+        g.grid.active_count(),
+        g.backend
+    );
+    println!(
+        "samples: {} generation + {} refinement in {:.2} s sampling ({:.1} M/s); feasible {:.3} %",
+        g.generation_samples,
+        g.refinement_samples,
+        g.sampling_seconds,
+        g.raw_samples() as f64 / g.sampling_seconds.max(1e-9) / 1e6,
+        100.0 * g.feasible_fraction
+    );
+    println!(
+        "smoothing: {:.2} % of pooled samples survived the first pass, {:.2} % the last",
+        g.survival_pct, g.final_survival_pct
+    );
+    println!("rows: {} ({} per tile)", g.rows.len(), s.smoothing.keep);
+    let short = g.short_tiles();
+    if !short.is_empty() {
+        println!("{} active tiles fell short:", short.len());
+        for t in short {
+            println!(
+                "  tile col {} row {}: {} of {} rows ({})",
+                t.col,
+                t.row,
+                t.kept,
+                s.smoothing.keep,
+                t.shortfall.map_or("", |r| r.as_str())
+            );
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<ExitCode> {
+    match cli.command {
+        Command::Generate(a) => run_generate(&a),
+        Command::Scenarios => {
+            for name in BUILTIN_NAMES {
+                let s = builtin(name).expect("listed built-in");
+                println!("{name:<18} {}", s.description);
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Scenario {
+            what: ScenarioCommand::Show { name },
+        } => {
+            print!("{}", Scenario::resolve(&name)?.to_toml());
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            if e.chain().any(|c| {
+                c.downcast_ref::<std::io::Error>()
+                    .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+            }) {
+                return ExitCode::SUCCESS;
+            }
+            eprintln!("error: {e:#}");
+            let bad = e.downcast_ref::<ScenarioError>().is_some()
+                || e.downcast_ref::<BadInput>().is_some();
+            ExitCode::from(if bad { 2 } else { 1 })
+        }
+    }
+}

@@ -22,11 +22,18 @@ pub const PAPER_PATH: [[f64; 2]; 13] = [
 ];
 
 fn paper_arm() -> Arm {
-    Arm { links: vec![25.0; 7], joint_limits_deg: JointLimits::All(120.0) }
+    Arm {
+        links: vec![25.0; 7],
+        joint_limits_deg: JointLimits::All(120.0),
+    }
 }
 
 fn paper_area(tile: f64) -> Area {
-    Area { x: [-90.0, 90.0], y: [20.0, 120.0], tile }
+    Area {
+        x: [-90.0, 90.0],
+        y: [20.0, 120.0],
+        tile,
+    }
 }
 
 pub fn builtin(name: &str) -> Option<Scenario> {
@@ -35,14 +42,27 @@ pub fn builtin(name: &str) -> Option<Scenario> {
         description: description.into(),
         arm: paper_arm(),
         area: paper_area(tile),
-        active: Some(Region { x: [-50.0, 50.0], y: [20.0, 100.0] }),
+        active: Some(Region {
+            x: [-50.0, 50.0],
+            y: [20.0, 100.0],
+        }),
         obstacles: vec![Obstacle::rect([10.0, 50.0], [20.0, 70.0])],
         path: PAPER_PATH.to_vec(),
         feasibility: Feasibility::default(),
-        fitness: Some(Fitness { clearance_sum: 1.0, ..Fitness::default() }),
+        fitness: Some(Fitness {
+            clearance_sum: 1.0,
+            ..Fitness::default()
+        }),
         sampling: Sampling::default(),
-        smoothing: Smoothing { delta: 0.5, keep, start: [20.0, 72.0] },
-        refinement: Refinement { rounds, per_tile: 20_000 },
+        smoothing: Smoothing {
+            delta: 0.5,
+            keep,
+            start: [20.0, 72.0],
+        },
+        refinement: Refinement {
+            rounds,
+            per_tile: 20_000,
+        },
     };
     let s = match name {
         "free" => Scenario {
@@ -53,11 +73,24 @@ pub fn builtin(name: &str) -> Option<Scenario> {
             active: None,
             obstacles: vec![],
             path: PAPER_PATH.to_vec(),
-            feasibility: Feasibility { approach_from_above: false, ..Feasibility::default() },
-            fitness: Some(Fitness { least_bending: 1.0, ..Fitness::default() }),
+            feasibility: Feasibility {
+                approach_from_above: false,
+                ..Feasibility::default()
+            },
+            fitness: Some(Fitness {
+                least_bending: 1.0,
+                ..Fitness::default()
+            }),
             sampling: Sampling::default(),
-            smoothing: Smoothing { delta: 0.5, keep: 3, start: [0.0, 70.0] },
-            refinement: Refinement { rounds: 1, per_tile: 20_000 },
+            smoothing: Smoothing {
+                delta: 0.5,
+                keep: 3,
+                start: [0.0, 70.0],
+            },
+            refinement: Refinement {
+                rounds: 1,
+                per_tile: 20_000,
+            },
         },
         "obstacle" => obstacle(
             name,

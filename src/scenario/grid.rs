@@ -38,7 +38,14 @@ impl Grid {
                 active[r * cols + c] = inside && !blocked;
             }
         }
-        Self { x_min: a.x[0], y_min: a.y[0], side: a.tile, cols, rows, active }
+        Self {
+            x_min: a.x[0],
+            y_min: a.y[0],
+            side: a.tile,
+            cols,
+            rows,
+            active,
+        }
     }
 
     pub fn len(&self) -> usize {
@@ -88,10 +95,19 @@ fn tile_rect(x_min: f64, y_min: f64, s: f64, c: usize, r: usize) -> [f64; 4] {
 pub fn clipped_area(poly: &[[f64; 2]], rect: [f64; 4]) -> f64 {
     let mut pts: Vec<[f64; 2]> = poly.to_vec();
     // Each half-plane as (axis, bound, keep_greater).
-    for (axis, bound, greater) in
-        [(0, rect[0], true), (0, rect[2], false), (1, rect[1], true), (1, rect[3], false)]
-    {
-        let inside = |p: &[f64; 2]| if greater { p[axis] >= bound } else { p[axis] <= bound };
+    for (axis, bound, greater) in [
+        (0, rect[0], true),
+        (0, rect[2], false),
+        (1, rect[1], true),
+        (1, rect[3], false),
+    ] {
+        let inside = |p: &[f64; 2]| {
+            if greater {
+                p[axis] >= bound
+            } else {
+                p[axis] <= bound
+            }
+        };
         let mut out = Vec::with_capacity(pts.len() + 2);
         for i in 0..pts.len() {
             let (a, b) = (pts[i], pts[(i + 1) % pts.len()]);

@@ -98,7 +98,11 @@ pub struct Feasibility {
 
 impl Default for Feasibility {
     fn default() -> Self {
-        Self { approach_from_above: true, readjustment: false, readjustment_margin_deg: 20.0 }
+        Self {
+            approach_from_above: true,
+            readjustment: false,
+            readjustment_margin_deg: 20.0,
+        }
     }
 }
 
@@ -116,7 +120,11 @@ pub struct Fitness {
 
 impl Default for Fitness {
     fn default() -> Self {
-        Self { clearance_sum: 0.0, clearance_min: 0.0, least_bending: 0.0 }
+        Self {
+            clearance_sum: 0.0,
+            clearance_min: 0.0,
+            least_bending: 0.0,
+        }
     }
 }
 
@@ -132,7 +140,11 @@ pub struct Sampling {
 
 impl Default for Sampling {
     fn default() -> Self {
-        Self { pool: 5000, budget: 1_000_000_000, seed: 1 }
+        Self {
+            pool: 5000,
+            budget: 1_000_000_000,
+            seed: 1,
+        }
     }
 }
 
@@ -162,7 +174,10 @@ pub struct Refinement {
 
 impl Default for Refinement {
     fn default() -> Self {
-        Self { rounds: 0, per_tile: 20_000 }
+        Self {
+            rounds: 0,
+            per_tile: 20_000,
+        }
     }
 }
 
@@ -213,9 +228,15 @@ impl Scenario {
 
     pub fn fitness(&self) -> Fitness {
         self.fitness.unwrap_or(if self.obstacles.is_empty() {
-            Fitness { least_bending: 1.0, ..Fitness::default() }
+            Fitness {
+                least_bending: 1.0,
+                ..Fitness::default()
+            }
         } else {
-            Fitness { clearance_sum: 1.0, ..Fitness::default() }
+            Fitness {
+                clearance_sum: 1.0,
+                ..Fitness::default()
+            }
         })
     }
 
@@ -231,13 +252,21 @@ impl Scenario {
 
 impl Obstacle {
     pub fn rect(x: [f64; 2], y: [f64; 2]) -> Self {
-        Self { rect: Some(Region { x, y }), polygon: None }
+        Self {
+            rect: Some(Region { x, y }),
+            polygon: None,
+        }
     }
 
     /// Vertices counter-clockwise (the file may give either orientation).
     pub fn ccw_vertices(&self) -> Vec<[f64; 2]> {
         if let Some(r) = self.rect {
-            return vec![[r.x[0], r.y[0]], [r.x[1], r.y[0]], [r.x[1], r.y[1]], [r.x[0], r.y[1]]];
+            return vec![
+                [r.x[0], r.y[0]],
+                [r.x[1], r.y[0]],
+                [r.x[1], r.y[1]],
+                [r.x[0], r.y[1]],
+            ];
         }
         let mut v = self.polygon.clone().unwrap_or_default();
         if signed_area(&v) < 0.0 {

@@ -5,7 +5,11 @@ use super::*;
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum ScenarioError {
     #[error("scenario field `{field}` = {value}: {rule}")]
-    Invalid { field: String, value: String, rule: String },
+    Invalid {
+        field: String,
+        value: String,
+        rule: String,
+    },
     #[error("not a valid scenario TOML: {0}")]
     Toml(String),
     #[error("{0}")]
@@ -16,26 +20,44 @@ pub enum ScenarioError {
     )]
     Unknown(String),
     #[error("{file}: {inner}")]
-    InFile { file: String, inner: Box<ScenarioError> },
+    InFile {
+        file: String,
+        inner: Box<ScenarioError>,
+    },
 }
 
 impl ScenarioError {
     pub(super) fn in_file(self, path: &Path) -> Self {
-        Self::InFile { file: path.display().to_string(), inner: Box::new(self) }
+        Self::InFile {
+            file: path.display().to_string(),
+            inner: Box::new(self),
+        }
     }
 }
 
 fn bad(field: impl Into<String>, value: impl std::fmt::Debug, rule: &str) -> ScenarioError {
-    ScenarioError::Invalid { field: field.into(), value: format!("{value:?}"), rule: rule.into() }
+    ScenarioError::Invalid {
+        field: field.into(),
+        value: format!("{value:?}"),
+        rule: rule.into(),
+    }
 }
 
 fn finite(field: &str, v: f64) -> Result<(), ScenarioError> {
-    if v.is_finite() { Ok(()) } else { Err(bad(field, v, "must be a finite number")) }
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(bad(field, v, "must be a finite number"))
+    }
 }
 
 fn positive(field: &str, v: f64) -> Result<(), ScenarioError> {
     finite(field, v)?;
-    if v > 0.0 { Ok(()) } else { Err(bad(field, v, "must be positive")) }
+    if v > 0.0 {
+        Ok(())
+    } else {
+        Err(bad(field, v, "must be positive"))
+    }
 }
 
 fn range(field: &str, r: [f64; 2]) -> Result<(), ScenarioError> {
@@ -71,7 +93,11 @@ impl Scenario {
             return Err(bad("arm.links", &self.arm.links, "needs at least 2 links"));
         }
         if n > MAX_LINKS {
-            return Err(bad("arm.links", n, &format!("at most {MAX_LINKS} links are supported")));
+            return Err(bad(
+                "arm.links",
+                n,
+                &format!("at most {MAX_LINKS} links are supported"),
+            ));
         }
         for (i, &l) in self.arm.links.iter().enumerate() {
             positive(&format!("arm.links[{i}]"), l)?;
@@ -86,13 +112,20 @@ impl Scenario {
                         &format!("needs one limit per link ({n}) or a single value"),
                     ));
                 }
-                v.iter().enumerate().map(|(i, &d)| (format!("arm.joint_limits_deg[{i}]"), d)).collect()
+                v.iter()
+                    .enumerate()
+                    .map(|(i, &d)| (format!("arm.joint_limits_deg[{i}]"), d))
+                    .collect()
             }
         };
         for (field, d) in &limits {
             finite(field, *d)?;
             if !(*d > 0.0 && *d <= 180.0) {
-                return Err(bad(field.as_str(), d, "a joint limit must lie in (0, 180] degrees"));
+                return Err(bad(
+                    field.as_str(),
+                    d,
+                    "a joint limit must lie in (0, 180] degrees",
+                ));
             }
         }
 
@@ -146,9 +179,14 @@ impl Scenario {
         }
 
         let f = &self.feasibility;
-        finite("feasibility.readjustment_margin_deg", f.readjustment_margin_deg)?;
+        finite(
+            "feasibility.readjustment_margin_deg",
+            f.readjustment_margin_deg,
+        )?;
         let min_limit = limits.iter().map(|l| l.1).fold(f64::INFINITY, f64::min);
-        if f.readjustment && !(f.readjustment_margin_deg >= 0.0 && f.readjustment_margin_deg < min_limit) {
+        if f.readjustment
+            && !(f.readjustment_margin_deg >= 0.0 && f.readjustment_margin_deg < min_limit)
+        {
             return Err(bad(
                 "feasibility.readjustment_margin_deg",
                 f.readjustment_margin_deg,
@@ -165,7 +203,11 @@ impl Scenario {
             finite(field, v)?;
         }
         if w.clearance_sum == 0.0 && w.clearance_min == 0.0 && w.least_bending == 0.0 {
-            return Err(bad("fitness", "all weights 0", "at least one weight must be non-zero"));
+            return Err(bad(
+                "fitness",
+                "all weights 0",
+                "at least one weight must be non-zero",
+            ));
         }
         if self.obstacles.is_empty() && (w.clearance_sum != 0.0 || w.clearance_min != 0.0) {
             return Err(bad(
@@ -196,7 +238,11 @@ impl Scenario {
         }
         point_in_area("smoothing.start", m.start, a)?;
         if self.refinement.rounds > 0 && self.refinement.per_tile == 0 {
-            return Err(bad("refinement.per_tile", 0, "must be at least 1 when rounds > 0"));
+            return Err(bad(
+                "refinement.per_tile",
+                0,
+                "must be at least 1 when rounds > 0",
+            ));
         }
 
         let grid = Grid::new(self);
@@ -210,7 +256,11 @@ impl Scenario {
         match grid.tile_of(m.start[0], m.start[1]) {
             Some(t) if grid.active[t] => {}
             _ => {
-                return Err(bad("smoothing.start", m.start, "must lie in an active tile"));
+                return Err(bad(
+                    "smoothing.start",
+                    m.start,
+                    "must lie in an active tile",
+                ));
             }
         }
         Ok(())
@@ -226,7 +276,11 @@ fn check_polygon(field: &str, p: &[[f64; 2]]) -> Result<(), ScenarioError> {
         finite(&format!("{field}[{i}][1]"), v[1])?;
     }
     let area = signed_area(p);
-    let scale = p.iter().flat_map(|v| v.iter()).fold(0.0f64, |m, c| m.max(c.abs())).max(1.0);
+    let scale = p
+        .iter()
+        .flat_map(|v| v.iter())
+        .fold(0.0f64, |m, c| m.max(c.abs()))
+        .max(1.0);
     if area.abs() <= 1e-12 * scale * scale {
         return Err(bad(field, p, "is degenerate (zero area)"));
     }

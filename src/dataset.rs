@@ -1,0 +1,133 @@
+//! Writing the generation's results: `dataset.csv`, `pools.csv`, `summary.json`, each to a
+//! temporary name and renamed, so an interrupted run never leaves a half-written file.
+
+use crate::generate::Generated;
+use crate::scenario::Scenario;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Writes `bytes` to `path` through a temporary file in the same directory.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.tmp"));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+pub fn dataset_header(n: usize) -> String {
+    let mut h = String::from("tile_col,tile_row,x,y");
+    for i in 1..=n {
+        h.push_str(&format!(",beta_{i}"));
+    }
+    h.push_str(",fitness\n");
+    h
+}
+
+/// Rows per tile best first, tiles row-major; f32 printed shortest-exact.
+pub fn dataset_csv(g: &Generated, n: usize) -> String {
+    let mut out = dataset_header(n);
+    for r in &g.rows {
+        let (c, row) = g.grid.col_row(r.tile);
+        out.push_str(&format!(
+            "{c},{row},{},{}",
+            r.sample.end[0], r.sample.end[1]
+        ));
+        for b in &r.sample.beta[..n] {
+            out.push_str(&format!(",{b}"));
+        }
+        out.push_str(&format!(",{}\n", r.sample.fitness));
+    }
+    out
+}
+
+pub const POOLS_HEADER: &str =
+    "tile_col,tile_row,active,landed,pooled,after_smoothing,kept,feasible,refined,shortfall\n";
+
+pub fn pools_csv(g: &Generated) -> String {
+    let mut out = String::from(POOLS_HEADER);
+    for t in &g.tiles {
+        out.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{}\n",
+            t.col,
+            t.row,
+            t.active as u8,
+            t.landed,
+            t.pooled,
+            t.after_smoothing,
+            t.kept,
+            t.feasible,
+            t.refined,
+            t.shortfall.map_or("", |s| s.as_str())
+        ));
+    }
+    out
+}
+
+pub fn summary_json(g: &Generated, s: &Scenario, write_seconds: f64) -> serde_json::Value {
+    let raw = g.raw_samples();
+    let short: Vec<serde_json::Value> = g
+        .short_tiles()
+        .iter()
+        .map(|t| {
+            serde_json::json!({"tile_col": t.col, "tile_row": t.row, "kept": t.kept,
+                "reason": t.shortfall.map(|s| s.as_str())})
+        })
+        .collect();
+    let mut stages = serde_json::to_value(&g.stages).expect("plain numbers");
+    stages["writing"] = write_seconds.into();
+    let mut scenario = serde_json::to_value(s).expect("a scenario serialises");
+    scenario["fitness"] = serde_json::to_value(s.fitness()).expect("plain numbers");
+    serde_json::json!({
+        "scenario_name": s.name,
+        "raw_samples": raw,
+        "generation_samples": g.generation_samples,
+        "refinement_samples": g.refinement_samples,
+        "sampling_seconds": g.sampling_seconds,
+        "raw_samples_per_second": raw as f64 / g.sampling_seconds.max(1e-9),
+        "feasible_fraction": g.feasible_fraction,
+        "survival_pct": g.survival_pct,
+        "final_survival_pct": g.final_survival_pct,
+        "rows": g.rows.len(),
+        "active_tiles": g.grid.active_count(),
+        "budget_spent": g.budget_spent,
+        "short_tiles": short,
+        "stage_seconds": stages,
+        "seed": g.seed,
+        "backend": g.backend,
+        "scenario": scenario,
+    })
+}
+
+/// Writes the three files into `dir` (created if missing); returns their paths.
+pub fn write_all(dir: &Path, g: &Generated, s: &Scenario) -> std::io::Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir)?;
+    let t = std::time::Instant::now();
+    let n = s.n_links();
+    let files = [
+        (dir.join("dataset.csv"), dataset_csv(g, n)),
+        (dir.join("pools.csv"), pools_csv(g)),
+    ];
+    for (p, text) in &files {
+        write_atomic(p, text.as_bytes())?;
+    }
+    let summary = summary_json(g, s, t.elapsed().as_secs_f64());
+    let sp = dir.join("summary.json");
+    write_atomic(
+        &sp,
+        serde_json::to_string_pretty(&summary)
+            .expect("json")
+            .as_bytes(),
+    )?;
+    Ok(vec![files[0].0.clone(), files[1].0.clone(), sp])
+}

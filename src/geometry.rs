@@ -1,0 +1,115 @@
+//! Segment and polygon predicates in f32, the sampler's (twins of the functions of the same
+//! names in `shaders/sample.wgsl`). Every multiply-add is an explicit fma so a GPU compiler
+//! cannot contract it differently; the property tests in `tests/geometry.rs` hold them to an
+//! exact reference.
+
+pub type P2 = [f32; 2];
+
+/// Twice the signed area of (a, b, c): positive when c lies left of a->b.
+#[inline(always)]
+pub fn orient(a: P2, b: P2, c: P2) -> f32 {
+    let t = (b[1] - a[1]) * (c[0] - a[0]);
+    (b[0] - a[0]).mul_add(c[1] - a[1], -t)
+}
+
+/// c lies within the bounding box of segment ab (used once c is known collinear).
+#[inline(always)]
+fn within_box(a: P2, b: P2, c: P2) -> bool {
+    c[0] >= a[0].min(b[0])
+        && c[0] <= a[0].max(b[0])
+        && c[1] >= a[1].min(b[1])
+        && c[1] <= a[1].max(b[1])
+}
+
+/// Closed segments ab and cd share a point (crossing, touching, shared end or collinear
+/// overlap). Orientations within `eps` of zero count as collinear.
+#[inline(always)]
+pub fn segments_intersect(a: P2, b: P2, c: P2, d: P2, eps: f32) -> bool {
+    let d1 = orient(c, d, a);
+    let d2 = orient(c, d, b);
+    let d3 = orient(a, b, c);
+    let d4 = orient(a, b, d);
+    if ((d1 > eps && d2 < -eps) || (d1 < -eps && d2 > eps))
+        && ((d3 > eps && d4 < -eps) || (d3 < -eps && d4 > eps))
+    {
+        return true;
+    }
+    (d1.abs() <= eps && within_box(c, d, a))
+        || (d2.abs() <= eps && within_box(c, d, b))
+        || (d3.abs() <= eps && within_box(a, b, c))
+        || (d4.abs() <= eps && within_box(a, b, d))
+}
+
+/// One edge of a counter-clockwise convex polygon, with what the predicates need
+/// precomputed on the host. Twin of `Edge` in `shaders/sample.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Edge {
+    pub a: P2,
+    pub b: P2,
+    /// b - a
+    pub d: P2,
+    /// 1 / |b - a|^2
+    pub inv_len2: f32,
+    pub _pad: f32,
+}
+
+impl Edge {
+    pub fn new(a: [f64; 2], b: [f64; 2]) -> Self {
+        let (a32, b32) = ([a[0] as f32, a[1] as f32], [b[0] as f32, b[1] as f32]);
+        let d = [b32[0] - a32[0], b32[1] - a32[1]];
+        let len2 = (b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2);
+        Self {
+            a: a32,
+            b: b32,
+            d,
+            inv_len2: (1.0 / len2) as f32,
+            _pad: 0.0,
+        }
+    }
+
+    /// The edges of counter-clockwise vertices.
+    pub fn polygon(v: &[[f64; 2]]) -> Vec<Self> {
+        (0..v.len())
+            .map(|i| Self::new(v[i], v[(i + 1) % v.len()]))
+            .collect()
+    }
+}
+
+/// p inside or on a counter-clockwise convex polygon.
+#[inline(always)]
+pub fn point_in_convex_polygon(p: P2, edges: &[Edge]) -> bool {
+    edges.iter().all(|e| orient(e.a, e.b, p) >= 0.0)
+}
+
+/// Segment ab touches the polygon: an end inside it or a crossing with an edge.
+#[inline(always)]
+pub fn segment_hits_polygon(a: P2, b: P2, edges: &[Edge]) -> bool {
+    point_in_convex_polygon(a, edges)
+        || point_in_convex_polygon(b, edges)
+        || edges
+            .iter()
+            .any(|e| segments_intersect(a, b, e.a, e.b, 0.0))
+}
+
+/// Distance from p to segment e.
+#[inline(always)]
+pub fn distance_to_segment(p: P2, e: &Edge) -> f32 {
+    let (px, py) = (p[0] - e.a[0], p[1] - e.a[1]);
+    let dot = px.mul_add(e.d[0], py * e.d[1]);
+    let t = (dot * e.inv_len2).clamp(0.0, 1.0);
+    let qx = (-t).mul_add(e.d[0], px);
+    let qy = (-t).mul_add(e.d[1], py);
+    qx.mul_add(qx, qy * qy).sqrt()
+}
+
+/// Distance from p to a convex polygon, 0 inside.
+#[inline(always)]
+pub fn distance_to_polygon(p: P2, edges: &[Edge]) -> f32 {
+    if point_in_convex_polygon(p, edges) {
+        return 0.0;
+    }
+    edges
+        .iter()
+        .fold(f32::INFINITY, |m, e| m.min(distance_to_segment(p, e)))
+}

@@ -1,0 +1,348 @@
+//! The CPU executor: the kernel of `kernel.rs` over a batch, 8 samples at a time in f32
+//! SIMD (`wide`) for the stream, kinematics and tile index, then the scalar kernel for the
+//! few lanes that land in an active tile. Work is split over a rayon pool; results do not
+//! depend on the thread count because pools keep a total order.
+
+use super::kernel::{self, JointBox, Pose, Verdict};
+use super::stream::{PHILOX_M0, PHILOX_M1, PHILOX_W0, PHILOX_W1};
+use super::{Batch, BatchResult, Candidate, Draw, Tables};
+use crate::arm::{C1, C2, C3, PIO2_HI, PIO2_LO, PIO2_MID, S1, S2, S3, TWO_OVER_PI};
+use crate::scenario::MAX_LINKS;
+use rayon::prelude::*;
+use wide::{f32x8, i32x8, u32x8};
+
+/// The SIMD lanes reproduce the scalar kernel bit for bit only with hardware fma.
+pub const SIMD: bool = cfg!(all(target_feature = "avx2", target_feature = "fma"));
+
+/// Samples per rayon task: large enough to amortise, small enough to balance two cores.
+const CHUNK: u64 = 1 << 15;
+
+pub struct CpuSampler {
+    pool: rayon::ThreadPool,
+    threads: usize,
+}
+
+impl CpuSampler {
+    /// `threads` = 0: one per core.
+    pub fn new(threads: usize) -> Self {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("a rayon pool of plain threads");
+        let threads = pool.current_num_threads();
+        Self { pool, threads }
+    }
+
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+
+    pub fn run(&self, t: &Tables, batch: &Batch) -> BatchResult {
+        let n = t.params.n();
+        let tiles = t.active.len();
+        // Work items: (first key index, count, source box or None for the joint limits).
+        let items: Vec<(u64, u64, Option<u32>)> = match batch.draw {
+            Draw::Range { first, count } => (0..count.div_ceil(CHUNK))
+                .map(|c| (first + c * CHUNK, CHUNK.min(count - c * CHUNK), None))
+                .collect(),
+            Draw::Boxes { sources, per_tile } => sources
+                .iter()
+                .flat_map(|&tile| {
+                    let per = per_tile as u64;
+                    (0..per.div_ceil(CHUNK)).map(move |c| {
+                        (
+                            tile as u64 * per + c * CHUNK,
+                            CHUNK.min(per - c * CHUNK),
+                            Some(tile),
+                        )
+                    })
+                })
+                .collect(),
+        };
+        let limits: Vec<JointBox> = (0..n).map(|i| [0.0, t.params.limit(i), 0.0, 0.0]).collect();
+        self.pool.install(|| {
+            items
+                .par_iter()
+                .fold(
+                    || BatchResult::empty(tiles),
+                    |mut acc, &(first, count, source)| {
+                        let src = match source {
+                            None => &limits[..],
+                            Some(tile) => &t.boxes[tile as usize * n..tile as usize * n + n],
+                        };
+                        if SIMD {
+                            run_simd(t, batch.stream, first, count, src, &mut acc);
+                        } else {
+                            run_scalar(t, batch.stream, first, count, src, &mut acc);
+                        }
+                        acc
+                    },
+                )
+                .reduce(|| BatchResult::empty(tiles), BatchResult::merge)
+        })
+    }
+}
+
+/// Files one sample whose kinematics are known: counts, feasibility, fitness, threshold.
+#[inline(always)]
+fn file(t: &Tables, stream: u32, index: u64, tile: i32, pose: &Pose, acc: &mut BatchResult) {
+    if tile < 0 || t.active[tile as usize] == 0 {
+        return;
+    }
+    let tu = tile as usize;
+    acc.landed[tu] += 1;
+    if kernel::feasibility(t.params, tile, pose, t.active, t.boxes) != Verdict::Feasible {
+        return;
+    }
+    acc.feasible[tu] += 1;
+    let f = kernel::fitness(t.params, pose);
+    if f >= t.thresholds[tu] {
+        let n = t.params.n();
+        acc.candidates.push(Candidate {
+            tile: tile as u32,
+            fitness: f,
+            stream,
+            index,
+            beta: pose.beta,
+            end: [pose.px[n - 1], pose.py[n - 1]],
+        });
+    }
+}
+
+fn run_scalar(
+    t: &Tables,
+    stream: u32,
+    first: u64,
+    count: u64,
+    src: &[JointBox],
+    acc: &mut BatchResult,
+) {
+    let p = t.params;
+    let n = p.n();
+    let center: Vec<f32> = src.iter().map(|b| b[0]).collect();
+    let half: Vec<f32> = src.iter().map(|b| b[1]).collect();
+    for index in first..first + count {
+        let mut beta = [0.0f32; MAX_LINKS];
+        kernel::draw_angles(p.key(), stream, index, &center, &half, &mut beta[..n]);
+        let pose = kernel::fk(p, beta);
+        let tile = kernel::tile_of(p, pose.px[n - 1], pose.py[n - 1]);
+        acc.samples += 1;
+        file(t, stream, index, tile, &pose, acc);
+    }
+}
+
+/// Eight lanes of `philox4x32_10`.
+#[inline(always)]
+fn philox8(mut c: [u32x8; 4], key: [u32; 2]) -> [u32x8; 4] {
+    let (m0, m1) = (u32x8::splat(PHILOX_M0), u32x8::splat(PHILOX_M1));
+    let (mut k0, mut k1) = (key[0], key[1]);
+    for round in 0..10 {
+        if round > 0 {
+            k0 = k0.wrapping_add(PHILOX_W0);
+            k1 = k1.wrapping_add(PHILOX_W1);
+        }
+        let (lo0, hi0) = m0.mul_keep_low_high(c[0]);
+        let (lo1, hi1) = m1.mul_keep_low_high(c[2]);
+        c = [
+            hi1 ^ c[1] ^ u32x8::splat(k0),
+            lo1,
+            hi0 ^ c[3] ^ u32x8::splat(k1),
+            lo0,
+        ];
+    }
+    c
+}
+
+/// Eight lanes of `angle_from_bits`.
+#[inline(always)]
+fn angle8(bits: u32x8, center: f32x8, half: f32x8) -> f32x8 {
+    let v: i32x8 = bytemuck::cast(bits >> 8);
+    let v = f32x8::from_i32x8(v - i32x8::splat(1 << 23)) * f32x8::splat(1.0 / (1u32 << 23) as f32);
+    v.mul_add(half, center)
+}
+
+/// Eight lanes of `arm::sin_cos`, the quadrant chosen by bit operations.
+#[inline(always)]
+fn sin_cos8(a: f32x8) -> (f32x8, f32x8) {
+    let k = a
+        .mul_add(f32x8::splat(TWO_OVER_PI), f32x8::splat(0.5))
+        .floor();
+    let nk = -k;
+    let mut r = nk.mul_add(f32x8::splat(PIO2_HI), a);
+    r = nk.mul_add(f32x8::splat(PIO2_MID), r);
+    r = nk.mul_add(f32x8::splat(PIO2_LO), r);
+    let z = r * r;
+    let s = f32x8::splat(S3)
+        .mul_add(z, f32x8::splat(S2))
+        .mul_add(z, f32x8::splat(S1))
+        .mul_add(z * r, r);
+    let c = f32x8::splat(C3)
+        .mul_add(z, f32x8::splat(C2))
+        .mul_add(z, f32x8::splat(C1))
+        .mul_add(z * z, f32x8::splat(-0.5).mul_add(z, f32x8::splat(1.0)));
+    let q = k.round_int();
+    let swap: f32x8 = bytemuck::cast((q & i32x8::splat(1)).simd_eq(i32x8::splat(1)));
+    let (s, c) = (swap.bitselect(c, s), swap.bitselect(s, c));
+    let sin_sign: f32x8 = bytemuck::cast((q & i32x8::splat(2)) << 30);
+    let cos_sign: f32x8 = bytemuck::cast(((q + i32x8::splat(1)) & i32x8::splat(2)) << 30);
+    (s ^ sin_sign, c ^ cos_sign)
+}
+
+fn run_simd(
+    t: &Tables,
+    stream: u32,
+    first: u64,
+    count: u64,
+    src: &[JointBox],
+    acc: &mut BatchResult,
+) {
+    let p = t.params;
+    let n = p.n();
+    let key = p.key();
+    let center: [f32x8; MAX_LINKS] =
+        std::array::from_fn(|i| f32x8::splat(if i < n { src[i][0] } else { 0.0 }));
+    let half: [f32x8; MAX_LINKS] =
+        std::array::from_fn(|i| f32x8::splat(if i < n { src[i][1] } else { 0.0 }));
+    let links: [f32x8; MAX_LINKS] =
+        std::array::from_fn(|i| f32x8::splat(if i < n { p.link(i) } else { 0.0 }));
+    let (x_min, y_min, inv) = (
+        f32x8::splat(p.x_min),
+        f32x8::splat(p.y_min),
+        f32x8::splat(p.inv_tile),
+    );
+    // Bounding box of the active tiles, in tile units: a SIMD pre-test of F2, so only lanes
+    // that may be active reach the scalar kernel.
+    let (mut c_lo, mut c_hi, mut r_lo, mut r_hi) = (u32::MAX, 0, u32::MAX, 0);
+    for (i, _) in t.active.iter().enumerate().filter(|(_, a)| **a != 0) {
+        let (c, r) = (i as u32 % p.cols, i as u32 / p.cols);
+        (c_lo, c_hi, r_lo, r_hi) = (c_lo.min(c), c_hi.max(c), r_lo.min(r), r_hi.max(r));
+    }
+    if c_lo == u32::MAX {
+        acc.samples += count;
+        return;
+    }
+    let cols = f32x8::splat(p.cols as f32);
+    let (c_lo, c_hi) = (f32x8::splat(c_lo as f32), f32x8::splat(c_hi as f32));
+    let (r_lo, r_hi) = (f32x8::splat(r_lo as f32), f32x8::splat(r_hi as f32));
+    let zero = f32x8::splat(0.0);
+    let lane = u32x8::new([0, 1, 2, 3, 4, 5, 6, 7]);
+    let blocks = n.div_ceil(4);
+    let mut beta = [f32x8::splat(0.0); MAX_LINKS];
+    let (mut px, mut py) = (
+        [f32x8::splat(0.0); MAX_LINKS],
+        [f32x8::splat(0.0); MAX_LINKS],
+    );
+    let mut base = first;
+    let end = first + count;
+    while base < end {
+        let live = (end - base).min(8) as usize;
+        let (lo, hi) = if (base as u32).checked_add(7).is_some() {
+            (
+                u32x8::splat(base as u32) + lane,
+                u32x8::splat((base >> 32) as u32),
+            )
+        } else {
+            let idx: [u64; 8] = std::array::from_fn(|l| base + l as u64);
+            (
+                u32x8::new(idx.map(|i| i as u32)),
+                u32x8::new(idx.map(|i| (i >> 32) as u32)),
+            )
+        };
+        for b in 0..blocks {
+            let r = philox8([lo, hi, u32x8::splat(stream), u32x8::splat(b as u32)], key);
+            for l in 0..4 {
+                let i = b * 4 + l;
+                if i < n {
+                    beta[i] = angle8(r[l], center[i], half[i]);
+                }
+            }
+        }
+        let (mut x, mut y, mut alpha) = (zero, zero, zero);
+        for i in 0..n {
+            alpha += beta[i];
+            let (s, c) = sin_cos8(alpha);
+            x = links[i].mul_add(c, x);
+            y = links[i].mul_add(s, y);
+            px[i] = x;
+            py[i] = y;
+        }
+        let cf = ((x - x_min) * inv).floor();
+        let rf = ((y - y_min) * inv).floor();
+        let inside = cf.simd_ge(c_lo) & rf.simd_ge(r_lo) & cf.simd_le(c_hi) & rf.simd_le(r_hi);
+        let mask = inside.to_bitmask() & ((1u32 << live) - 1);
+        acc.samples += live as u64;
+        if mask != 0 {
+            let tile = (rf * cols + cf).round_int().to_array();
+            let (ba, xa, ya) = (
+                beta.map(|v| v.to_array()),
+                px.map(|v| v.to_array()),
+                py.map(|v| v.to_array()),
+            );
+            let mut m = mask;
+            while m != 0 {
+                let l = m.trailing_zeros() as usize;
+                m &= m - 1;
+                let pose = Pose {
+                    beta: std::array::from_fn(|i| ba[i][l]),
+                    px: std::array::from_fn(|i| xa[i][l]),
+                    py: std::array::from_fn(|i| ya[i][l]),
+                };
+                file(t, stream, base + l as u64, tile[l], &pose, acc);
+            }
+        }
+        base += 8;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::arm::sin_cos;
+    use crate::sampling::stream::{counter, philox4x32_10};
+
+    #[test]
+    fn simd_lanes_match_scalar_bits() {
+        if !SIMD {
+            eprintln!("SKIP: built without avx2+fma; the scalar kernel is used");
+            return;
+        }
+        let key = [0x1234_5678, 0x9abc_def0];
+        for base in [0u64, 1 << 20, (1 << 32) - 3, u64::MAX - 9] {
+            let idx: [u64; 8] = std::array::from_fn(|l| base.wrapping_add(l as u64));
+            let c = [
+                u32x8::new(idx.map(|i| i as u32)),
+                u32x8::new(idx.map(|i| (i >> 32) as u32)),
+                u32x8::splat(3),
+                u32x8::splat(1),
+            ];
+            let r = philox8(c, key);
+            for l in 0..8 {
+                let s = philox4x32_10(counter(idx[l], 3, 1), key);
+                for w in 0..4 {
+                    assert_eq!(r[w].to_array()[l], s[w]);
+                }
+            }
+        }
+        let mut a = -15.0f32;
+        while a < 15.0 {
+            let v = f32x8::new(std::array::from_fn(|l| a + l as f32 * 1.1e-3));
+            let (s8, c8) = sin_cos8(v);
+            for l in 0..8 {
+                let (s, c) = sin_cos(v.to_array()[l]);
+                assert_eq!(
+                    s8.to_array()[l].to_bits(),
+                    s.to_bits(),
+                    "sin({})",
+                    v.to_array()[l]
+                );
+                assert_eq!(
+                    c8.to_array()[l].to_bits(),
+                    c.to_bits(),
+                    "cos({})",
+                    v.to_array()[l]
+                );
+            }
+            a += 7.7e-3;
+        }
+    }
+}

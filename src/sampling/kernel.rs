@@ -1,0 +1,364 @@
+//! One sample, start to end: the CPU twin of `shaders/sample.wgsl`, function for function
+//! (`draw_angles`, `fk`, `tile_of`, `feasibility`, `fitness`), same order of operations,
+//! same f32 arithmetic. The SIMD sampler in `cpu.rs` and the GPU kernel are both checked
+//! against this scalar reference.
+
+use crate::arm;
+use crate::geometry::{Edge, P2, distance_to_polygon, point_in_convex_polygon, segments_intersect};
+use crate::scenario::{Grid, MAX_LINKS, MAX_VERTICES, Scenario};
+
+pub use super::stream::{draw_angles, seed_key};
+
+pub const MAX_POLYGONS: usize = 16;
+
+/// Flag bits of [`Params::flags`].
+pub const FLAG_F4: u32 = 1;
+pub const FLAG_F5: u32 = 2;
+pub const FLAG_F6: u32 = 4;
+
+/// Feasibility verdicts, in the order they are tested (cheapest rejection first).
+#[repr(u32)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Verdict {
+    Feasible = 0,
+    /// F2: end point outside the active tiles.
+    Area = 2,
+    /// F5: the last two joints could not readjust the position.
+    Readjust = 5,
+    /// F6: an angle outside the landing tile's allowed box.
+    Refine = 6,
+    /// F4: above an obstacle, not approaching from above.
+    Approach = 4,
+    /// F3: a joint inside or a link through an obstacle.
+    Obstacle = 3,
+    /// F1: two non-adjacent links intersect.
+    SelfCrossing = 1,
+}
+
+impl Verdict {
+    pub fn from_code(c: u32) -> Self {
+        match c {
+            0 => Self::Feasible,
+            2 => Self::Area,
+            5 => Self::Readjust,
+            6 => Self::Refine,
+            4 => Self::Approach,
+            3 => Self::Obstacle,
+            _ => Self::SelfCrossing,
+        }
+    }
+}
+
+/// The scenario as the kernel sees it. Twin of `struct Params` in `shaders/sample.wgsl`
+/// (uniform binding 0); keep the field order identical.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Params {
+    pub n_links: u32,
+    pub n_polygons: u32,
+    pub cols: u32,
+    pub rows: u32,
+    pub x_min: f32,
+    pub y_min: f32,
+    pub inv_tile: f32,
+    pub flags: u32,
+    pub w_sum: f32,
+    pub w_min: f32,
+    pub w_bend: f32,
+    /// F5: smallest allowed |beta_n|.
+    pub f5_min_last: f32,
+    /// F5: largest allowed |beta_{n-1}|.
+    pub f5_max_prev: f32,
+    pub seed_lo: u32,
+    pub seed_hi: u32,
+    pub _pad0: u32,
+    pub links: [[f32; 4]; MAX_LINKS / 4],
+    pub limits: [[f32; 4]; MAX_LINKS / 4],
+    /// (first edge, edge count, 0, 0) per polygon.
+    pub polygons: [[u32; 4]; MAX_POLYGONS],
+    /// (x_lo, x_hi, top, 0) per polygon, for F4.
+    pub above: [[f32; 4]; MAX_POLYGONS],
+    pub edges: [Edge; MAX_VERTICES],
+}
+
+/// A tile's allowed box for refinement: per joint (center, half, lo, hi). Twin of the
+/// `vec4<f32>` elements of the `boxes` storage binding.
+pub type JointBox = [f32; 4];
+
+impl Params {
+    pub fn new(s: &Scenario, grid: &Grid, seed: u64) -> Self {
+        let mut p: Params = bytemuck::Zeroable::zeroed();
+        let n = s.n_links();
+        p.n_links = n as u32;
+        p.cols = grid.cols as u32;
+        p.rows = grid.rows as u32;
+        p.x_min = grid.x_min as f32;
+        p.y_min = grid.y_min as f32;
+        p.inv_tile = (1.0 / grid.side) as f32;
+        let f = &s.feasibility;
+        let limits = s.limits_rad();
+        if f.approach_from_above && !s.obstacles.is_empty() {
+            p.flags |= FLAG_F4;
+        }
+        if f.readjustment {
+            p.flags |= FLAG_F5;
+            let m = f.readjustment_margin_deg.to_radians();
+            p.f5_min_last = m as f32;
+            p.f5_max_prev = (limits[n - 2] - m) as f32;
+        }
+        let w = s.fitness();
+        (p.w_sum, p.w_min, p.w_bend) = (
+            w.clearance_sum as f32,
+            w.clearance_min as f32,
+            w.least_bending as f32,
+        );
+        [p.seed_lo, p.seed_hi] = seed_key(seed);
+        for i in 0..n {
+            p.links[i / 4][i % 4] = s.arm.links[i] as f32;
+            p.limits[i / 4][i % 4] = limits[i] as f32;
+        }
+        let mut first = 0;
+        for (k, poly) in s.polygons().iter().enumerate() {
+            let edges = Edge::polygon(poly);
+            p.polygons[k] = [first as u32, edges.len() as u32, 0, 0];
+            let xs = poly.iter().map(|v| v[0]);
+            let (lo, hi) = (
+                xs.clone().fold(f64::INFINITY, f64::min),
+                xs.fold(f64::NEG_INFINITY, f64::max),
+            );
+            let top = poly.iter().map(|v| v[1]).fold(f64::NEG_INFINITY, f64::max);
+            p.above[k] = [lo as f32, hi as f32, top as f32, 0.0];
+            p.edges[first..first + edges.len()].copy_from_slice(&edges);
+            first += edges.len();
+        }
+        p.n_polygons = s.obstacles.len() as u32;
+        p
+    }
+
+    pub fn n(&self) -> usize {
+        self.n_links as usize
+    }
+
+    pub fn link(&self, i: usize) -> f32 {
+        self.links[i / 4][i % 4]
+    }
+
+    pub fn limit(&self, i: usize) -> f32 {
+        self.limits[i / 4][i % 4]
+    }
+
+    pub fn key(&self) -> [u32; 2] {
+        [self.seed_lo, self.seed_hi]
+    }
+
+    pub fn polygon(&self, k: usize) -> &[Edge] {
+        let [first, count, ..] = self.polygons[k];
+        &self.edges[first as usize..(first + count) as usize]
+    }
+
+    pub fn links_vec(&self) -> [f32; MAX_LINKS] {
+        std::array::from_fn(|i| if i < self.n() { self.link(i) } else { 0.0 })
+    }
+}
+
+/// A pose as the kernel computes it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose {
+    pub beta: [f32; MAX_LINKS],
+    /// p_1..p_n
+    pub px: [f32; MAX_LINKS],
+    pub py: [f32; MAX_LINKS],
+}
+
+/// Forward kinematics (twin of `fk`).
+#[inline(always)]
+pub fn fk(p: &Params, beta: [f32; MAX_LINKS]) -> Pose {
+    let n = p.n();
+    let mut pose = Pose {
+        beta,
+        px: [0.0; MAX_LINKS],
+        py: [0.0; MAX_LINKS],
+    };
+    let links = p.links_vec();
+    arm::forward_f32(
+        &links[..n],
+        &beta[..n],
+        &mut pose.px[..n],
+        &mut pose.py[..n],
+    );
+    pose
+}
+
+/// Linear index of the tile under (x, y), or -1 outside the grid (twin of `tile_of`).
+/// Multiplying by the reciprocal side, not dividing, keeps it correctly rounded on GPUs.
+#[inline(always)]
+pub fn tile_of(p: &Params, x: f32, y: f32) -> i32 {
+    let c = ((x - p.x_min) * p.inv_tile).floor();
+    let r = ((y - p.y_min) * p.inv_tile).floor();
+    if c >= 0.0 && r >= 0.0 && c < p.cols as f32 && r < p.rows as f32 {
+        r as i32 * p.cols as i32 + c as i32
+    } else {
+        -1
+    }
+}
+
+/// Point i of the chain: p_0 is the base at the origin.
+#[inline(always)]
+fn joint(pose: &Pose, i: usize) -> P2 {
+    if i == 0 {
+        [0.0, 0.0]
+    } else {
+        [pose.px[i - 1], pose.py[i - 1]]
+    }
+}
+
+/// F1 to F6 in the order of [`Verdict`] (twin of `feasibility`). `tile` is `tile_of` the
+/// end point; `active[t]` is non-zero for active tiles; `boxes` holds n [`JointBox`]es per
+/// tile and is read only when F6 is on.
+#[inline(always)]
+pub fn feasibility(
+    p: &Params,
+    tile: i32,
+    pose: &Pose,
+    active: &[u32],
+    boxes: &[JointBox],
+) -> Verdict {
+    let n = p.n();
+    if tile < 0 || active[tile as usize] == 0 {
+        return Verdict::Area;
+    }
+    if p.flags & FLAG_F5 != 0
+        && (pose.beta[n - 1].abs() < p.f5_min_last || pose.beta[n - 2].abs() > p.f5_max_prev)
+    {
+        return Verdict::Readjust;
+    }
+    if p.flags & FLAG_F6 != 0 {
+        let b = &boxes[tile as usize * n..tile as usize * n + n];
+        for i in 0..n {
+            if pose.beta[i] < b[i][2] || pose.beta[i] > b[i][3] {
+                return Verdict::Refine;
+            }
+        }
+    }
+    let end = joint(pose, n);
+    if p.flags & FLAG_F4 != 0 {
+        for k in 0..p.n_polygons as usize {
+            let [lo, hi, top, _] = p.above[k];
+            if end[0] >= lo && end[0] <= hi && end[1] > top && joint(pose, n - 1)[1] <= end[1] {
+                return Verdict::Approach;
+            }
+        }
+    }
+    for k in 0..p.n_polygons as usize {
+        let edges = p.polygon(k);
+        for i in 0..=n {
+            if point_in_convex_polygon(joint(pose, i), edges) {
+                return Verdict::Obstacle;
+            }
+        }
+        for i in 0..n {
+            for e in edges {
+                if segments_intersect(joint(pose, i), joint(pose, i + 1), e.a, e.b, 0.0) {
+                    return Verdict::Obstacle;
+                }
+            }
+        }
+    }
+    for i in 0..n {
+        for j in i + 2..n {
+            if segments_intersect(
+                joint(pose, i),
+                joint(pose, i + 1),
+                joint(pose, j),
+                joint(pose, j + 1),
+                0.0,
+            ) {
+                return Verdict::SelfCrossing;
+            }
+        }
+    }
+    Verdict::Feasible
+}
+
+/// Weighted fitness, higher is better (twin of `fitness`).
+#[inline(always)]
+pub fn fitness(p: &Params, pose: &Pose) -> f32 {
+    let n = p.n();
+    let (mut sum, mut min) = (0.0f32, 0.0f32);
+    if p.n_polygons > 0 {
+        min = f32::INFINITY;
+        for i in 1..=n {
+            let mut d = f32::INFINITY;
+            for k in 0..p.n_polygons as usize {
+                d = d.min(distance_to_polygon(joint(pose, i), p.polygon(k)));
+            }
+            sum += d;
+            min = min.min(d);
+        }
+    }
+    let mut bend = 0.0f32;
+    for i in 0..n {
+        bend = pose.beta[i].mul_add(pose.beta[i], bend);
+    }
+    let f = p.w_sum * sum;
+    let f = p.w_min.mul_add(min, f);
+    (-p.w_bend).mul_add(bend, f)
+}
+
+/// Where a sample's angles come from: the joint limits, or a tile's allowed box.
+#[derive(Clone, Copy, Debug)]
+pub enum Source<'a> {
+    Limits,
+    Box(&'a [JointBox]),
+}
+
+/// The whole kernel for one sample: the scalar reference every executor is tested against.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Outcome {
+    pub pose: Pose,
+    pub tile: i32,
+    pub verdict: Verdict,
+    /// Computed only for feasible samples, else 0.
+    pub fitness: f32,
+}
+
+pub fn evaluate(
+    p: &Params,
+    stream: u32,
+    index: u64,
+    source: Source,
+    active: &[u32],
+    boxes: &[JointBox],
+) -> Outcome {
+    let n = p.n();
+    let (mut center, mut half) = ([0.0f32; MAX_LINKS], [0.0f32; MAX_LINKS]);
+    for i in 0..n {
+        (center[i], half[i]) = match source {
+            Source::Limits => (0.0, p.limit(i)),
+            Source::Box(b) => (b[i][0], b[i][1]),
+        };
+    }
+    let mut beta = [0.0f32; MAX_LINKS];
+    draw_angles(
+        p.key(),
+        stream,
+        index,
+        &center[..n],
+        &half[..n],
+        &mut beta[..n],
+    );
+    let pose = fk(p, beta);
+    let tile = tile_of(p, pose.px[n - 1], pose.py[n - 1]);
+    let verdict = feasibility(p, tile, &pose, active, boxes);
+    let fitness = if verdict == Verdict::Feasible {
+        fitness(p, &pose)
+    } else {
+        0.0
+    };
+    Outcome {
+        pose,
+        tile,
+        verdict,
+        fitness,
+    }
+}
