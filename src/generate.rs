@@ -7,9 +7,15 @@ use crate::tiles::{Origin, Pool, Pools, Sample};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::time::Instant;
 
-/// Samples per generation round; pools are checked for fullness between rounds. Fixed, so
-/// every executor draws exactly the same samples before it stops.
+/// Largest generation round; pools are checked for fullness between rounds.
 pub const ROUND: u64 = 1 << 24;
+
+/// Samples in generation round `k`: 2^20 doubling up to [`ROUND`], so thresholds exist
+/// early (few candidates come back) while later rounds stay large. A function of `k` only,
+/// so every executor draws exactly the same samples before it stops.
+pub fn round_size(k: u32) -> u64 {
+    (1u64 << 20).checked_shl(k).unwrap_or(ROUND).min(ROUND)
+}
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -156,8 +162,10 @@ pub fn generate(
     let pb = bar(quiet, budget, "sampling");
     let mut drawn = 0u64;
     let active_tiles = grid.active_count();
+    let mut round = 0;
     while drawn < budget && !pools.all_full() {
-        let count = ROUND.min(budget - drawn);
+        let count = round_size(round).min(budget - drawn);
+        round += 1;
         let thresholds = pools.thresholds();
         let tables = Tables {
             params: &params,

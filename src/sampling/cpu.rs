@@ -60,26 +60,27 @@ impl CpuSampler {
                 .collect(),
         };
         let limits: Vec<JointBox> = (0..n).map(|i| [0.0, t.params.limit(i), 0.0, 0.0]).collect();
-        self.pool.install(|| {
+        // Collect per-chunk results and concatenate once: a rayon reduce would copy the
+        // candidate vectors at every level of its tree.
+        let parts: Vec<BatchResult> = self.pool.install(|| {
             items
                 .par_iter()
-                .fold(
-                    || BatchResult::empty(tiles),
-                    |mut acc, &(first, count, source)| {
-                        let src = match source {
-                            None => &limits[..],
-                            Some(tile) => &t.boxes[tile as usize * n..tile as usize * n + n],
-                        };
-                        if SIMD {
-                            run_simd(t, batch.stream, first, count, src, &mut acc);
-                        } else {
-                            run_scalar(t, batch.stream, first, count, src, &mut acc);
-                        }
-                        acc
-                    },
-                )
-                .reduce(|| BatchResult::empty(tiles), BatchResult::merge)
-        })
+                .map(|&(first, count, source)| {
+                    let mut acc = BatchResult::empty(tiles);
+                    let src = match source {
+                        None => &limits[..],
+                        Some(tile) => &t.boxes[tile as usize * n..tile as usize * n + n],
+                    };
+                    if SIMD {
+                        run_simd(t, batch.stream, first, count, src, &mut acc);
+                    } else {
+                        run_scalar(t, batch.stream, first, count, src, &mut acc);
+                    }
+                    acc
+                })
+                .collect()
+        });
+        BatchResult::concat(parts, tiles)
     }
 }
 

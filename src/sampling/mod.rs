@@ -77,6 +77,23 @@ impl BatchResult {
         }
     }
 
+    /// Joins partial results, copying each candidate once.
+    pub fn concat(parts: Vec<Self>, tiles: usize) -> Self {
+        let mut out = Self::empty(tiles);
+        out.candidates.reserve_exact(parts.iter().map(|p| p.candidates.len()).sum());
+        for p in parts {
+            out.candidates.extend_from_slice(&p.candidates);
+            for (a, b) in out.landed.iter_mut().zip(&p.landed) {
+                *a += b;
+            }
+            for (a, b) in out.feasible.iter_mut().zip(&p.feasible) {
+                *a += b;
+            }
+            out.samples += p.samples;
+        }
+        out
+    }
+
     pub fn merge(mut self, other: Self) -> Self {
         self.candidates.extend(other.candidates);
         for (a, b) in self.landed.iter_mut().zip(&other.landed) {
