@@ -22,7 +22,9 @@ fn within_box(a: P2, b: P2, c: P2) -> bool {
 }
 
 /// Closed segments ab and cd share a point (crossing, touching, shared end or collinear
-/// overlap). Orientations within `eps` of zero count as collinear.
+/// overlap). Orientations within `eps` of zero (twice a triangle's area) count as
+/// collinear; such a point must still lie in the other segment's bounding box. The sampler
+/// uses eps = 0: exact on f32 inputs.
 #[inline(always)]
 pub fn segments_intersect(a: P2, b: P2, c: P2, d: P2, eps: f32) -> bool {
     let d1 = orient(c, d, a);

@@ -80,7 +80,8 @@ impl BatchResult {
     /// Joins partial results, copying each candidate once.
     pub fn concat(parts: Vec<Self>, tiles: usize) -> Self {
         let mut out = Self::empty(tiles);
-        out.candidates.reserve_exact(parts.iter().map(|p| p.candidates.len()).sum());
+        out.candidates
+            .reserve_exact(parts.iter().map(|p| p.candidates.len()).sum());
         for p in parts {
             out.candidates.extend_from_slice(&p.candidates);
             for (a, b) in out.landed.iter_mut().zip(&p.landed) {

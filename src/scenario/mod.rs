@@ -184,7 +184,18 @@ impl Default for Refinement {
 impl Scenario {
     /// Parses TOML text and validates it.
     pub fn from_toml_str(text: &str) -> Result<Self, ScenarioError> {
-        let s: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Toml(e.to_string()))?;
+        let s: Scenario = toml::from_str(text).map_err(|e| {
+            // One line: "line L, column C: message" rather than toml's multi-line snippet.
+            let at = e.span().map(|sp| {
+                let before = &text[..sp.start.min(text.len())];
+                let line = before.matches('\n').count() + 1;
+                let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+                let col = before.len() - line_start + 1;
+                let src = text[line_start..].lines().next().unwrap_or("").trim();
+                format!("line {line}, column {col} (`{src}`): ")
+            });
+            ScenarioError::Toml(format!("{}{}", at.unwrap_or_default(), e.message().trim()))
+        })?;
         s.validate()?;
         Ok(s)
     }

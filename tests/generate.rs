@@ -1,0 +1,380 @@
+//! The generation pipeline end to end: every dataset row re-checked by an independent f64
+//! computation, the smoothing invariant, the paper's counts, and determinism.
+
+use preselect::dataset;
+use preselect::generate::{Generated, generate};
+use preselect::sampling::Backend;
+use preselect::sampling::cpu::CpuSampler;
+use preselect::scenario::{Grid, Scenario, builtin};
+use std::collections::HashMap;
+use std::sync::OnceLock;
+
+fn run(s: &Scenario, threads: usize) -> Generated {
+    let mut b = Backend::Cpu(CpuSampler::new(threads));
+    generate(s, &mut b, true).expect("generation succeeds")
+}
+
+/// obstacle-refined, generated once and written to disk for all tests here.
+fn refined() -> &'static (Scenario, Generated, tempfile::TempDir) {
+    static CELL: OnceLock<(Scenario, Generated, tempfile::TempDir)> = OnceLock::new();
+    CELL.get_or_init(|| {
+        let s = builtin("obstacle-refined").unwrap();
+        let g = run(&s, 0);
+        let dir = tempfile::tempdir().unwrap();
+        dataset::write_all(dir.path(), &g, &s).unwrap();
+        (s, g, dir)
+    })
+}
+
+struct Row {
+    col: usize,
+    row: usize,
+    x: f64,
+    y: f64,
+    beta: Vec<f64>,
+    fitness: f64,
+}
+
+fn read_dataset(path: &std::path::Path, n: usize) -> Vec<Row> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    let mut want = vec![
+        "tile_col".to_string(),
+        "tile_row".into(),
+        "x".into(),
+        "y".into(),
+    ];
+    want.extend((1..=n).map(|i| format!("beta_{i}")));
+    want.push("fitness".into());
+    assert_eq!(header, want.join(","));
+    lines
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|c| c.parse().unwrap()).collect();
+            assert_eq!(v.len(), n + 5);
+            Row {
+                col: v[0] as usize,
+                row: v[1] as usize,
+                x: v[2],
+                y: v[3],
+                beta: v[4..4 + n].to_vec(),
+                fitness: v[4 + n],
+            }
+        })
+        .collect()
+}
+
+// ---- an independent f64 model of SPEC sections 1, 4 and 5 for one rectangle obstacle ----
+
+fn fk(links: &[f64], beta: &[f64]) -> Vec<[f64; 2]> {
+    let mut p = vec![[0.0, 0.0]];
+    let mut a = 0.0;
+    for (l, b) in links.iter().zip(beta) {
+        a += b;
+        let q = *p.last().unwrap();
+        p.push([q[0] + l * a.cos(), q[1] + l * a.sin()]);
+    }
+    p
+}
+
+fn cross(o: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+}
+
+fn segments_cross(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
+    let (d1, d2, d3, d4) = (
+        cross(c, d, a),
+        cross(c, d, b),
+        cross(a, b, c),
+        cross(a, b, d),
+    );
+    d1 * d2 <= 0.0 && d3 * d4 <= 0.0 && !(d1 == 0.0 && d2 == 0.0 && d3 == 0.0 && d4 == 0.0)
+}
+
+/// Liang-Barsky: does segment ab meet the closed rectangle?
+fn segment_meets_rect(a: [f64; 2], b: [f64; 2], r: [f64; 4]) -> bool {
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    let d = [b[0] - a[0], b[1] - a[1]];
+    for (p, q) in [
+        (-d[0], a[0] - r[0]),
+        (d[0], r[2] - a[0]),
+        (-d[1], a[1] - r[1]),
+        (d[1], r[3] - a[1]),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return false;
+            }
+        } else {
+            let t = q / p;
+            if p < 0.0 {
+                t0 = t0.max(t)
+            } else {
+                t1 = t1.min(t)
+            }
+        }
+    }
+    t0 <= t1
+}
+
+fn rect_distance(p: [f64; 2], r: [f64; 4]) -> f64 {
+    let dx = (r[0] - p[0]).max(0.0).max(p[0] - r[2]);
+    let dy = (r[1] - p[1]).max(0.0).max(p[1] - r[3]);
+    (dx * dx + dy * dy).sqrt()
+}
+
+#[test]
+fn every_row_passes_an_independent_f64_check() {
+    let (s, _, dir) = refined();
+    let n = s.n_links();
+    let rows = read_dataset(&dir.path().join("dataset.csv"), n);
+    assert_eq!(rows.len(), 1680);
+    let grid = Grid::new(s);
+    let r = s.obstacles[0].rect.unwrap();
+    let rect = [r.x[0], r.y[0], r.x[1], r.y[1]];
+    let limit = 120f64.to_radians();
+    let near_edge = |v: f64, lo: f64| {
+        let t = (v - lo) / grid.side;
+        (t - t.round()).abs() < 1e-4
+    };
+    let mut worst_fitness = 0.0f64;
+    for (k, row) in rows.iter().enumerate() {
+        let ctx = format!("row {k} (tile {} {})", row.col, row.row);
+        assert!(
+            row.beta.iter().all(|b| b.abs() <= limit + 1e-6),
+            "{ctx}: joint limit"
+        );
+        let p = fk(&s.arm.links, &row.beta);
+        let e = p[n];
+        assert!(
+            (e[0] - row.x).abs() < 1e-3 && (e[1] - row.y).abs() < 1e-3,
+            "{ctx}: end point {e:?}"
+        );
+        // F2: the row's tile is the end point's, and active.
+        let col = ((e[0] - grid.x_min) / grid.side).floor() as usize;
+        let rw = ((e[1] - grid.y_min) / grid.side).floor() as usize;
+        if !near_edge(e[0], grid.x_min) {
+            assert_eq!(col, row.col, "{ctx}: column");
+        }
+        if !near_edge(e[1], grid.y_min) {
+            assert_eq!(rw, row.row, "{ctx}: row");
+        }
+        assert!(
+            grid.active[grid.index(row.col, row.row)],
+            "{ctx}: inactive tile"
+        );
+        // F1: no two non-adjacent links intersect.
+        for i in 0..n {
+            for j in i + 2..n {
+                assert!(
+                    !segments_cross(p[i], p[i + 1], p[j], p[j + 1]),
+                    "{ctx}: links {} and {} cross",
+                    i + 1,
+                    j + 1
+                );
+            }
+        }
+        // F3: no link (hence no joint) meets the obstacle.
+        for i in 0..n {
+            assert!(
+                !segment_meets_rect(p[i], p[i + 1], rect),
+                "{ctx}: link {} hits the obstacle",
+                i + 1
+            );
+        }
+        // F4: above the obstacle, the last joint is higher than the end point.
+        if e[0] >= rect[0] && e[0] <= rect[2] && e[1] > rect[3] {
+            assert!(p[n - 1][1] > e[1], "{ctx}: approach from above");
+        }
+        // Fitness: the sum of clearances of p_1..p_n.
+        let f: f64 = p[1..].iter().map(|q| rect_distance(*q, rect)).sum();
+        let rel = (f - row.fitness).abs() / f.max(1.0);
+        worst_fitness = worst_fitness.max(rel);
+        assert!(rel < 1e-4, "{ctx}: fitness {} vs f64 {f}", row.fitness);
+    }
+    eprintln!("worst relative fitness difference f32 vs f64: {worst_fitness:e}");
+}
+
+#[test]
+fn rows_are_grouped_by_tile_best_first_in_row_major_order() {
+    let (s, _, dir) = refined();
+    let rows = read_dataset(&dir.path().join("dataset.csv"), s.n_links());
+    let mut per_tile: HashMap<(usize, usize), usize> = HashMap::new();
+    for w in rows.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        assert!(
+            (a.row, a.col) <= (b.row, b.col),
+            "tiles out of row-major order"
+        );
+        if (a.row, a.col) == (b.row, b.col) {
+            assert!(a.fitness >= b.fitness, "rows of a tile not best first");
+        }
+    }
+    for r in &rows {
+        *per_tile.entry((r.col, r.row)).or_default() += 1;
+    }
+    assert_eq!(per_tile.len(), 240);
+    assert!(per_tile.values().all(|&k| k == 7));
+}
+
+/// SPEC 6: every kept row is compatible with the best row of the tile the pass came from
+/// (the start tile: its own best). The pass order is recomputed here from the grid alone.
+#[test]
+fn smoothing_invariant_holds_for_every_row() {
+    let (s, _, dir) = refined();
+    let rows = read_dataset(&dir.path().join("dataset.csv"), s.n_links());
+    let grid = Grid::new(s);
+    let mut best: HashMap<(usize, usize), &Vec<f64>> = HashMap::new();
+    for r in &rows {
+        best.entry((r.col, r.row)).or_insert(&r.beta);
+    }
+    let start = grid
+        .tile_of(s.smoothing.start[0], s.smoothing.start[1])
+        .unwrap();
+    let (c0, r0) = grid.col_row(start);
+    // The nearest tile with rows walking from (c, r) towards the start: along the column
+    // to row r0, then along row r0 to c0.
+    let reference = |c: usize, r: usize| -> &Vec<f64> {
+        if (c, r) == (c0, r0) {
+            return best[&(c0, r0)];
+        }
+        let mut path: Vec<(usize, usize)> = Vec::new();
+        let mut rr = r;
+        while rr != r0 {
+            rr = if rr > r0 { rr - 1 } else { rr + 1 };
+            path.push((c, rr));
+        }
+        let mut cc = c;
+        if r != r0 || cc != c0 {
+            if r == r0 {
+                path.clear();
+            }
+            while cc != c0 {
+                cc = if cc > c0 { cc - 1 } else { cc + 1 };
+                path.push((cc, r0));
+            }
+        }
+        path.iter()
+            .find_map(|t| best.get(t).copied())
+            .expect("the start tile has rows")
+    };
+    let delta = s.smoothing.delta;
+    let mut checked = 0;
+    for row in &rows {
+        let reference = reference(row.col, row.row);
+        for (i, (a, b)) in row.beta.iter().zip(reference).enumerate() {
+            assert!(
+                (a - b).abs() <= delta + 1e-9,
+                "tile {} {}: beta_{} differs by {}",
+                row.col,
+                row.row,
+                i + 1,
+                (a - b).abs()
+            );
+        }
+        checked += 1;
+    }
+    assert_eq!(checked, 1680);
+}
+
+#[test]
+fn paper_counts() {
+    let tiles = |name: &str| Grid::new(&builtin(name).unwrap()).active_count();
+    assert_eq!(tiles("free"), 180);
+    assert_eq!(tiles("obstacle"), 60);
+    assert_eq!(tiles("obstacle-fine"), 240);
+    assert_eq!(tiles("obstacle-refined"), 240);
+    let (_, g, dir) = refined();
+    assert_eq!(g.rows.len(), 1680);
+    assert!(g.short_tiles().is_empty());
+    assert!(!g.budget_spent, "every pool filled");
+    let pools = std::fs::read_to_string(dir.path().join("pools.csv")).unwrap();
+    assert_eq!(
+        pools.lines().next().unwrap(),
+        dataset::POOLS_HEADER.trim_end()
+    );
+    let active_full = pools
+        .lines()
+        .skip(1)
+        .filter(|l| l.split(',').nth(2) == Some("1"))
+        .filter(|l| l.split(',').nth(4) == Some("5000"))
+        .count();
+    assert_eq!(
+        active_full, 240,
+        "240 active tiles, every pool of 5000 full"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    for key in [
+        "raw_samples",
+        "sampling_seconds",
+        "raw_samples_per_second",
+        "feasible_fraction",
+        "survival_pct",
+        "rows",
+        "stage_seconds",
+        "seed",
+        "backend",
+        "scenario",
+    ] {
+        assert!(summary.get(key).is_some(), "summary.json lacks {key}");
+    }
+    assert_eq!(summary["rows"], 1680);
+    assert_eq!(summary["scenario"]["name"], "obstacle-refined");
+
+    let free = run(&builtin("free").unwrap(), 0);
+    assert_eq!(free.grid.active_count(), 180);
+    assert_eq!(free.rows.len(), 540);
+}
+
+#[test]
+fn without_refinement_short_tiles_are_reported_with_reasons() {
+    let mut s = builtin("obstacle").unwrap();
+    s.sampling.pool = 1000;
+    let g = run(&s, 0);
+    let short = g.short_tiles();
+    assert!(
+        !short.is_empty(),
+        "smoothing without refinement empties some tiles"
+    );
+    for t in &short {
+        assert!(t.active && t.kept < s.smoothing.keep);
+        assert!(t.shortfall.is_some());
+    }
+    let text = dataset::pools_csv(&g);
+    assert!(text.contains("emptied by smoothing") || text.contains("too few compatible samples"));
+    // A tiny budget leaves pools short for want of samples.
+    s.sampling.budget = 200_000;
+    let g = run(&s, 0);
+    assert!(g.budget_spent);
+    assert!(
+        g.short_tiles()
+            .iter()
+            .any(|t| t.shortfall.unwrap().as_str() == "budget spent")
+    );
+}
+
+fn small() -> Scenario {
+    let mut s = builtin("obstacle-refined").unwrap();
+    s.sampling.pool = 300;
+    s.refinement.per_tile = 2000;
+    s
+}
+
+#[test]
+fn same_seed_same_bytes_and_thread_count_does_not_matter() {
+    let s = small();
+    let n = s.n_links();
+    let a = dataset::dataset_csv(&run(&s, 2), n);
+    let b = dataset::dataset_csv(&run(&s, 2), n);
+    let one = dataset::dataset_csv(&run(&s, 1), n);
+    assert!(a == b, "same seed, different datasets");
+    assert!(a == one, "1 and 2 threads give different datasets");
+    let mut other = s.clone();
+    other.sampling.seed += 1;
+    assert!(
+        dataset::dataset_csv(&run(&other, 2), n) != a,
+        "the seed has no effect"
+    );
+}
