@@ -5,9 +5,11 @@
 //! (pools) -> [`smoothing`] (smoothing, refinement) -> [`dataset`].
 
 pub mod arm;
+pub mod check;
 pub mod dataset;
 pub mod generate;
 pub mod geometry;
+pub mod readjust;
 pub mod sampling;
 pub mod scenario;
 pub mod smoothing;
