@@ -29,10 +29,10 @@ fn sampler(c: &mut Criterion) {
     let mut g = c.benchmark_group("cpu_sampler_obstacle");
     g.throughput(Throughput::Elements(BATCH));
     g.sample_size(20).measurement_time(Duration::from_secs(8));
-    for threads in [1, 2] {
-        let cpu = CpuSampler::new(threads);
+    for (threads, lanes) in [(1, 16), (2, 16), (1, 8), (2, 8)] {
+        let cpu = CpuSampler::new(threads).with_lanes(lanes);
         let mut first = 0u64;
-        g.bench_function(format!("{threads}_threads"), |b| {
+        g.bench_function(format!("{threads}_threads_{}_lanes", cpu.lanes()), |b| {
             b.iter(|| {
                 let r = cpu.run(
                     &tables,

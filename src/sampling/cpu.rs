@@ -9,10 +9,11 @@ use super::{Batch, BatchResult, Candidate, Draw, Tables};
 use crate::arm::{C1, C2, C3, PIO2_HI, PIO2_LO, PIO2_MID, S1, S2, S3, TWO_OVER_PI};
 use crate::scenario::MAX_LINKS;
 use rayon::prelude::*;
-use wide::{f32x8, i32x8, u32x8};
 
 /// The SIMD lanes reproduce the scalar kernel bit for bit only with hardware fma.
 pub const SIMD: bool = cfg!(all(target_feature = "avx2", target_feature = "fma"));
+/// 16 lanes where AVX-512 is there: half the instructions for the Philox rounds.
+pub const SIMD16: bool = SIMD && cfg!(target_feature = "avx512f");
 
 /// Samples per rayon task: large enough to amortise, small enough to balance two cores.
 const CHUNK: u64 = 1 << 15;
@@ -20,6 +21,7 @@ const CHUNK: u64 = 1 << 15;
 pub struct CpuSampler {
     pool: rayon::ThreadPool,
     threads: usize,
+    lanes: usize,
 }
 
 impl CpuSampler {
@@ -30,11 +32,37 @@ impl CpuSampler {
             .build()
             .expect("a rayon pool of plain threads");
         let threads = pool.current_num_threads();
-        Self { pool, threads }
+        let lanes = if SIMD16 {
+            16
+        } else if SIMD {
+            8
+        } else {
+            1
+        };
+        Self {
+            pool,
+            threads,
+            lanes,
+        }
+    }
+
+    /// Forces a vector width (16, 8, or 1 for the scalar kernel), for benchmarks; a width
+    /// this build cannot run falls back to the next narrower one.
+    pub fn with_lanes(mut self, lanes: usize) -> Self {
+        self.lanes = match lanes {
+            16 if SIMD16 => 16,
+            8.. if SIMD => 8,
+            _ => 1,
+        };
+        self
     }
 
     pub fn threads(&self) -> usize {
         self.threads
+    }
+
+    pub fn lanes(&self) -> usize {
+        self.lanes
     }
 
     pub fn run(&self, t: &Tables, batch: &Batch) -> BatchResult {
@@ -71,10 +99,10 @@ impl CpuSampler {
                         None => &limits[..],
                         Some(tile) => &t.boxes[tile as usize * n..tile as usize * n + n],
                     };
-                    if SIMD {
-                        run_simd(t, batch.stream, first, count, src, &mut acc);
-                    } else {
-                        run_scalar(t, batch.stream, first, count, src, &mut acc);
+                    match self.lanes {
+                        16 => lanes16::run(t, batch.stream, first, count, src, &mut acc),
+                        8 => lanes8::run(t, batch.stream, first, count, src, &mut acc),
+                        _ => run_scalar(t, batch.stream, first, count, src, &mut acc),
                     }
                     acc
                 })
@@ -132,168 +160,183 @@ fn run_scalar(
     }
 }
 
-/// Eight lanes of `philox4x32_10`.
-#[inline(always)]
-fn philox8(mut c: [u32x8; 4], key: [u32; 2]) -> [u32x8; 4] {
-    let (m0, m1) = (u32x8::splat(PHILOX_M0), u32x8::splat(PHILOX_M1));
-    let (mut k0, mut k1) = (key[0], key[1]);
-    for round in 0..10 {
-        if round > 0 {
-            k0 = k0.wrapping_add(PHILOX_W0);
-            k1 = k1.wrapping_add(PHILOX_W1);
-        }
-        let (lo0, hi0) = m0.mul_keep_low_high(c[0]);
-        let (lo1, hi1) = m1.mul_keep_low_high(c[2]);
-        c = [
-            hi1 ^ c[1] ^ u32x8::splat(k0),
-            lo1,
-            hi0 ^ c[3] ^ u32x8::splat(k1),
-            lo0,
-        ];
-    }
-    c
-}
+/// The SIMD sampler for one vector width: `F`, `I`, `U` are wide's f32, i32 and u32 vectors
+/// of `W` lanes. Written once, instantiated for AVX2 (8 lanes) and AVX-512 (16).
+macro_rules! lanes {
+    ($name:ident, $f:ident, $i:ident, $u:ident, $w:expr, $from_int:ident) => {
+        pub mod $name {
+            use super::*;
+            use wide::{$f as F, $i as I, $u as U};
+            pub const W: usize = $w;
 
-/// Eight lanes of `angle_from_bits`.
-#[inline(always)]
-fn angle8(bits: u32x8, center: f32x8, half: f32x8) -> f32x8 {
-    let v: i32x8 = bytemuck::cast(bits >> 8);
-    let v = f32x8::from_i32x8(v - i32x8::splat(1 << 23)) * f32x8::splat(1.0 / (1u32 << 23) as f32);
-    v.mul_add(half, center)
-}
+            trait FromInt {
+                fn from_int(v: I) -> F;
+            }
+            impl FromInt for F {
+                #[inline(always)]
+                fn from_int(v: I) -> F {
+                    F::$from_int(v)
+                }
+            }
 
-/// Eight lanes of `arm::sin_cos`, the quadrant chosen by bit operations.
-#[inline(always)]
-fn sin_cos8(a: f32x8) -> (f32x8, f32x8) {
-    let k = a
-        .mul_add(f32x8::splat(TWO_OVER_PI), f32x8::splat(0.5))
-        .floor();
-    let nk = -k;
-    let mut r = nk.mul_add(f32x8::splat(PIO2_HI), a);
-    r = nk.mul_add(f32x8::splat(PIO2_MID), r);
-    r = nk.mul_add(f32x8::splat(PIO2_LO), r);
-    let z = r * r;
-    let s = f32x8::splat(S3)
-        .mul_add(z, f32x8::splat(S2))
-        .mul_add(z, f32x8::splat(S1))
-        .mul_add(z * r, r);
-    let c = f32x8::splat(C3)
-        .mul_add(z, f32x8::splat(C2))
-        .mul_add(z, f32x8::splat(C1))
-        .mul_add(z * z, f32x8::splat(-0.5).mul_add(z, f32x8::splat(1.0)));
-    let q = k.round_int();
-    let swap: f32x8 = bytemuck::cast((q & i32x8::splat(1)).simd_eq(i32x8::splat(1)));
-    let (s, c) = (swap.bitselect(c, s), swap.bitselect(s, c));
-    let sin_sign: f32x8 = bytemuck::cast((q & i32x8::splat(2)) << 30);
-    let cos_sign: f32x8 = bytemuck::cast(((q + i32x8::splat(1)) & i32x8::splat(2)) << 30);
-    (s ^ sin_sign, c ^ cos_sign)
-}
+            /// W lanes of `philox4x32_10`.
+            #[inline(always)]
+            pub fn philox(mut c: [U; 4], key: [u32; 2]) -> [U; 4] {
+                let (m0, m1) = (U::splat(PHILOX_M0), U::splat(PHILOX_M1));
+                let (mut k0, mut k1) = (key[0], key[1]);
+                for round in 0..10 {
+                    if round > 0 {
+                        k0 = k0.wrapping_add(PHILOX_W0);
+                        k1 = k1.wrapping_add(PHILOX_W1);
+                    }
+                    let (lo0, hi0) = m0.mul_keep_low_high(c[0]);
+                    let (lo1, hi1) = m1.mul_keep_low_high(c[2]);
+                    c = [
+                        hi1 ^ c[1] ^ U::splat(k0),
+                        lo1,
+                        hi0 ^ c[3] ^ U::splat(k1),
+                        lo0,
+                    ];
+                }
+                c
+            }
 
-fn run_simd(
-    t: &Tables,
-    stream: u32,
-    first: u64,
-    count: u64,
-    src: &[JointBox],
-    acc: &mut BatchResult,
-) {
-    let p = t.params;
-    let n = p.n();
-    let key = p.key();
-    let center: [f32x8; MAX_LINKS] =
-        std::array::from_fn(|i| f32x8::splat(if i < n { src[i][0] } else { 0.0 }));
-    let half: [f32x8; MAX_LINKS] =
-        std::array::from_fn(|i| f32x8::splat(if i < n { src[i][1] } else { 0.0 }));
-    let links: [f32x8; MAX_LINKS] =
-        std::array::from_fn(|i| f32x8::splat(if i < n { p.link(i) } else { 0.0 }));
-    let (x_min, y_min, inv) = (
-        f32x8::splat(p.x_min),
-        f32x8::splat(p.y_min),
-        f32x8::splat(p.inv_tile),
-    );
-    // Bounding box of the active tiles, in tile units: a SIMD pre-test of F2, so only lanes
-    // that may be active reach the scalar kernel.
-    let (mut c_lo, mut c_hi, mut r_lo, mut r_hi) = (u32::MAX, 0, u32::MAX, 0);
-    for (i, _) in t.active.iter().enumerate().filter(|(_, a)| **a != 0) {
-        let (c, r) = (i as u32 % p.cols, i as u32 / p.cols);
-        (c_lo, c_hi, r_lo, r_hi) = (c_lo.min(c), c_hi.max(c), r_lo.min(r), r_hi.max(r));
-    }
-    if c_lo == u32::MAX {
-        acc.samples += count;
-        return;
-    }
-    let cols = f32x8::splat(p.cols as f32);
-    let (c_lo, c_hi) = (f32x8::splat(c_lo as f32), f32x8::splat(c_hi as f32));
-    let (r_lo, r_hi) = (f32x8::splat(r_lo as f32), f32x8::splat(r_hi as f32));
-    let zero = f32x8::splat(0.0);
-    let lane = u32x8::new([0, 1, 2, 3, 4, 5, 6, 7]);
-    let blocks = n.div_ceil(4);
-    let mut beta = [f32x8::splat(0.0); MAX_LINKS];
-    let (mut px, mut py) = (
-        [f32x8::splat(0.0); MAX_LINKS],
-        [f32x8::splat(0.0); MAX_LINKS],
-    );
-    let mut base = first;
-    let end = first + count;
-    while base < end {
-        let live = (end - base).min(8) as usize;
-        let (lo, hi) = if (base as u32).checked_add(7).is_some() {
-            (
-                u32x8::splat(base as u32) + lane,
-                u32x8::splat((base >> 32) as u32),
-            )
-        } else {
-            let idx: [u64; 8] = std::array::from_fn(|l| base + l as u64);
-            (
-                u32x8::new(idx.map(|i| i as u32)),
-                u32x8::new(idx.map(|i| (i >> 32) as u32)),
-            )
-        };
-        for b in 0..blocks {
-            let r = philox8([lo, hi, u32x8::splat(stream), u32x8::splat(b as u32)], key);
-            for l in 0..4 {
-                let i = b * 4 + l;
-                if i < n {
-                    beta[i] = angle8(r[l], center[i], half[i]);
+            /// W lanes of `angle_from_bits`.
+            #[inline(always)]
+            fn angle(bits: U, center: F, half: F) -> F {
+                let v: I = bytemuck::cast(bits >> 8);
+                let v = F::from_int(v - I::splat(1 << 23)) * F::splat(1.0 / (1u32 << 23) as f32);
+                v.mul_add(half, center)
+            }
+
+            /// W lanes of `arm::sin_cos`, the quadrant chosen by bit operations.
+            #[inline(always)]
+            pub fn sin_cos(a: F) -> (F, F) {
+                let k = a.mul_add(F::splat(TWO_OVER_PI), F::splat(0.5)).floor();
+                let nk = -k;
+                let mut r = nk.mul_add(F::splat(PIO2_HI), a);
+                r = nk.mul_add(F::splat(PIO2_MID), r);
+                r = nk.mul_add(F::splat(PIO2_LO), r);
+                let z = r * r;
+                let s = F::splat(S3)
+                    .mul_add(z, F::splat(S2))
+                    .mul_add(z, F::splat(S1))
+                    .mul_add(z * r, r);
+                let c = F::splat(C3)
+                    .mul_add(z, F::splat(C2))
+                    .mul_add(z, F::splat(C1))
+                    .mul_add(z * z, F::splat(-0.5).mul_add(z, F::splat(1.0)));
+                let q = k.round_int();
+                let swap: F = bytemuck::cast((q & I::splat(1)).simd_eq(I::splat(1)));
+                let (s, c) = (swap.bitselect(c, s), swap.bitselect(s, c));
+                let sin_sign: F = bytemuck::cast((q & I::splat(2)) << 30);
+                let cos_sign: F = bytemuck::cast(((q + I::splat(1)) & I::splat(2)) << 30);
+                (s ^ sin_sign, c ^ cos_sign)
+            }
+
+            pub fn run(
+                t: &Tables,
+                stream: u32,
+                first: u64,
+                count: u64,
+                src: &[JointBox],
+                acc: &mut BatchResult,
+            ) {
+                let p = t.params;
+                let n = p.n();
+                let key = p.key();
+                let center: [F; MAX_LINKS] =
+                    std::array::from_fn(|i| F::splat(if i < n { src[i][0] } else { 0.0 }));
+                let half: [F; MAX_LINKS] =
+                    std::array::from_fn(|i| F::splat(if i < n { src[i][1] } else { 0.0 }));
+                let links: [F; MAX_LINKS] =
+                    std::array::from_fn(|i| F::splat(if i < n { p.link(i) } else { 0.0 }));
+                let (x_min, y_min, inv) =
+                    (F::splat(p.x_min), F::splat(p.y_min), F::splat(p.inv_tile));
+                // Bounding box of the active tiles, in tile units: a SIMD pre-test of F2, so only lanes
+                // that may be active reach the scalar kernel.
+                let (mut c_lo, mut c_hi, mut r_lo, mut r_hi) = (u32::MAX, 0, u32::MAX, 0);
+                for (i, _) in t.active.iter().enumerate().filter(|(_, a)| **a != 0) {
+                    let (c, r) = (i as u32 % p.cols, i as u32 / p.cols);
+                    (c_lo, c_hi, r_lo, r_hi) = (c_lo.min(c), c_hi.max(c), r_lo.min(r), r_hi.max(r));
+                }
+                if c_lo == u32::MAX {
+                    acc.samples += count;
+                    return;
+                }
+                let cols = F::splat(p.cols as f32);
+                let (c_lo, c_hi) = (F::splat(c_lo as f32), F::splat(c_hi as f32));
+                let (r_lo, r_hi) = (F::splat(r_lo as f32), F::splat(r_hi as f32));
+                let zero = F::splat(0.0);
+                let lane = U::new(std::array::from_fn(|l| l as u32));
+                let blocks = n.div_ceil(4);
+                let mut beta = [F::splat(0.0); MAX_LINKS];
+                let (mut px, mut py) = ([F::splat(0.0); MAX_LINKS], [F::splat(0.0); MAX_LINKS]);
+                let mut base = first;
+                let end = first + count;
+                while base < end {
+                    let live = (end - base).min(W as u64) as usize;
+                    let (lo, hi) = if (base as u32).checked_add(W as u32 - 1).is_some() {
+                        (U::splat(base as u32) + lane, U::splat((base >> 32) as u32))
+                    } else {
+                        let idx: [u64; W] = std::array::from_fn(|l| base + l as u64);
+                        (
+                            U::new(idx.map(|i| i as u32)),
+                            U::new(idx.map(|i| (i >> 32) as u32)),
+                        )
+                    };
+                    for b in 0..blocks {
+                        let r = philox([lo, hi, U::splat(stream), U::splat(b as u32)], key);
+                        for l in 0..4 {
+                            let i = b * 4 + l;
+                            if i < n {
+                                beta[i] = angle(r[l], center[i], half[i]);
+                            }
+                        }
+                    }
+                    let (mut x, mut y, mut alpha) = (zero, zero, zero);
+                    for i in 0..n {
+                        alpha += beta[i];
+                        let (s, c) = sin_cos(alpha);
+                        x = links[i].mul_add(c, x);
+                        y = links[i].mul_add(s, y);
+                        px[i] = x;
+                        py[i] = y;
+                    }
+                    let cf = ((x - x_min) * inv).floor();
+                    let rf = ((y - y_min) * inv).floor();
+                    let inside =
+                        cf.simd_ge(c_lo) & rf.simd_ge(r_lo) & cf.simd_le(c_hi) & rf.simd_le(r_hi);
+                    let mask = inside.to_bitmask() & (((1u64 << live) - 1) as u32);
+                    acc.samples += live as u64;
+                    if mask != 0 {
+                        let tile = (rf * cols + cf).round_int().to_array();
+                        let (ba, xa, ya) = (
+                            beta.map(|v| v.to_array()),
+                            px.map(|v| v.to_array()),
+                            py.map(|v| v.to_array()),
+                        );
+                        let mut m = mask;
+                        while m != 0 {
+                            let l = m.trailing_zeros() as usize;
+                            m &= m - 1;
+                            let pose = Pose {
+                                beta: std::array::from_fn(|i| ba[i][l]),
+                                px: std::array::from_fn(|i| xa[i][l]),
+                                py: std::array::from_fn(|i| ya[i][l]),
+                            };
+                            file(t, stream, base + l as u64, tile[l], &pose, acc);
+                        }
+                    }
+                    base += W as u64;
                 }
             }
         }
-        let (mut x, mut y, mut alpha) = (zero, zero, zero);
-        for i in 0..n {
-            alpha += beta[i];
-            let (s, c) = sin_cos8(alpha);
-            x = links[i].mul_add(c, x);
-            y = links[i].mul_add(s, y);
-            px[i] = x;
-            py[i] = y;
-        }
-        let cf = ((x - x_min) * inv).floor();
-        let rf = ((y - y_min) * inv).floor();
-        let inside = cf.simd_ge(c_lo) & rf.simd_ge(r_lo) & cf.simd_le(c_hi) & rf.simd_le(r_hi);
-        let mask = inside.to_bitmask() & ((1u32 << live) - 1);
-        acc.samples += live as u64;
-        if mask != 0 {
-            let tile = (rf * cols + cf).round_int().to_array();
-            let (ba, xa, ya) = (
-                beta.map(|v| v.to_array()),
-                px.map(|v| v.to_array()),
-                py.map(|v| v.to_array()),
-            );
-            let mut m = mask;
-            while m != 0 {
-                let l = m.trailing_zeros() as usize;
-                m &= m - 1;
-                let pose = Pose {
-                    beta: std::array::from_fn(|i| ba[i][l]),
-                    px: std::array::from_fn(|i| xa[i][l]),
-                    py: std::array::from_fn(|i| ya[i][l]),
-                };
-                file(t, stream, base + l as u64, tile[l], &pose, acc);
-            }
-        }
-        base += 8;
-    }
+    };
 }
+
+lanes!(lanes8, f32x8, i32x8, u32x8, 8, from_i32x8);
+lanes!(lanes16, f32x16, i32x16, u32x16, 16, from_i32x16);
 
 #[cfg(test)]
 mod tests {
@@ -301,49 +344,105 @@ mod tests {
     use crate::arm::sin_cos;
     use crate::sampling::stream::{counter, philox4x32_10};
 
-    #[test]
-    fn simd_lanes_match_scalar_bits() {
-        if !SIMD {
-            eprintln!("SKIP: built without avx2+fma; the scalar kernel is used");
-            return;
-        }
-        let key = [0x1234_5678, 0x9abc_def0];
-        for base in [0u64, 1 << 20, (1 << 32) - 3, u64::MAX - 9] {
-            let idx: [u64; 8] = std::array::from_fn(|l| base.wrapping_add(l as u64));
-            let c = [
-                u32x8::new(idx.map(|i| i as u32)),
-                u32x8::new(idx.map(|i| (i >> 32) as u32)),
-                u32x8::splat(3),
-                u32x8::splat(1),
-            ];
-            let r = philox8(c, key);
-            for l in 0..8 {
-                let s = philox4x32_10(counter(idx[l], 3, 1), key);
-                for w in 0..4 {
-                    assert_eq!(r[w].to_array()[l], s[w]);
+    macro_rules! lanes_match_scalar {
+        ($test:ident, $m:ident, $f:ident, $u:ident, $enabled:expr) => {
+            #[test]
+            fn $test() {
+                use wide::{$f, $u};
+                const W: usize = $m::W;
+                if !$enabled {
+                    eprintln!(
+                        "SKIP: this build lacks the target features of {}",
+                        stringify!($m)
+                    );
+                    return;
+                }
+                let key = [0x1234_5678, 0x9abc_def0];
+                for base in [0u64, 1 << 20, (1 << 32) - 3, u64::MAX - 20] {
+                    let idx: [u64; W] = std::array::from_fn(|l| base.wrapping_add(l as u64));
+                    let c = [
+                        $u::new(idx.map(|i| i as u32)),
+                        $u::new(idx.map(|i| (i >> 32) as u32)),
+                        $u::splat(3),
+                        $u::splat(1),
+                    ];
+                    let r = $m::philox(c, key);
+                    for l in 0..W {
+                        let s = philox4x32_10(counter(idx[l], 3, 1), key);
+                        for w in 0..4 {
+                            assert_eq!(r[w].to_array()[l], s[w]);
+                        }
+                    }
+                }
+                let mut a = -15.0f32;
+                while a < 15.0 {
+                    let v = $f::new(std::array::from_fn(|l| a + l as f32 * 1.1e-3));
+                    let (sv, cv) = $m::sin_cos(v);
+                    for l in 0..W {
+                        let x = v.to_array()[l];
+                        let (s, c) = sin_cos(x);
+                        assert_eq!(sv.to_array()[l].to_bits(), s.to_bits(), "sin({x})");
+                        assert_eq!(cv.to_array()[l].to_bits(), c.to_bits(), "cos({x})");
+                    }
+                    a += 7.7e-3;
                 }
             }
-        }
-        let mut a = -15.0f32;
-        while a < 15.0 {
-            let v = f32x8::new(std::array::from_fn(|l| a + l as f32 * 1.1e-3));
-            let (s8, c8) = sin_cos8(v);
-            for l in 0..8 {
-                let (s, c) = sin_cos(v.to_array()[l]);
-                assert_eq!(
-                    s8.to_array()[l].to_bits(),
-                    s.to_bits(),
-                    "sin({})",
-                    v.to_array()[l]
-                );
-                assert_eq!(
-                    c8.to_array()[l].to_bits(),
-                    c.to_bits(),
-                    "cos({})",
-                    v.to_array()[l]
-                );
+        };
+    }
+
+    lanes_match_scalar!(lanes8_match_scalar_bits, lanes8, f32x8, u32x8, SIMD);
+    lanes_match_scalar!(lanes16_match_scalar_bits, lanes16, f32x16, u32x16, SIMD16);
+
+    /// The whole SIMD executor against the scalar kernel, candidate for candidate.
+    #[test]
+    fn executor_matches_scalar_kernel() {
+        use crate::sampling::kernel::{Source, Verdict, evaluate};
+        use crate::scenario::{Grid, builtin};
+        for name in ["obstacle", "free"] {
+            let s = builtin(name).unwrap();
+            let grid = Grid::new(&s);
+            let p = crate::sampling::Params::new(&s, &grid, 9);
+            let active: Vec<u32> = grid.active.iter().map(|&a| a as u32).collect();
+            let thresholds = vec![f32::NEG_INFINITY; grid.len()];
+            let t = Tables {
+                params: &p,
+                active: &active,
+                boxes: &[],
+                thresholds: &thresholds,
+            };
+            let first = (1u64 << 32) - 50_000;
+            let count = 200_003;
+            let batch = Batch {
+                stream: 0,
+                draw: Draw::Range { first, count },
+            };
+            let runs: Vec<_> = [16, 8, 1]
+                .iter()
+                .map(|&l| {
+                    let mut c = CpuSampler::new(2).with_lanes(l).run(&t, &batch).candidates;
+                    c.sort_by_key(|c| c.index);
+                    c
+                })
+                .collect();
+            assert_eq!(runs[0], runs[2], "{name}: 16 lanes vs scalar");
+            assert_eq!(runs[1], runs[2], "{name}: 8 lanes vs scalar");
+            let got = &runs[0];
+            let want: Vec<u64> = (first..first + count)
+                .filter(|&i| {
+                    evaluate(&p, 0, i, Source::Limits, &active, &[]).verdict == Verdict::Feasible
+                })
+                .collect();
+            assert_eq!(
+                got.iter().map(|c| c.index).collect::<Vec<_>>(),
+                want,
+                "{name}"
+            );
+            for c in got.iter().take(2000) {
+                let o = evaluate(&p, 0, c.index, Source::Limits, &active, &[]);
+                assert_eq!(o.fitness.to_bits(), c.fitness.to_bits());
+                assert_eq!(o.pose.beta, c.beta);
+                assert_eq!(o.tile as u32, c.tile);
             }
-            a += 7.7e-3;
         }
     }
 }
