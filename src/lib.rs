@@ -2,12 +2,14 @@
 //! Monte-Carlo data preselected by feasibility and fitness functions.
 //!
 //! Pipeline, one module per stage: [`scenario`] -> [`sampling`] (cpu | gpu) -> [`tiles`]
-//! (pools) -> [`smoothing`] (smoothing, refinement) -> [`dataset`].
+//! (pools) -> [`smoothing`] (smoothing, refinement) -> [`dataset`]; [`render`] draws the
+//! figures.
 
 pub mod arm;
 pub mod dataset;
 pub mod generate;
 pub mod geometry;
+pub mod render;
 pub mod sampling;
 pub mod scenario;
 pub mod smoothing;
