@@ -6,3 +6,5 @@
 
 pub mod arm;
 pub mod scenario;
+pub mod eval;
+pub mod nn;

@@ -1,0 +1,369 @@
+//! The network of SPEC 8: a 2-H-n MLP trained on the preselected dataset by Matlab's three
+//! nftool methods (trainlm, trainbr, trainscg), saved as JSON, and optionally fine-tuned on
+//! the tiles around a path.
+
+pub mod br;
+pub mod cli;
+pub mod data;
+pub mod json;
+pub mod lm;
+pub mod mlp;
+pub mod scg;
+
+pub use data::{DataError, Dataset};
+pub use json::TrainingInfo;
+pub use mlp::{Batch, Forward, GaussNewton, Mlp, Scaling};
+
+use crate::scenario::{Grid, Scenario, ScenarioError};
+use nalgebra::DVector;
+use rand::SeedableRng;
+use rand::rngs::Xoshiro256PlusPlus;
+use rand::seq::SliceRandom;
+use std::path::Path;
+use std::time::Instant;
+
+/// Bad input other than a dataset's content: network files, options, a scenario that does
+/// not fit the network. Like [`DataError`], always exit code 2.
+#[derive(Debug, thiserror::Error)]
+pub enum NnError {
+    #[error("cannot read network {file}: {reason}")]
+    NetRead { file: String, reason: String },
+    #[error("{file}: not a network file: {reason}")]
+    NetFormat { file: String, reason: String },
+    #[error("the network has {net} outputs but scenario `{scenario}` has {links} links")]
+    OutputsMismatch {
+        net: usize,
+        links: usize,
+        scenario: String,
+    },
+    #[error("the network has {net} outputs but dataset {file} has {data} angle columns")]
+    DataMismatch {
+        net: usize,
+        data: usize,
+        file: String,
+    },
+    #[error("{0}")]
+    Options(String),
+    #[error(
+        "no path point of scenario `{scenario}` lies in its tile grid, so no tile is near the path"
+    )]
+    PathOutsideGrid { scenario: String },
+}
+
+/// Whether `err` is bad input (exit code 2) rather than a failure of the program or system.
+pub fn is_bad_input(err: &anyhow::Error) -> bool {
+    err.chain()
+        .any(|e| e.is::<DataError>() || e.is::<NnError>() || e.is::<ScenarioError>())
+}
+
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// Levenberg-Marquardt (Matlab trainlm).
+    Lm,
+    /// Bayesian regularization (Matlab trainbr).
+    Br,
+    /// Scaled conjugate gradient (Matlab trainscg).
+    Scg,
+}
+
+impl Method {
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Lm => "lm",
+            Method::Br => "br",
+            Method::Scg => "scg",
+        }
+    }
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum StopReason {
+    #[serde(rename = "maximum epoch reached")]
+    MaxEpochs,
+    #[serde(rename = "performance goal met")]
+    Goal,
+    #[serde(rename = "minimum gradient reached")]
+    MinGradient,
+    #[serde(rename = "maximum mu reached")]
+    MaxMu,
+    #[serde(rename = "validation stop")]
+    Validation,
+}
+
+impl std::fmt::Display for StopReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            StopReason::MaxEpochs => "maximum epoch reached",
+            StopReason::Goal => "performance goal met",
+            StopReason::MinGradient => "minimum gradient reached",
+            StopReason::MaxMu => "maximum mu reached",
+            StopReason::Validation => "validation stop",
+        })
+    }
+}
+
+/// One line of the training record; epoch 0 is the starting point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EpochRecord {
+    pub epoch: usize,
+    /// Mean squared error on the training rows, target units (rad²).
+    pub performance: f64,
+    /// Levenberg-Marquardt damping (none for scg).
+    pub mu: Option<f64>,
+    /// Effective number of parameters (br only).
+    pub gamma: Option<f64>,
+    /// Norm of the gradient of the objective the method minimises.
+    pub gradient_norm: f64,
+    /// Mean squared error on the validation rows, with `validation`.
+    pub validation: Option<f64>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrainOptions {
+    pub method: Method,
+    pub epochs: usize,
+    /// Divide the rows 70/15/15 (train/validation/test) and stop after 6 validation
+    /// failures, keeping the best validation network (lm and scg only).
+    pub validation: bool,
+    /// Seeds the division.
+    pub seed: u64,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrainReport {
+    /// Epochs run.
+    pub epochs: usize,
+    pub stop: StopReason,
+    /// Mean squared error on the training rows (all rows without validation).
+    pub performance: f64,
+    pub validation_performance: Option<f64>,
+    pub test_performance: Option<f64>,
+    pub best_epoch: Option<usize>,
+    pub gamma: Option<f64>,
+    pub seconds: f64,
+    pub training_rows: usize,
+}
+
+/// What a training loop hands back to [`train`].
+pub(crate) struct Outcome {
+    pub epochs: usize,
+    pub stop: StopReason,
+    pub gamma: Option<f64>,
+    pub best_epoch: Option<usize>,
+}
+
+/// Early stopping on a validation set, as Matlab: a failure is an epoch whose validation
+/// error exceeds the best so far; the best network is the one returned.
+pub(crate) struct Watch<'a> {
+    batch: &'a Batch,
+    best: f64,
+    best_params: DVector<f64>,
+    pub best_epoch: usize,
+    pub fails: usize,
+    pub last: f64,
+}
+
+impl<'a> Watch<'a> {
+    pub fn new(net: &Mlp, batch: &'a Batch) -> Self {
+        let perf = mse(net, batch);
+        Self {
+            batch,
+            best: perf,
+            best_params: net.params(),
+            best_epoch: 0,
+            fails: 0,
+            last: perf,
+        }
+    }
+
+    pub fn observe(&mut self, epoch: usize, net: &Mlp) {
+        self.last = mse(net, self.batch);
+        if self.last < self.best {
+            self.best = self.last;
+            self.best_params = net.params();
+            self.best_epoch = epoch;
+            self.fails = 0;
+        } else if self.last > self.best {
+            self.fails += 1;
+        }
+    }
+
+    pub fn restore(&self, net: &mut Mlp) {
+        net.set_params(&self.best_params);
+    }
+}
+
+fn mse(net: &Mlp, batch: &Batch) -> f64 {
+    net.forward(batch).sse / batch.residuals() as f64
+}
+
+/// A fresh 2-`hidden`-n network for `data`: mapminmax fitted on all rows (as Matlab, before
+/// any division), Nguyen-Widrow weights from `seed`.
+pub fn new_network(data: &Dataset, hidden: usize, seed: u64) -> Result<Mlp, DataError> {
+    let flat_inputs: Vec<f64> = data.inputs.iter().flatten().copied().collect();
+    let input_scaling = Scaling::fit(&flat_inputs, 2);
+    let output_scaling = Scaling::fit(&data.targets, data.outputs);
+    let names = ["x".to_string(), "y".to_string()]
+        .into_iter()
+        .chain((1..=data.outputs).map(|i| format!("beta_{i}")));
+    let ranges = input_scaling.min.iter().zip(&input_scaling.max);
+    let ranges = ranges.chain(output_scaling.min.iter().zip(&output_scaling.max));
+    for (name, (lo, hi)) in names.zip(ranges) {
+        if lo >= hi {
+            return Err(DataError::Constant {
+                file: data.file.clone(),
+                column: name,
+                value: *lo,
+            });
+        }
+    }
+    Ok(Mlp::nguyen_widrow(
+        hidden,
+        input_scaling,
+        output_scaling,
+        seed,
+    ))
+}
+
+/// Trains `net` on `data` (in the network's own scaling, so fine-tuning keeps it).
+pub fn train(
+    net: &mut Mlp,
+    data: &Dataset,
+    opts: &TrainOptions,
+    on_epoch: &mut dyn FnMut(&EpochRecord),
+) -> Result<TrainReport, NnError> {
+    if data.outputs != net.outputs() {
+        return Err(NnError::DataMismatch {
+            net: net.outputs(),
+            data: data.outputs,
+            file: data.file.clone(),
+        });
+    }
+    if opts.validation && opts.method == Method::Br {
+        return Err(NnError::Options(
+            "br (Bayesian regularization) uses all rows and no validation set; drop --validation"
+                .into(),
+        ));
+    }
+    let start = Instant::now();
+    let (train_rows, val_rows, test_rows) = if opts.validation {
+        divide(data.rows(), opts.seed)
+    } else {
+        ((0..data.rows()).collect(), vec![], vec![])
+    };
+    let batch_of = |rows: &[usize]| {
+        let d = data.subset(rows);
+        Batch::new(net, &d.inputs, &d.targets)
+    };
+    let train_batch = batch_of(&train_rows);
+    let val_batch = (!val_rows.is_empty()).then(|| batch_of(&val_rows));
+    let test_batch = (!test_rows.is_empty()).then(|| batch_of(&test_rows));
+    let outcome = match opts.method {
+        Method::Lm | Method::Br => lm::levenberg_marquardt(
+            net,
+            &train_batch,
+            val_batch.as_ref(),
+            &if opts.method == Method::Br {
+                lm::LmSettings::trainbr(opts.epochs)
+            } else {
+                lm::LmSettings::trainlm(opts.epochs)
+            },
+            opts.method == Method::Br,
+            on_epoch,
+        ),
+        Method::Scg => scg::scaled_conjugate_gradient(
+            net,
+            &train_batch,
+            val_batch.as_ref(),
+            &scg::ScgSettings::trainscg(opts.epochs),
+            on_epoch,
+        ),
+    };
+    Ok(TrainReport {
+        epochs: outcome.epochs,
+        stop: outcome.stop,
+        performance: mse(net, &train_batch),
+        validation_performance: val_batch.as_ref().map(|b| mse(net, b)),
+        test_performance: test_batch.as_ref().map(|b| mse(net, b)),
+        best_epoch: outcome.best_epoch,
+        gamma: outcome.gamma,
+        seconds: start.elapsed().as_secs_f64(),
+        training_rows: train_rows.len(),
+    })
+}
+
+/// Matlab's dividerand 70/15/15: a seeded permutation, cut in three.
+fn divide(rows: usize, seed: u64) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
+    let mut idx: Vec<usize> = (0..rows).collect();
+    // Its own stream, so the division does not move with the initial weights.
+    idx.shuffle(&mut Xoshiro256PlusPlus::seed_from_u64(
+        seed ^ 0x6469_7669_6465_7261,
+    ));
+    let n_train = (rows as f64 * 0.70).round() as usize;
+    let n_val = (rows as f64 * 0.15).round() as usize;
+    let test = idx.split_off(n_train + n_val);
+    let val = idx.split_off(n_train);
+    (idx, val, test)
+}
+
+/// Rows whose tile is within `k` tiles (Chebyshev distance in column and row) of the tile of
+/// some path point: the training set of fine-tuning (paper 5.1).
+pub fn rows_near_path(
+    data: &Dataset,
+    scenario: &Scenario,
+    k: usize,
+) -> Result<Vec<usize>, NnError> {
+    let grid = Grid::new(scenario);
+    let path_tiles: Vec<(usize, usize)> = scenario
+        .path
+        .iter()
+        .filter_map(|p| grid.tile_of(p[0], p[1]))
+        .map(|i| grid.col_row(i))
+        .collect();
+    if path_tiles.is_empty() {
+        return Err(NnError::PathOutsideGrid {
+            scenario: scenario.name.clone(),
+        });
+    }
+    Ok((0..data.rows())
+        .filter(|&r| {
+            let [c, row] = data.tiles[r];
+            path_tiles
+                .iter()
+                .any(|&(pc, pr)| c.abs_diff(pc).max(row.abs_diff(pr)) <= k)
+        })
+        .collect())
+}
+
+/// Writes `bytes` to `path` through `path.tmp` in the same directory and a rename, so a
+/// reader never sees half a file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    std::fs::write(&tmp, bytes)?;
+    std::fs::rename(&tmp, path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn division_is_70_15_15_and_a_permutation() {
+        let (a, b, c) = divide(1680, 3);
+        assert_eq!((a.len(), b.len(), c.len()), (1176, 252, 252));
+        let mut all: Vec<usize> = a.iter().chain(&b).chain(&c).copied().collect();
+        all.sort();
+        assert_eq!(all, (0..1680).collect::<Vec<_>>());
+        assert_eq!(divide(1680, 3), (a, b, c));
+    }
+}
