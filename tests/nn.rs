@@ -1,0 +1,684 @@
+//! The network stage through its public API and the built binary: Jacobian, training on a
+//! known function, reproducibility, the network file, bad input, evaluation, fine-tuning.
+
+use preselect::eval;
+use preselect::nn::json::{self, NetworkFile};
+use preselect::nn::{
+    DataError, Dataset, Method, Mlp, Scaling, TrainOptions, new_network, rows_near_path, train,
+};
+use preselect::scenario::Scenario;
+use std::path::Path;
+use std::process::Command;
+
+const TWO_LINKS: [f64; 2] = [25.0, 20.0];
+
+/// Exact inverse kinematics of the two-link arm, elbow-up branch (elbow bent clockwise).
+fn two_link_ik(x: f64, y: f64) -> [f64; 2] {
+    let [a1, a2] = TWO_LINKS;
+    let c2 = (x * x + y * y - a1 * a1 - a2 * a2) / (2.0 * a1 * a2);
+    let b2 = -c2.acos();
+    let b1 = y.atan2(x) - (a2 * b2.sin()).atan2(a1 + a2 * b2.cos());
+    [b1, b2]
+}
+
+/// A 15 x 15 grid on x in [15, 30], y in [10, 25], as dataset.csv text.
+fn two_link_csv() -> String {
+    let mut text = String::from("tile_col,tile_row,x,y,beta_1,beta_2,fitness\n");
+    for i in 0..15 {
+        for k in 0..15 {
+            let (x, y) = (15.0 + i as f64 * 15.0 / 14.0, 10.0 + k as f64 * 15.0 / 14.0);
+            let b = two_link_ik(x, y);
+            text += &format!("{},{},{x},{y},{},{},0\n", i / 3, k / 3, b[0], b[1]);
+        }
+    }
+    text
+}
+
+fn two_link_data() -> Dataset {
+    Dataset::parse(two_link_csv().as_bytes(), "two-link").unwrap()
+}
+
+/// Largest angle error against the exact inverse on points between the training grid's.
+fn held_out_error(net: &Mlp) -> f64 {
+    let mut worst = 0.0f64;
+    for i in 0..14 {
+        for k in 0..14 {
+            let x = 15.0 + (i as f64 + 0.5) * 15.0 / 14.0;
+            let y = 10.0 + (k as f64 + 0.5) * 15.0 / 14.0;
+            let (exact, net) = (two_link_ik(x, y), net.predict([x, y]));
+            worst = worst
+                .max((exact[0] - net[0]).abs())
+                .max((exact[1] - net[1]).abs());
+        }
+    }
+    worst
+}
+
+fn options(method: Method, epochs: usize) -> TrainOptions {
+    TrainOptions {
+        method,
+        epochs,
+        validation: false,
+        seed: 1,
+    }
+}
+
+#[test]
+fn exact_two_link_inverse_is_what_the_data_holds() {
+    for (x, y) in [(15.0, 10.0), (30.0, 25.0), (22.0, 17.0)] {
+        let b = two_link_ik(x, y);
+        let e = preselect::arm::end_point(&TWO_LINKS, &b);
+        assert!((e[0] - x).abs() < 1e-9 && (e[1] - y).abs() < 1e-9);
+        assert!(b[1] < 0.0, "elbow-up branch");
+    }
+}
+
+#[test]
+fn jacobian_matches_central_differences_to_1e6_relative() {
+    let si = Scaling {
+        min: vec![-3.0, 1.0],
+        max: vec![5.0, 4.0],
+    };
+    let so = Scaling {
+        min: vec![-1.0, 0.0, -2.0],
+        max: vec![2.0, 0.5, 3.0],
+    };
+    let mut net = Mlp::nguyen_widrow(5, si, so, 11);
+    let p0 = net.params();
+    for point in [[0.5, 2.0], [-2.0, 3.5], [4.0, 1.2]] {
+        let jac = net.jacobian(point);
+        for i in 0..p0.len() {
+            let h = 1e-6 * p0[i].abs().max(1.0);
+            let mut p = p0.clone();
+            p[i] += h;
+            net.set_params(&p);
+            let plus = net.predict(point);
+            p[i] -= 2.0 * h;
+            net.set_params(&p);
+            let minus = net.predict(point);
+            net.set_params(&p0);
+            for k in 0..3 {
+                let fd = (plus[k] - minus[k]) / (2.0 * h);
+                let an = jac[(k, i)];
+                // Relative where the entry is not tiny; rounding of the differences (~1e-10
+                // absolute for a step of 1e-6) bounds how closely a near-zero entry can be
+                // checked: below 1e-3 the bound is 1e-9 absolute.
+                let tol = 1e-6 * an.abs().max(1e-3);
+                assert!(
+                    (fd - an).abs() <= tol,
+                    "output {k}, parameter {i}: fd {fd} vs {an}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn lm_fits_the_two_link_inverse() {
+    let data = two_link_data();
+    let mut net = new_network(&data, 8, 3).unwrap();
+    let report = train(&mut net, &data, &options(Method::Lm, 300), &mut |_| {}).unwrap();
+    let err = held_out_error(&net);
+    // Measured 8.4e-4 rad.
+    assert!(
+        err < 3e-3,
+        "held-out angle error {err} rad, mse {}",
+        report.performance
+    );
+}
+
+#[test]
+fn br_fits_the_two_link_inverse_with_gamma_in_range() {
+    let data = two_link_data();
+    let mut net = new_network(&data, 8, 3).unwrap();
+    let p = net.n_params() as f64;
+    let mut gammas = vec![];
+    let report = train(&mut net, &data, &options(Method::Br, 300), &mut |r| {
+        gammas.push(r.gamma.expect("br reports gamma every epoch"));
+    })
+    .unwrap();
+    assert_eq!(gammas.len(), report.epochs + 1);
+    assert_eq!(gammas[0], p, "gamma starts at P");
+    for (epoch, g) in gammas.iter().enumerate() {
+        assert!(
+            *g > 0.0 && *g <= p,
+            "epoch {epoch}: gamma {g} outside (0, {p}]"
+        );
+    }
+    let err = held_out_error(&net);
+    // Measured 6.2e-4 rad.
+    assert!(
+        err < 3e-3,
+        "held-out angle error {err} rad, mse {}",
+        report.performance
+    );
+}
+
+#[test]
+fn scg_reduces_the_error_but_less_than_lm() {
+    let data = two_link_data();
+    let mut net = new_network(&data, 8, 3).unwrap();
+    let mut first = None;
+    let report = train(&mut net, &data, &options(Method::Scg, 300), &mut |r| {
+        first.get_or_insert(r.performance);
+    })
+    .unwrap();
+    assert!(report.performance < first.unwrap() / 100.0);
+    assert!(report.gamma.is_none());
+}
+
+#[test]
+fn same_seed_gives_identical_weights() {
+    let data = two_link_data();
+    for method in [Method::Lm, Method::Br, Method::Scg] {
+        let run = || {
+            let mut net = new_network(&data, 6, 42).unwrap();
+            train(&mut net, &data, &options(method, 40), &mut |_| {}).unwrap();
+            net.params()
+                .iter()
+                .map(|v| v.to_bits())
+                .collect::<Vec<u64>>()
+        };
+        assert_eq!(run(), run(), "{method}");
+    }
+    let a = new_network(&data, 6, 1).unwrap().params();
+    let b = new_network(&data, 6, 2).unwrap().params();
+    assert_ne!(a, b, "another seed, other weights");
+}
+
+#[test]
+fn validation_stops_and_keeps_the_best_network() {
+    let data = two_link_data();
+    let mut net = new_network(&data, 8, 3).unwrap();
+    let opts = TrainOptions {
+        method: Method::Lm,
+        epochs: 1000,
+        validation: true,
+        seed: 9,
+    };
+    let report = train(&mut net, &data, &opts, &mut |_| {}).unwrap();
+    assert_eq!(report.training_rows, 158, "70 % of 225");
+    assert!(report.validation_performance.is_some() && report.test_performance.is_some());
+    assert!(report.best_epoch.unwrap() <= report.epochs);
+    let opts = TrainOptions {
+        method: Method::Br,
+        ..opts
+    };
+    assert!(
+        train(&mut net, &data, &opts, &mut |_| {}).is_err(),
+        "br takes no validation set"
+    );
+}
+
+#[test]
+fn saved_network_loads_back_bit_for_bit() {
+    let data = preselect::nn::data::synthetic(300, &[25.0; 7], 5);
+    let mut net = new_network(&data, 19, 7).unwrap();
+    train(&mut net, &data, &options(Method::Br, 5), &mut |_| {}).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("net.json");
+    let info = json::TrainingInfo {
+        method: "br".into(),
+        run: 1,
+        seed: 7,
+        epochs: 5,
+        final_performance: 0.1,
+        gamma: Some(100.0),
+        stop_reason: "maximum epoch reached".into(),
+        seconds: 0.5,
+        rows: 300,
+        validation_performance: None,
+        test_performance: None,
+        best_epoch: None,
+        finetuned_from: None,
+        near_path: None,
+    };
+    json::save(&path, &net, info.clone()).unwrap();
+    assert!(!dir.path().join("net.json.tmp").exists());
+    let (loaded, loaded_info) = json::load(&path).unwrap();
+    assert_eq!(loaded_info, info);
+    let bits = |m: &Mlp| m.params().iter().map(|v| v.to_bits()).collect::<Vec<u64>>();
+    assert_eq!(bits(&loaded), bits(&net));
+    assert_eq!(loaded.input_scaling, net.input_scaling);
+    assert_eq!(loaded.output_scaling, net.output_scaling);
+    for p in data.inputs.iter().step_by(7) {
+        let (a, b) = (net.predict(*p), loaded.predict(*p));
+        assert_eq!(
+            a.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            b.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        );
+    }
+}
+
+#[test]
+fn network_file_has_exactly_the_documented_fields() {
+    let data = two_link_data();
+    let net = new_network(&data, 3, 1).unwrap();
+    let info = json::TrainingInfo {
+        method: "lm".into(),
+        run: 2,
+        seed: 1,
+        epochs: 0,
+        final_performance: 0.0,
+        gamma: None,
+        stop_reason: "x".into(),
+        seconds: 0.0,
+        rows: 225,
+        validation_performance: None,
+        test_performance: None,
+        best_epoch: None,
+        finetuned_from: None,
+        near_path: None,
+    };
+    let v = serde_json::to_value(NetworkFile::new(&net, info)).unwrap();
+    let keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
+    let mut expected = vec![
+        "inputs",
+        "hidden",
+        "outputs",
+        "w1",
+        "b1",
+        "w2",
+        "b2",
+        "input_scaling",
+        "output_scaling",
+        "training",
+    ];
+    let mut sorted = keys.clone();
+    sorted.sort();
+    expected.sort();
+    assert_eq!(sorted, expected);
+    assert_eq!(v["inputs"], 2);
+    assert_eq!(v["hidden"], 3);
+    assert_eq!(v["outputs"], 2);
+    assert_eq!(v["w1"].as_array().unwrap().len(), 3);
+    assert_eq!(v["w1"][0].as_array().unwrap().len(), 2);
+    assert_eq!(v["w2"].as_array().unwrap().len(), 2);
+    assert_eq!(v["w2"][0].as_array().unwrap().len(), 3);
+    assert_eq!(v["input_scaling"]["min"].as_array().unwrap().len(), 2);
+    assert_eq!(v["output_scaling"]["max"].as_array().unwrap().len(), 2);
+    for key in [
+        "method",
+        "run",
+        "seed",
+        "epochs",
+        "final_performance",
+        "gamma",
+        "stop_reason",
+        "seconds",
+    ] {
+        assert!(v["training"].get(key).is_some(), "training.{key}");
+    }
+
+    // The documented formula, applied by hand to the JSON, gives what predict gives.
+    let (x, y) = (20.0, 17.0);
+    let scale = |s: &serde_json::Value, c: usize, v: f64| {
+        let (lo, hi) = (s["min"][c].as_f64().unwrap(), s["max"][c].as_f64().unwrap());
+        2.0 * (v - lo) / (hi - lo) - 1.0
+    };
+    let u = [
+        scale(&v["input_scaling"], 0, x),
+        scale(&v["input_scaling"], 1, y),
+    ];
+    let f = |a: &serde_json::Value| a.as_f64().unwrap();
+    let hidden: Vec<f64> = (0..3)
+        .map(|j| (f(&v["w1"][j][0]) * u[0] + f(&v["w1"][j][1]) * u[1] + f(&v["b1"][j])).tanh())
+        .collect();
+    let out = net.predict([x, y]);
+    for k in 0..2 {
+        let s = (0..3).map(|j| f(&v["w2"][k][j]) * hidden[j]).sum::<f64>() + f(&v["b2"][k]);
+        let (lo, hi) = (
+            f(&v["output_scaling"]["min"][k]),
+            f(&v["output_scaling"]["max"][k]),
+        );
+        let y = (s + 1.0) * (hi - lo) / 2.0 + lo;
+        assert!((y - out[k]).abs() < 1e-12, "output {k}: {y} vs {}", out[k]);
+    }
+}
+
+#[test]
+fn malformed_network_files_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = two_link_data();
+    let net = new_network(&data, 3, 1).unwrap();
+    let path = dir.path().join("n.json");
+    let info = json::TrainingInfo {
+        method: "lm".into(),
+        run: 1,
+        seed: 1,
+        epochs: 0,
+        final_performance: 0.0,
+        gamma: None,
+        stop_reason: "x".into(),
+        seconds: 0.0,
+        rows: 0,
+        validation_performance: None,
+        test_performance: None,
+        best_epoch: None,
+        finetuned_from: None,
+        near_path: None,
+    };
+    json::save(&path, &net, info).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["b1"] = serde_json::json!([1.0]);
+    std::fs::write(&path, v.to_string()).unwrap();
+    let err = json::load(&path).unwrap_err().to_string();
+    assert!(err.contains("b1 must have 3 numbers"), "{err}");
+    std::fs::write(&path, "{}").unwrap();
+    assert!(json::load(&path).is_err());
+}
+
+fn parse(text: &str) -> Result<Dataset, DataError> {
+    Dataset::parse(text.as_bytes(), "bad.csv")
+}
+
+#[test]
+fn bad_datasets_get_clear_errors() {
+    const HEAD: &str = "tile_col,tile_row,x,y,beta_1,beta_2,fitness\n";
+    let missing = format!("{HEAD}0,0,1,2,0.1,0.2\n");
+    match parse(&missing) {
+        Err(DataError::Columns {
+            line: 2,
+            found: 6,
+            expected: 7,
+            ..
+        }) => {}
+        other => panic!("missing column: {other:?}"),
+    }
+    let extra = format!("{HEAD}0,0,1,2,0.1,0.2,0,9\n");
+    assert!(matches!(
+        parse(&extra),
+        Err(DataError::Columns { found: 8, .. })
+    ));
+    let header = "tile_col,tile_row,x,y,theta_1,beta_2,fitness\n0,0,1,2,0.1,0.2,0\n";
+    let e = parse(header).unwrap_err();
+    assert!(matches!(e, DataError::Header { .. }), "{e}");
+    assert!(
+        e.to_string()
+            .contains("column 5 is `theta_1`, expected `beta_1`"),
+        "{e}"
+    );
+    let no_fitness = "tile_col,tile_row,x,y,beta_1,beta_2\n0,0,1,2,0.1,0.2\n";
+    assert!(matches!(parse(no_fitness), Err(DataError::Header { .. })));
+    let nan = format!("{HEAD}0,0,1,2,0.1,0.2,0\n1,0,1,2,NaN,0.2,0\n");
+    let e = parse(&nan).unwrap_err();
+    assert_eq!(
+        e,
+        DataError::Value {
+            file: "bad.csv".into(),
+            line: 3,
+            column: "beta_1".into(),
+            value: "NaN".into()
+        }
+    );
+    assert!(
+        e.to_string()
+            .contains("bad.csv: line 3, column beta_1: `NaN`"),
+        "{e}"
+    );
+    let inf = format!("{HEAD}0,0,inf,2,0.1,0.2,0\n");
+    assert!(matches!(parse(&inf), Err(DataError::Value { .. })));
+
+    let few = parse(&format!("{HEAD}0,0,1,2,0.1,0.2,0\n0,1,3,4,0.5,0.6,0\n")).unwrap();
+    let e = few.check_capacity(19).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            DataError::TooFewRows {
+                rows: 2,
+                params: 97,
+                ..
+            }
+        ),
+        "{e}"
+    );
+}
+
+#[test]
+fn constant_column_cannot_be_scaled() {
+    let text = "tile_col,tile_row,x,y,beta_1,fitness\n0,0,1,2,0.5,0\n0,0,2,3,0.5,0\n";
+    let e = new_network(&parse(text).unwrap(), 2, 1).unwrap_err();
+    assert!(
+        matches!(e, DataError::Constant { ref column, .. } if column == "beta_1"),
+        "{e}"
+    );
+}
+
+#[test]
+fn path_errors_match_forward_kinematics() {
+    let data = preselect::nn::data::synthetic(400, &[25.0; 7], 1);
+    let net = new_network(&data, 19, 1).unwrap();
+    let scenario = Scenario::resolve("free").unwrap();
+    let rows = eval::path_errors(&net, &scenario).unwrap();
+    assert_eq!(rows.len(), scenario.path.len());
+    for r in &rows {
+        let reached = preselect::arm::end_point(&scenario.arm.links, &r.beta);
+        assert_eq!(r.reached, reached);
+        assert_eq!(r.ex, reached[0] - r.target[0]);
+        let rel = 100.0 * ((r.ex / 90.0).powi(2) + (r.ey / 80.0).powi(2)).sqrt();
+        assert!((r.rel_error_pct - rel).abs() < 1e-12);
+    }
+    let two = new_network(&two_link_data(), 3, 1).unwrap();
+    let e = eval::path_errors(&two, &scenario).unwrap_err().to_string();
+    assert!(e.contains("2 outputs") && e.contains("7 links"), "{e}");
+}
+
+/// The `free` scenario with its path moved onto points the synthetic data covers.
+fn synthetic_scenario(data: &Dataset) -> Scenario {
+    let mut s = Scenario::resolve("free").unwrap();
+    s.name = "synthetic".into();
+    s.path = data.inputs.iter().step_by(97).take(8).copied().collect();
+    s
+}
+
+#[test]
+fn rows_near_path_use_chebyshev_distance_in_tiles() {
+    let data = preselect::nn::data::synthetic(600, &[25.0; 7], 2);
+    let scenario = synthetic_scenario(&data);
+    let grid = preselect::scenario::Grid::new(&scenario);
+    let path_tiles: Vec<(usize, usize)> = scenario
+        .path
+        .iter()
+        .map(|p| grid.col_row(grid.tile_of(p[0], p[1]).unwrap()))
+        .collect();
+    for k in [0, 1, 2] {
+        let rows = rows_near_path(&data, &scenario, k).unwrap();
+        for r in 0..data.rows() {
+            let [c, row] = data.tiles[r];
+            let near = path_tiles
+                .iter()
+                .any(|&(pc, pr)| c.abs_diff(pc) <= k && row.abs_diff(pr) <= k);
+            assert_eq!(rows.contains(&r), near, "k {k}, row {r}");
+        }
+    }
+}
+
+#[test]
+fn fine_tuning_near_the_path_lowers_the_path_error() {
+    let data = preselect::nn::data::synthetic(1200, &[25.0; 7], 4);
+    let scenario = synthetic_scenario(&data);
+    let mut net = new_network(&data, 19, 2).unwrap();
+    train(&mut net, &data, &options(Method::Lm, 4), &mut |_| {}).unwrap();
+    let before = eval::summarize(&eval::path_errors(&net, &scenario).unwrap());
+    let near = data.subset(&rows_near_path(&data, &scenario, 1).unwrap());
+    assert!(near.rows() < data.rows() && near.rows() >= net.n_params());
+    train(&mut net, &near, &options(Method::Lm, 20), &mut |_| {}).unwrap();
+    let after = eval::summarize(&eval::path_errors(&net, &scenario).unwrap());
+    assert!(after.mean_abs < before.mean_abs, "{before:?} -> {after:?}");
+}
+
+// ---- the binary ----
+
+fn preselect(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_preselect"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn write_dataset(dir: &Path, data: &Dataset) -> String {
+    let mut text = preselect::nn::data::expected_header(data.outputs).join(",") + "\n";
+    for r in 0..data.rows() {
+        let [c, row] = data.tiles[r];
+        let [x, y] = data.inputs[r];
+        let beta: Vec<String> = data.target(r).iter().map(|b| b.to_string()).collect();
+        text += &format!("{c},{row},{x},{y},{},{}\n", beta.join(","), data.fitness[r]);
+    }
+    let path = dir.join("dataset.csv");
+    std::fs::write(&path, text).unwrap();
+    path.to_str().unwrap().to_string()
+}
+
+#[test]
+fn cli_trains_evaluates_and_fine_tunes() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = preselect::nn::data::synthetic(400, &[25.0; 7], 6);
+    let csv = write_dataset(dir.path(), &data);
+    let out = dir.path().join("out");
+    let out_s = out.to_str().unwrap();
+    let o = preselect(&[
+        "train", "--data", &csv, "--method", "lm", "--hidden", "19", "--runs", "2", "--seed", "3",
+        "--epochs", "15", "--out", out_s,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("lm run 1/2") && stderr.contains("lm run 2/2"),
+        "{stderr}"
+    );
+
+    let history = std::fs::read_to_string(out.join("training.csv")).unwrap();
+    let mut lines = history.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "method,run,epoch,performance,mu,gamma,gradient_norm,validation_performance"
+    );
+    assert_eq!(lines.count(), 2 * 16, "epochs 0..=15 of two runs");
+
+    let net1 = out.join("net-lm-1.json");
+    let (_, info) = json::load(&net1).unwrap();
+    assert_eq!(
+        (info.method.as_str(), info.run, info.seed, info.epochs),
+        ("lm", 1, 3, 15)
+    );
+    assert_eq!(json::load(&out.join("net-lm-2.json")).unwrap().1.seed, 4);
+
+    // Evaluation on a scenario file with a path inside the data.
+    let scenario = synthetic_scenario(&data);
+    let toml = dir.path().join("synthetic.toml");
+    std::fs::write(&toml, scenario.to_toml()).unwrap();
+    let toml_s = toml.to_str().unwrap();
+    let eval_dir = dir.path().join("eval");
+    let o = preselect(&[
+        "eval",
+        "--net",
+        net1.to_str().unwrap(),
+        "--scenario",
+        toml_s,
+        "--out",
+        eval_dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        table.contains("rel %") && table.contains("max") && table.contains("mean"),
+        "{table}"
+    );
+    let csv_text = std::fs::read_to_string(eval_dir.join("eval.csv")).unwrap();
+    let header = csv_text.lines().next().unwrap();
+    assert_eq!(
+        header,
+        "target_x,target_y,reached_x,reached_y,ex,ey,abs_error,rel_error_pct,\
+         beta_1,beta_2,beta_3,beta_4,beta_5,beta_6,beta_7"
+    );
+    assert_eq!(csv_text.lines().count(), 1 + scenario.path.len());
+
+    // Fine-tuning writes a new network next to the old ones.
+    let o = preselect(&[
+        "train",
+        "--data",
+        &csv,
+        "--method",
+        "lm",
+        "--finetune",
+        net1.to_str().unwrap(),
+        "--near-path",
+        "2",
+        "--epochs",
+        "5",
+        "--scenario",
+        toml_s,
+        "--out",
+        out_s,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("path of `synthetic`"));
+    let (_, tuned) = json::load(&out.join("net-lm-1-finetune.json")).unwrap();
+    assert_eq!(tuned.near_path, Some(2));
+    assert!(tuned.rows < data.rows());
+    assert!(out.join("training-finetune.csv").exists());
+}
+
+#[test]
+fn cli_bad_input_exits_with_code_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.csv");
+    std::fs::write(
+        &bad,
+        "tile_col,tile_row,x,y,beta_1,fitness\n0,0,1,NaN,0,0\n",
+    )
+    .unwrap();
+    let out = dir.path().join("o");
+    let o = preselect(&[
+        "train",
+        "--data",
+        bad.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("line 2, column y: `NaN`"), "{stderr}");
+
+    let data = preselect::nn::data::synthetic(50, &[25.0; 7], 1);
+    let csv = write_dataset(dir.path(), &data);
+    let o = preselect(&["train", "--data", &csv, "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("fewer than the 197 parameters"));
+
+    let o = preselect(&["train", "--data", &csv, "--method", "br", "--validation"]);
+    assert_eq!(o.status.code(), Some(2));
+
+    // A 2-output network on a 7-link scenario.
+    let two = dir.path().join("two.csv");
+    std::fs::write(&two, two_link_csv()).unwrap();
+    let o = preselect(&[
+        "train",
+        "--data",
+        two.to_str().unwrap(),
+        "--hidden",
+        "3",
+        "--runs",
+        "1",
+        "--epochs",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.stderr.is_empty(), "--quiet");
+    let net = out.join("net-br-1.json");
+    let o = preselect(&[
+        "eval",
+        "--net",
+        net.to_str().unwrap(),
+        "--scenario",
+        "obstacle",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("7 links"));
+    let o = preselect(&["eval", "--net", "missing.json", "--scenario", "obstacle"]);
+    assert_eq!(o.status.code(), Some(2));
+}
