@@ -110,8 +110,7 @@ pub(crate) fn levenberg_marquardt(
         gn.compute(net, train, &f);
         let mut accepted = false;
         while mu <= s.mu_max {
-            system.copy_from(&gn.jj);
-            system *= b;
+            system.zip_apply(&gn.jj, |s, j| *s = b * j);
             for i in 0..p {
                 system[(i, i)] += mu + a;
             }

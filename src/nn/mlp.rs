@@ -281,8 +281,8 @@ impl Mlp {
 
     /// [`Mlp::forward`] into buffers from an earlier pass over the same batch: a fresh
     /// allocation of this size costs a page fault per 4 KiB, which was a fifth of training.
-    /// Plain column loops: nalgebra sends products with a dimension of 5 or less (here the
-    /// 3 inputs) to a slow generic path, and these vectorize.
+    /// The hidden layer is a plain column loop: nalgebra sends products with a dimension of
+    /// 5 or less (here the 3 inputs) to a slow generic path, and this one vectorizes.
     pub fn forward_into(&self, batch: &Batch, f: &mut Forward) {
         let (h, n, rows) = (self.hidden(), self.outputs(), batch.rows());
         let u = batch.u.as_slice();
@@ -294,20 +294,17 @@ impl Mlp {
                 *v = tansig(a * x + b * y + c);
             }
         }
-        let ht = f.ht.as_slice();
+        let mut w2t = DMatrix::zeros(h + 1, n);
         for k in 0..n {
-            let e = &mut f.e.as_mut_slice()[k * rows..(k + 1) * rows];
-            e.fill(self.b2[k]);
             for j in 0..h {
-                let w = self.w2[(k, j)];
-                for (y, hv) in e.iter_mut().zip(&ht[j * rows..(j + 1) * rows]) {
-                    *y += w * hv;
-                }
+                w2t[(j, k)] = self.w2[(k, j)];
             }
-            let (t, g) = (&batch.t.as_slice()[k * rows..(k + 1) * rows], batch.gain[k]);
-            for (y, tv) in e.iter_mut().zip(t) {
-                *y = g * (tv - *y);
-            }
+            w2t[(h, k)] = self.b2[k];
+        }
+        f.e.copy_from(&batch.t);
+        f.e.gemm(-1.0, &f.ht, &w2t, 1.0);
+        for k in 0..n {
+            f.e.column_mut(k).scale_mut(batch.gain[k]);
         }
         let e = f.e.as_slice();
         f.sse = dot(e, e);
