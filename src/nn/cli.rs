@@ -46,8 +46,14 @@ pub struct TrainArgs {
     pub runs: usize,
 
     /// Seed of the first run's Nguyen-Widrow weights (and of the 70/15/15 division with
-    /// --validation). The seed of each run is stored in its network file.
-    #[arg(long, value_name = "N", default_value_t = 1)]
+    /// --validation). The seed of each run is stored in its network file; fine-tuning uses
+    /// the stored one.
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 1,
+        conflicts_with = "finetune"
+    )]
     pub seed: u64,
 
     /// Maximum training epochs (Matlab's default 1000; use a few tens with --finetune).
@@ -60,8 +66,9 @@ pub struct TrainArgs {
     pub out: PathBuf,
 
     /// Divide the rows 70/15/15 into training, validation and test sets (seeded) and stop
-    /// after 6 consecutive validation failures, keeping the best validation network. lm and
-    /// scg only: br regularizes itself and trains on all rows.
+    /// once 6 epochs in a row fail to improve on the best validation error, keeping the
+    /// network of that best epoch. lm and scg only: br regularizes itself and trains on all
+    /// rows.
     #[arg(long)]
     pub validation: bool,
 
@@ -115,13 +122,16 @@ impl TrainArgs {
         if self.epochs == 0 {
             return bad("--epochs must be at least 1");
         }
-        if self.validation && self.method == Method::Br {
-            return bad(
-                "--validation does not apply to br (Bayesian regularization trains on all rows); \
-                 use it with lm or scg",
-            );
+        self.options(self.seed).check()
+    }
+
+    fn options(&self, seed: u64) -> TrainOptions {
+        TrainOptions {
+            method: self.method,
+            epochs: self.epochs,
+            validation: self.validation,
+            seed,
         }
-        Ok(())
     }
 }
 
@@ -165,7 +175,7 @@ fn finetune(args: &TrainArgs, data: &Dataset, net_path: &Path) -> anyhow::Result
     let near = data.subset(&rows);
     if near.rows() < net.n_params() {
         return Err(NnError::Options(format!(
-            "only {} rows of {} lie within {} tiles of the path of `{}`, fewer than the {} \
+            "only {} rows of {} lie within {} tile(s) of the path of `{}`, fewer than the {} \
              parameters of the network; use a larger --near-path",
             near.rows(),
             data.file,
@@ -201,7 +211,7 @@ fn finetune(args: &TrainArgs, data: &Dataset, net_path: &Path) -> anyhow::Result
             after.mean_rel_pct
         );
     }
-    let mut info = training_info(args.method, source.run, args.seed, &report);
+    let mut info = training_info(args.method, source.run, source.seed, &report);
     info.finetuned_from = Some(net_path.display().to_string());
     info.near_path = Some(args.near_path);
     let stem = net_path
@@ -234,12 +244,7 @@ fn train_one(
             .progress_chars("=> "),
     );
     bar.set_prefix(label.to_string());
-    let opts = TrainOptions {
-        method: args.method,
-        epochs: args.epochs,
-        validation: args.validation,
-        seed,
-    };
+    let opts = args.options(seed);
     let report = train(net, data, &opts, &mut |r: &EpochRecord| {
         history.push(args.method, run, r);
         bar.set_position(r.epoch as u64);

@@ -8,8 +8,8 @@
 //! Parameter vector layout (P = 3H + n(H+1)): hidden neuron j owns `3j..3j+3` =
 //! (w1[j,0], w1[j,1], b1[j]); output k owns `3H + k(H+1) ..` = (w2[k,0..H], b2[k]). A residual
 //! of output k touches only the hidden block and its own output block, which makes JᵀJ an
-//! arrow: the Gauss-Newton products below are built from three small Gram matrices instead
-//! of the (N n) x P Jacobian.
+//! arrow: [`GaussNewton`] builds it from two products over the rows instead of forming the
+//! (N n) x P Jacobian.
 
 use nalgebra::{DMatrix, DVector, Dyn, MatrixView};
 use rand::rngs::Xoshiro256PlusPlus;
@@ -223,7 +223,8 @@ impl Mlp {
     }
 
     /// The angles (original units) for end point `p`: the reference evaluation, also what
-    /// a saved network reproduces bit for bit.
+    /// a saved network reproduces bit for bit. ([`tansig`] is tanh to a few ulp, so another
+    /// program using tanh agrees to about 1e-15.)
     pub fn predict(&self, p: [f64; 2]) -> Vec<f64> {
         let hidden = self.hidden_layer(p);
         (0..self.outputs())

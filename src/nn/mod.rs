@@ -85,17 +85,13 @@ impl std::fmt::Display for Method {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+/// Matlab's stopping criteria, in the words of its training window.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StopReason {
-    #[serde(rename = "maximum epoch reached")]
     MaxEpochs,
-    #[serde(rename = "performance goal met")]
     Goal,
-    #[serde(rename = "minimum gradient reached")]
     MinGradient,
-    #[serde(rename = "maximum mu reached")]
     MaxMu,
-    #[serde(rename = "validation stop")]
     Validation,
 }
 
@@ -136,6 +132,20 @@ pub struct TrainOptions {
     pub validation: bool,
     /// Seeds the division.
     pub seed: u64,
+}
+
+impl TrainOptions {
+    /// Combinations that make no sense, refused before any work.
+    pub fn check(&self) -> Result<(), NnError> {
+        if self.validation && self.method == Method::Br {
+            return Err(NnError::Options(
+                "--validation does not apply to br (Bayesian regularization trains on all rows \
+                 and regularizes itself); use it with lm or scg"
+                    .into(),
+            ));
+        }
+        Ok(())
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -248,12 +258,7 @@ pub fn train(
             file: data.file.clone(),
         });
     }
-    if opts.validation && opts.method == Method::Br {
-        return Err(NnError::Options(
-            "br (Bayesian regularization) uses all rows and no validation set; drop --validation"
-                .into(),
-        ));
-    }
+    opts.check()?;
     let start = Instant::now();
     let (train_rows, val_rows, test_rows) = if opts.validation {
         divide(data.rows(), opts.seed)
