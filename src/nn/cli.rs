@@ -195,7 +195,7 @@ fn finetune(args: &TrainArgs, data: &Dataset, net_path: &Path) -> anyhow::Result
         args,
         &mut net,
         &near,
-        args.seed,
+        source.seed,
         source.run,
         &label,
         &mut history,

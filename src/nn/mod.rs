@@ -56,10 +56,7 @@ pub fn is_bad_input(err: &anyhow::Error) -> bool {
         .any(|e| e.is::<DataError>() || e.is::<NnError>() || e.is::<ScenarioError>())
 }
 
-#[derive(
-    Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
-)]
-#[serde(rename_all = "lowercase")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Method {
     /// Levenberg-Marquardt (Matlab trainlm).
     Lm,
@@ -272,26 +269,20 @@ pub fn train(
     let train_batch = batch_of(&train_rows);
     let val_batch = (!val_rows.is_empty()).then(|| batch_of(&val_rows));
     let test_batch = (!test_rows.is_empty()).then(|| batch_of(&test_rows));
+    let (val, epochs) = (val_batch.as_ref(), opts.epochs);
     let outcome = match opts.method {
-        Method::Lm | Method::Br => lm::levenberg_marquardt(
-            net,
-            &train_batch,
-            val_batch.as_ref(),
-            &if opts.method == Method::Br {
-                lm::LmSettings::trainbr(opts.epochs)
-            } else {
-                lm::LmSettings::trainlm(opts.epochs)
-            },
-            opts.method == Method::Br,
-            on_epoch,
-        ),
-        Method::Scg => scg::scaled_conjugate_gradient(
-            net,
-            &train_batch,
-            val_batch.as_ref(),
-            &scg::ScgSettings::trainscg(opts.epochs),
-            on_epoch,
-        ),
+        Method::Lm => {
+            let settings = lm::LmSettings::trainlm(epochs);
+            lm::levenberg_marquardt(net, &train_batch, val, &settings, false, on_epoch)
+        }
+        Method::Br => {
+            let settings = lm::LmSettings::trainbr(epochs);
+            lm::levenberg_marquardt(net, &train_batch, None, &settings, true, on_epoch)
+        }
+        Method::Scg => {
+            let settings = scg::ScgSettings::trainscg(epochs);
+            scg::scaled_conjugate_gradient(net, &train_batch, val, &settings, on_epoch)
+        }
     };
     Ok(TrainReport {
         epochs: outcome.epochs,

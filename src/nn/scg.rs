@@ -55,6 +55,8 @@ pub(crate) fn scaled_conjugate_gradient(
     let mut success = true;
     let (mut lambda, mut lambda_bar, mut delta) = (s.lambda, 0.0, 0.0);
     let mut watch = val.map(|v| Watch::new(net, v));
+    // Buffers of the two passes per epoch, reused.
+    let (mut fs, mut ft) = (Forward::new(net, train), Forward::new(net, train));
     let mut epoch = 0;
     let stop = loop {
         let gradient_norm = g.norm();
@@ -86,7 +88,7 @@ pub(crate) fn scaled_conjugate_gradient(
             // Second-order information along p by a one-sided difference of gradients.
             let sigma_k = s.sigma / p2.sqrt();
             net.set_params(&(&w + &p * sigma_k));
-            let fs = net.forward(train);
+            net.forward_into(train, &mut fs);
             let gs = gradient(net, train, &fs);
             delta = p.dot(&((gs - &g) / sigma_k));
         }
@@ -101,7 +103,7 @@ pub(crate) fn scaled_conjugate_gradient(
         let alpha = mu / delta;
         let trial = &w + &p * alpha;
         net.set_params(&trial);
-        let ft = net.forward(train);
+        net.forward_into(train, &mut ft);
         let perf_t = ft.sse / n_res;
         // Ratio of the actual to the predicted reduction.
         let comparison = 2.0 * delta * (perf - perf_t) / (mu * mu);
