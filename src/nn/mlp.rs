@@ -311,14 +311,6 @@ impl Mlp {
         f.sse = dot(e, e);
     }
 
-    /// Sum of squared weights (E_W of Bayesian regularization).
-    pub fn ssw(&self) -> f64 {
-        self.w1.norm_squared()
-            + self.b1.norm_squared()
-            + self.w2.norm_squared()
-            + self.b2.norm_squared()
-    }
-
     /// g_k w2[k, j]: the output weights as seen by residuals in original units.
     fn gained_w2(&self, batch: &Batch) -> DMatrix<f64> {
         let mut gw = self.w2.clone();
