@@ -616,7 +616,11 @@ fn cli_trains_evaluates_and_fine_tunes() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("path of `synthetic`"));
     let (_, tuned) = json::load(&out.join("net-lm-1-finetune.json")).unwrap();
     assert_eq!(tuned.near_path, Some(2));
-    assert_eq!((tuned.seed, tuned.run), (3, 1), "the source network's seed and run");
+    assert_eq!(
+        (tuned.seed, tuned.run),
+        (3, 1),
+        "the source network's seed and run"
+    );
     assert!(tuned.rows < data.rows());
     assert!(out.join("training-finetune.csv").exists());
 }
