@@ -2,14 +2,16 @@
 //! Monte-Carlo data preselected by feasibility and fitness functions.
 //!
 //! Pipeline, one module per stage: [`scenario`] -> [`sampling`] (cpu | gpu) -> [`tiles`]
-//! (pools) -> [`smoothing`] (smoothing, refinement) -> [`dataset`]; [`render`] draws the
-//! figures.
+//! (pools) -> [`smoothing`] (smoothing, refinement) -> [`dataset`] -> [`nn`] (training)
+//! -> [`eval`] with [`check`] and [`readjust`] -> [`render`] (figures).
 
 pub mod arm;
 pub mod check;
 pub mod dataset;
+pub mod eval;
 pub mod generate;
 pub mod geometry;
+pub mod nn;
 pub mod readjust;
 pub mod render;
 pub mod sampling;

@@ -4,6 +4,7 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use preselect::dataset;
 use preselect::generate::{self, Generated};
+use preselect::nn::cli::{EvalArgs, TrainArgs, run_eval, run_train};
 use preselect::sampling::{Backend, BackendChoice};
 use preselect::scenario::{BUILTIN_NAMES, Scenario, ScenarioError, builtin};
 use std::path::PathBuf;
@@ -27,6 +28,10 @@ enum Command {
     /// Sample, smooth, refine and select a training set; writes dataset.csv, pools.csv and
     /// summary.json.
     Generate(GenerateArgs),
+    /// Train networks on a dataset.csv (or fine-tune one near a path).
+    Train(TrainArgs),
+    /// Evaluate a network on a scenario's path (SPEC 9 table).
+    Eval(EvalArgs),
     /// List the built-in scenarios.
     Scenarios,
     /// Inspect a scenario.
@@ -182,6 +187,8 @@ fn report(g: &Generated, s: &Scenario) {
 fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Generate(a) => run_generate(&a),
+        Command::Train(a) => run_train(&a).map(|()| ExitCode::SUCCESS),
+        Command::Eval(a) => run_eval(&a).map(|()| ExitCode::SUCCESS),
         Command::Scenarios => {
             for name in BUILTIN_NAMES {
                 let s = builtin(name).expect("listed built-in");
