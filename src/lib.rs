@@ -9,6 +9,7 @@ pub mod arm;
 pub mod check;
 pub mod dataset;
 pub mod eval;
+pub mod experiment;
 pub mod generate;
 pub mod geometry;
 pub mod nn;

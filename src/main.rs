@@ -2,11 +2,12 @@
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
-use preselect::dataset;
 use preselect::generate::{self, Generated};
+use preselect::nn::Method;
 use preselect::nn::cli::{EvalArgs, TrainArgs, run_eval, run_train};
 use preselect::sampling::{Backend, BackendChoice};
 use preselect::scenario::{BUILTIN_NAMES, Scenario, ScenarioError, builtin};
+use preselect::{dataset, experiment};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -25,6 +26,9 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The whole experiment: generate, train BR and LM networks, evaluate them on the path,
+    /// check poses densely, readjust exactly, draw figures and write report.md.
+    Run(RunArgs),
     /// Sample, smooth, refine and select a training set; writes dataset.csv, pools.csv and
     /// summary.json.
     Generate(GenerateArgs),
@@ -84,6 +88,79 @@ struct GenerateArgs {
     /// Exit with an error (code 3) if any active tile has fewer than `keep` rows.
     #[arg(long)]
     require_full: bool,
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    #[command(flatten)]
+    sampling: SamplingArgs,
+    /// Output directory (default: outputs/<scenario name>).
+    #[arg(long, short)]
+    out: Option<PathBuf>,
+    /// Independent trainings per method.
+    #[arg(long, default_value_t = 3)]
+    runs: usize,
+    /// Training methods, comma-separated: br (Bayesian regularization), lm
+    /// (Levenberg-Marquardt), scg (scaled conjugate gradient).
+    #[arg(long, value_enum, value_delimiter = ',', default_values_t = [Method::Br, Method::Lm])]
+    methods: Vec<Method>,
+    /// Neurons in the hidden layer (the paper: 19, a 2-19-7 network).
+    #[arg(long, default_value_t = 19)]
+    hidden: usize,
+    /// Maximum training epochs per run.
+    #[arg(long, default_value_t = 1000)]
+    epochs: usize,
+    /// Seed of the first run's initial weights; run r uses seed + r - 1.
+    #[arg(long, default_value_t = 1)]
+    train_seed: u64,
+}
+
+fn run_run(a: &RunArgs) -> Result<ExitCode> {
+    let s = load_scenario(&a.sampling)?;
+    if a.runs == 0 || a.hidden == 0 || a.epochs == 0 || a.methods.is_empty() {
+        return Err(
+            BadInput("--runs, --hidden, --epochs and --methods must be at least 1".into()).into(),
+        );
+    }
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("outputs").join(&s.name));
+    check_writable(&out)?;
+    let mut backend = Backend::choose(a.sampling.backend, a.sampling.threads, a.sampling.quiet)?;
+    let started = std::time::Instant::now();
+    let opts = experiment::RunOptions {
+        out: out.clone(),
+        methods: a.methods.clone(),
+        runs: a.runs,
+        hidden: a.hidden,
+        epochs: a.epochs,
+        train_seed: a.train_seed,
+        quiet: a.sampling.quiet,
+    };
+    let o = experiment::run(&s, &mut backend, &opts)?;
+    report(&o.generated, &s);
+    for &(method, i) in &o.best {
+        let n = &o.nets[i];
+        println!(
+            "best {method}: run {}, mse {:.3e}, path error max {:.2} % mean {:.2} % (paper: max 2.30 %)",
+            n.run, n.report.performance, n.summary.max_rel_pct, n.summary.mean_rel_pct
+        );
+    }
+    println!(
+        "dense path: {} poses, {} with a violation; readjusted {} points, largest remaining error {:.1e}",
+        o.dense.points.len(),
+        o.dense.poses_with_violations,
+        o.readjusted.len(),
+        o.readjusted.iter().map(|r| r.1.error).fold(0.0, f64::max)
+    );
+    println!(
+        "wrote {} files to {} in {:.1} s; see report.md",
+        o.files.len(),
+        out.display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(ExitCode::SUCCESS)
 }
 
 /// Bad input (exit code 2), as opposed to a failure while working (exit code 1).
@@ -186,6 +263,7 @@ fn report(g: &Generated, s: &Scenario) {
 
 fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
+        Command::Run(a) => run_run(&a),
         Command::Generate(a) => run_generate(&a),
         Command::Train(a) => run_train(&a).map(|()| ExitCode::SUCCESS),
         Command::Eval(a) => run_eval(&a).map(|()| ExitCode::SUCCESS),

@@ -154,7 +154,7 @@ fn train_runs(args: &TrainArgs, data: &Dataset) -> anyhow::Result<()> {
         let mut net = new_network(data, args.hidden, seed)?;
         let label = format!("{} run {run}/{}", args.method, args.runs);
         let report = train_one(args, &mut net, data, seed, run, &label, &mut history)?;
-        let info = training_info(args.method, run, seed, &report);
+        let info = TrainingInfo::from_report(args.method, run, seed, &report);
         let path = args.out.join(format!("net-{}-{run}.json", args.method));
         json::save(&path, &net, info)
             .with_context(|| format!("cannot write {}", path.display()))?;
@@ -211,7 +211,7 @@ fn finetune(args: &TrainArgs, data: &Dataset, net_path: &Path) -> anyhow::Result
             after.mean_rel_pct
         );
     }
-    let mut info = training_info(args.method, source.run, source.seed, &report);
+    let mut info = TrainingInfo::from_report(args.method, source.run, source.seed, &report);
     info.finetuned_from = Some(net_path.display().to_string());
     info.near_path = Some(args.near_path);
     let stem = net_path
@@ -281,32 +281,20 @@ fn epoch_message(r: &EpochRecord) -> String {
     m
 }
 
-fn training_info(method: Method, run: usize, seed: u64, r: &TrainReport) -> TrainingInfo {
-    TrainingInfo {
-        method: method.name().into(),
-        run,
-        seed,
-        epochs: r.epochs,
-        final_performance: r.performance,
-        gamma: r.gamma,
-        stop_reason: r.stop.to_string(),
-        seconds: r.seconds,
-        rows: r.training_rows,
-        validation_performance: r.validation_performance,
-        test_performance: r.test_performance,
-        best_epoch: r.best_epoch,
-        finetuned_from: None,
-        near_path: None,
-    }
-}
-
 /// The training record of every run of one invocation, as `training.csv`.
-struct History {
+/// The per-epoch record of one or more trainings, saved as `training.csv`.
+pub struct History {
     writer: csv::Writer<Vec<u8>>,
 }
 
+impl Default for History {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 impl History {
-    fn new() -> Self {
+    pub fn new() -> Self {
         let mut writer = csv::Writer::from_writer(vec![]);
         writer
             .write_record([
@@ -323,7 +311,7 @@ impl History {
         Self { writer }
     }
 
-    fn push(&mut self, method: Method, run: usize, r: &EpochRecord) {
+    pub fn push(&mut self, method: Method, run: usize, r: &EpochRecord) {
         let opt = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
         self.writer
             .write_record([
@@ -340,7 +328,7 @@ impl History {
     }
 
     /// Rewritten after every run, so an interrupted invocation keeps the finished runs.
-    fn save(&mut self, path: &Path) -> anyhow::Result<()> {
+    pub fn save(&mut self, path: &Path) -> anyhow::Result<()> {
         self.writer.flush()?;
         write_atomic(path, self.writer.get_ref())
             .with_context(|| format!("cannot write {}", path.display()))

@@ -65,6 +65,32 @@ pub struct TrainingInfo {
     pub near_path: Option<usize>,
 }
 
+impl TrainingInfo {
+    pub fn from_report(
+        method: super::Method,
+        run: usize,
+        seed: u64,
+        r: &super::TrainReport,
+    ) -> Self {
+        Self {
+            method: method.name().into(),
+            run,
+            seed,
+            epochs: r.epochs,
+            final_performance: r.performance,
+            gamma: r.gamma,
+            stop_reason: r.stop.to_string(),
+            seconds: r.seconds,
+            rows: r.training_rows,
+            validation_performance: r.validation_performance,
+            test_performance: r.test_performance,
+            best_epoch: r.best_epoch,
+            finetuned_from: None,
+            near_path: None,
+        }
+    }
+}
+
 impl NetworkFile {
     pub fn new(net: &Mlp, training: TrainingInfo) -> Self {
         let rows = |m: &DMatrix<f64>| {

@@ -123,11 +123,7 @@ impl Backend {
     /// A short name for reports ("cpu (2 threads)", or the adapter).
     pub fn describe(&self) -> String {
         match self {
-            Backend::Cpu(c) => format!(
-                "cpu ({} threads{})",
-                c.threads(),
-                if cpu::SIMD { ", simd" } else { "" }
-            ),
+            Backend::Cpu(c) => format!("cpu ({} threads, {} lanes)", c.threads(), c.lanes()),
         }
     }
 
