@@ -6,7 +6,7 @@ use preselect::generate::{self, Generated};
 use preselect::nn::Method;
 use preselect::nn::cli::{EvalArgs, TrainArgs, run_eval, run_train};
 use preselect::sampling::{Backend, BackendChoice};
-use preselect::scenario::{BUILTIN_NAMES, Scenario, ScenarioError, builtin};
+use preselect::scenario::{BUILTIN_NAMES, Scenario, builtin};
 use preselect::{dataset, experiment};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -295,8 +295,7 @@ fn main() -> ExitCode {
                 return ExitCode::SUCCESS;
             }
             eprintln!("error: {e:#}");
-            let bad = e.downcast_ref::<ScenarioError>().is_some()
-                || e.downcast_ref::<BadInput>().is_some();
+            let bad = preselect::nn::is_bad_input(&e) || e.chain().any(|c| c.is::<BadInput>());
             ExitCode::from(if bad { 2 } else { 1 })
         }
     }

@@ -1,0 +1,190 @@
+//! `preselect run` end to end on a small scenario, and its bad-input cases.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_preselect"))
+}
+
+fn show(name: &str) -> String {
+    let out = bin().args(["scenario", "show", name]).output().unwrap();
+    assert!(out.status.success());
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// obstacle-refined with small pools: the whole method in a couple of seconds.
+fn small_scenario(dir: &Path) -> std::path::PathBuf {
+    let text = show("obstacle-refined")
+        .replace("pool = 5000", "pool = 400")
+        .replace("per_tile = 20000", "per_tile = 3000");
+    let f = dir.join("small.toml");
+    std::fs::write(&f, text).unwrap();
+    f
+}
+
+fn run(args: &[&str], scenario: &Path, out: &Path) -> Output {
+    bin()
+        .arg("run")
+        .args(args)
+        .arg("--scenario")
+        .arg(scenario)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn run_writes_every_output_and_a_readable_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = small_scenario(dir.path());
+    let out_dir = dir.path().join("out");
+    let out = run(
+        &[
+            "--quiet",
+            "--backend",
+            "cpu",
+            "--runs",
+            "2",
+            "--epochs",
+            "60",
+        ],
+        &scenario,
+        &out_dir,
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut names: Vec<String> = std::fs::read_dir(&out_dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    let want = [
+        "arm.gif",
+        "arm.png",
+        "best-br.json",
+        "best-lm.json",
+        "dataset.csv",
+        "generator.png",
+        "net-br-1.json",
+        "net-br-2.json",
+        "net-lm-1.json",
+        "net-lm-2.json",
+        "pools.csv",
+        "report.md",
+        "results.png",
+        "summary.json",
+        "tiles.png",
+        "training.csv",
+    ];
+    assert_eq!(names, want, "exactly these files, no temporaries");
+    let report = std::fs::read_to_string(out_dir.join("report.md")).unwrap();
+    for section in [
+        "## Generation",
+        "| executor | cpu",
+        "samples drawn",
+        "feasible",
+        "survival",
+        "| rows | ",
+        "### Stage times",
+        "## Training",
+        "## Path errors, best BR network",
+        "## Path errors, best LM network",
+        "paper rel %",
+        "## Dense path check",
+        "## Readjustment",
+    ] {
+        assert!(
+            report.contains(section),
+            "report.md lacks {section:?}:\n{report}"
+        );
+    }
+    // The 13 path points each appear in the readjustment table with an error <= 1e-5.
+    let readjust = report.split("## Readjustment").nth(1).unwrap();
+    let rows: Vec<&str> = readjust.lines().filter(|l| l.starts_with("| (")).collect();
+    assert_eq!(rows.len(), 13);
+    for r in rows {
+        let err: f64 = r.split('|').nth(4).unwrap().trim().parse().unwrap();
+        assert!(err <= 1e-5, "remaining error in {r}");
+    }
+    // The best networks are copies of the best run by training performance.
+    let best: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("best-br.json")).unwrap())
+            .unwrap();
+    let run = best["training"]["run"].as_u64().unwrap();
+    let same = std::fs::read(out_dir.join(format!("net-br-{run}.json"))).unwrap();
+    assert_eq!(std::fs::read(out_dir.join("best-br.json")).unwrap(), same);
+}
+
+fn assert_one_line_bad_input(out: &Output, needle: &str) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+    assert!(err.contains(needle), "{needle:?} not in {err}");
+}
+
+#[test]
+fn a_scenario_with_an_error_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("bad.toml");
+    std::fs::write(&f, show("obstacle").replace("tile = 10.0", "tile = -1.0")).unwrap();
+    let out_dir = dir.path().join("out");
+    let out = run(&["--quiet"], &f, &out_dir);
+    assert_one_line_bad_input(&out, "area.tile");
+    assert!(!out_dir.exists());
+}
+
+#[test]
+fn an_unwritable_output_folder_is_reported() {
+    let dir = tempfile::tempdir().unwrap();
+    let blocker = dir.path().join("file");
+    std::fs::write(&blocker, b"").unwrap();
+    let out = run(&["--quiet"], Path::new("obstacle"), &blocker.join("out"));
+    assert_one_line_bad_input(&out, "cannot create output directory");
+}
+
+#[test]
+fn a_network_for_another_arm_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    // A 6-link arm's dataset and network.
+    let six = show("obstacle")
+        .replace(
+            "links = [25.0, 25.0, 25.0, 25.0, 25.0, 25.0, 25.0]",
+            "links = [30.0, 30.0, 30.0, 30.0, 30.0, 30.0]",
+        )
+        .replace("pool = 5000", "pool = 200");
+    let f = dir.path().join("six.toml");
+    std::fs::write(&f, six).unwrap();
+    let g = bin()
+        .args(["generate", "-q", "--backend", "cpu", "--scenario"])
+        .arg(&f)
+        .arg("--out")
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
+    let t = bin()
+        .args([
+            "train", "--quiet", "--runs", "1", "--epochs", "5", "--hidden", "4", "--data",
+        ])
+        .arg(dir.path().join("dataset.csv"))
+        .arg("--out")
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(t.status.success(), "{}", String::from_utf8_lossy(&t.stderr));
+    let out_dir = dir.path().join("eval");
+    let e = bin()
+        .args(["eval", "--scenario", "obstacle-refined", "--net"])
+        .arg(dir.path().join("net-br-1.json"))
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    assert_one_line_bad_input(&e, "6 outputs");
+    assert!(!out_dir.join("eval.csv").exists());
+}
