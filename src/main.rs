@@ -116,18 +116,12 @@ struct RunArgs {
 }
 
 fn run_run(a: &RunArgs) -> Result<ExitCode> {
-    let s = load_scenario(&a.sampling)?;
     if a.runs == 0 || a.hidden == 0 || a.epochs == 0 || a.methods.is_empty() {
         return Err(
             BadInput("--runs, --hidden, --epochs and --methods must be at least 1".into()).into(),
         );
     }
-    let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("outputs").join(&s.name));
-    check_writable(&out)?;
-    let mut backend = Backend::choose(a.sampling.backend, a.sampling.threads, a.sampling.quiet)?;
+    let (s, out, mut backend) = prepare(&a.sampling, &a.out)?;
     let started = std::time::Instant::now();
     let opts = experiment::RunOptions {
         out: out.clone(),
@@ -180,14 +174,20 @@ fn load_scenario(a: &SamplingArgs) -> Result<Scenario> {
     Ok(s)
 }
 
-fn run_generate(a: &GenerateArgs) -> Result<ExitCode> {
-    let s = load_scenario(&a.sampling)?;
-    let out = a
-        .out
+/// Everything a sampling command needs before work starts: the validated scenario, a
+/// writable output directory (default `outputs/<scenario>`), the chosen executor.
+fn prepare(a: &SamplingArgs, out: &Option<PathBuf>) -> Result<(Scenario, PathBuf, Backend)> {
+    let s = load_scenario(a)?;
+    let out = out
         .clone()
         .unwrap_or_else(|| PathBuf::from("outputs").join(&s.name));
     check_writable(&out)?;
-    let mut backend = Backend::choose(a.sampling.backend, a.sampling.threads, a.sampling.quiet)?;
+    let backend = Backend::choose(a.backend, a.threads, a.quiet)?;
+    Ok((s, out, backend))
+}
+
+fn run_generate(a: &GenerateArgs) -> Result<ExitCode> {
+    let (s, out, mut backend) = prepare(&a.sampling, &a.out)?;
     let g = generate::generate(&s, &mut backend, a.sampling.quiet)?;
     let files =
         dataset::write_all(&out, &g, &s).with_context(|| format!("writing {}", out.display()))?;
