@@ -3,6 +3,7 @@
 //! `shaders/sample.wgsl`), executors behind one [`Backend`].
 
 pub mod cpu;
+pub mod gpu;
 pub mod kernel;
 pub mod stream;
 
@@ -93,13 +94,138 @@ impl BatchResult {
 /// The executor, chosen once per run.
 pub enum Backend {
     Cpu(cpu::CpuSampler),
+    Gpu(Box<GpuBackend>),
+}
+
+/// The GPU sampler, and under `--backend auto` the CPU threads to continue on if it fails.
+pub struct GpuBackend {
+    pub sampler: gpu::GpuSampler,
+    pub fallback: Option<usize>,
+}
+
+/// Work handed to [`Backend::submit`], redeemed with [`Backend::collect`].
+pub struct Ticket(TicketKind);
+
+enum TicketKind {
+    /// The CPU computes on submit.
+    Done(Vec<BatchResult>),
+    /// Keeps its batches and tables: to re-evaluate the candidates, and to rerun on the CPU
+    /// if the GPU fails meanwhile.
+    Gpu {
+        id: u64,
+        batches: Vec<gpu::OwnedBatch>,
+        tables: Box<gpu::OwnedTables>,
+    },
 }
 
 impl Backend {
-    pub fn run(&mut self, t: &Tables, batch: &Batch) -> Result<BatchResult, SamplingError> {
+    /// Starts `batches` (several only if they share one sources table). The CPU computes
+    /// them now; the GPU queues them and returns at once, so the caller can file earlier
+    /// results meanwhile.
+    pub fn submit(&mut self, t: &Tables, batches: &[Batch]) -> Result<Ticket, SamplingError> {
         match self {
-            Backend::Cpu(c) => Ok(c.run(t, batch)),
+            Backend::Cpu(c) => Ok(Ticket(TicketKind::Done(
+                batches.iter().map(|b| c.run(t, b)).collect(),
+            ))),
+            Backend::Gpu(g) => match g.sampler.submit(t, batches) {
+                Ok(id) => Ok(Ticket(TicketKind::Gpu {
+                    id,
+                    batches: batches.iter().map(gpu::OwnedBatch::of).collect(),
+                    tables: Box::new(gpu::OwnedTables::of(t)),
+                })),
+                Err(e) => {
+                    self.fall_back(e)?;
+                    self.submit(t, batches)
+                }
+            },
         }
+    }
+
+    /// The results of a ticket, one per batch. Candidates are those with fitness at least
+    /// `thresholds` (the freshest, which only ever rise since the submit).
+    pub fn collect(
+        &mut self,
+        ticket: Ticket,
+        thresholds: &[f32],
+    ) -> Result<Vec<BatchResult>, SamplingError> {
+        match (self, ticket.0) {
+            (_, TicketKind::Done(r)) => Ok(r),
+            (
+                Backend::Cpu(c),
+                TicketKind::Gpu {
+                    batches, tables, ..
+                },
+            ) => {
+                let t = tables.with(thresholds);
+                Ok(batches.iter().map(|b| c.run(&t, &b.as_batch())).collect())
+            }
+            (
+                this @ Backend::Gpu(_),
+                TicketKind::Gpu {
+                    id,
+                    batches,
+                    tables,
+                },
+            ) => {
+                let Backend::Gpu(g) = this else {
+                    unreachable!()
+                };
+                match g.sampler.collect(id, &batches, &tables, thresholds) {
+                    Ok(r) => Ok(r),
+                    Err(e) => {
+                        this.fall_back(e)?;
+                        this.collect(
+                            Ticket(TicketKind::Gpu {
+                                id,
+                                batches,
+                                tables,
+                            }),
+                            thresholds,
+                        )
+                    }
+                }
+            }
+        }
+    }
+
+    /// Drops a ticket whose results are not wanted (rounds past the stop).
+    pub fn discard(&mut self, ticket: Ticket) {
+        if let (Backend::Gpu(g), TicketKind::Gpu { id, .. }) = (self, ticket.0) {
+            g.sampler.discard(id);
+        }
+    }
+
+    pub fn run(&mut self, t: &Tables, batch: &Batch) -> Result<BatchResult, SamplingError> {
+        let ticket = self.submit(t, std::slice::from_ref(batch))?;
+        Ok(self
+            .collect(ticket, t.thresholds)?
+            .pop()
+            .expect("one result per batch"))
+    }
+
+    /// Rounds of `round` samples worth keeping submitted ahead of the one being filed: one
+    /// on the CPU (it computes on submit); on the GPU, enough for two full submits.
+    pub fn rounds_ahead(&self, round: u64) -> usize {
+        match self {
+            Backend::Cpu(_) => 1,
+            Backend::Gpu(g) => {
+                (2 * g.sampler.submit_samples().div_ceil(round.max(1))).max(2) as usize
+            }
+        }
+    }
+
+    /// Under `auto`, continues on the CPU after a GPU failure (same samples, same
+    /// results up to boundary cases); otherwise the error ends the run.
+    fn fall_back(&mut self, e: SamplingError) -> Result<(), SamplingError> {
+        let Backend::Gpu(g) = self else {
+            return Err(e);
+        };
+        let Some(threads) = g.fallback else {
+            return Err(e);
+        };
+        eprintln!("warning: {e}; continuing on the CPU");
+        *self = Backend::Cpu(cpu::CpuSampler::new(threads));
+        Ok(())
     }
 
     /// A short name for reports ("cpu (2 threads)", or the adapter).
@@ -110,13 +236,36 @@ impl Backend {
                 c.threads(),
                 if cpu::SIMD { ", simd" } else { "" }
             ),
+            Backend::Gpu(g) => format!("gpu: {}", g.sampler.adapter()),
         }
     }
 
     pub fn kind(&self) -> &'static str {
         match self {
             Backend::Cpu(_) => "cpu",
+            Backend::Gpu(_) => "gpu",
         }
+    }
+
+    pub fn adapter(&self) -> Option<&gpu::AdapterSummary> {
+        match self {
+            Backend::Cpu(_) => None,
+            Backend::Gpu(g) => Some(g.sampler.adapter()),
+        }
+    }
+
+    /// How the GPU's candidates compared with the CPU's re-evaluation, for the log.
+    pub fn report(&self) -> Option<String> {
+        let Backend::Gpu(g) = self else {
+            return None;
+        };
+        let s = g.sampler.stats;
+        Some(format!(
+            "gpu: {} submits, {} candidates returned, {} re-evaluated on the CPU, {} in \
+             another tile or infeasible there (boundary cases), worst fitness difference \
+             {:.1e} relative, {} candidate-buffer overflows rerun",
+            s.submits, s.returned, s.reevaluated, s.disagreed, s.worst_fitness_rel, s.overflows
+        ))
     }
 }
 
@@ -145,17 +294,37 @@ impl Backend {
         threads: usize,
         quiet: bool,
     ) -> Result<Self, SamplingError> {
-        match choice {
-            BackendChoice::Cpu => Ok(Backend::Cpu(cpu::CpuSampler::new(threads))),
-            BackendChoice::Auto => {
-                if !quiet {
-                    eprintln!("backend: cpu (this build has no GPU sampler yet)");
+        let gpu = |hardware_only: bool| -> Result<Self, SamplingError> {
+            let adapter = gpu::find_adapter(hardware_only).map_err(SamplingError::Gpu)?;
+            let sampler = gpu::GpuSampler::new(&adapter, threads)?;
+            Ok(Backend::Gpu(Box::new(GpuBackend {
+                sampler,
+                fallback: None,
+            })))
+        };
+        let backend = match choice {
+            BackendChoice::Cpu => Backend::Cpu(cpu::CpuSampler::new(threads)),
+            BackendChoice::Gpu => gpu(false)?,
+            BackendChoice::Auto => match gpu(true) {
+                Ok(Backend::Gpu(mut g)) => {
+                    g.fallback = Some(threads);
+                    Backend::Gpu(g)
                 }
-                Ok(Backend::Cpu(cpu::CpuSampler::new(threads)))
+                Ok(b) => b,
+                Err(SamplingError::Gpu(why)) => {
+                    if !quiet {
+                        eprintln!("backend: cpu (no hardware GPU: {why})");
+                    }
+                    return Ok(Backend::Cpu(cpu::CpuSampler::new(threads)));
+                }
+            },
+        };
+        if !quiet {
+            eprintln!("backend: {}", backend.describe());
+            if backend.adapter().is_some_and(|a| a.software) {
+                eprintln!("warning: a software adapter runs on the CPU; expect CPU speed at best");
             }
-            BackendChoice::Gpu => Err(SamplingError::Gpu(
-                "this build has no GPU sampler yet".into(),
-            )),
         }
+        Ok(backend)
     }
 }

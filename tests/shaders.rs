@@ -1,0 +1,203 @@
+//! Shader checks that need no GPU: every file in `shaders/` parses and validates with naga,
+//! the structs shared with Rust have the same layout on both sides, and the constants the
+//! twins share are the same bits.
+
+use naga::valid::{Capabilities, ValidationFlags, Validator};
+use preselect::geometry::Edge;
+use preselect::sampling::Params;
+use preselect::sampling::gpu::{GpuCandidate, Job, ProbeOut, SHADER, WG_SIZE};
+use std::mem::{offset_of, size_of};
+
+fn module() -> naga::Module {
+    naga::front::wgsl::parse_str(SHADER).expect("sample.wgsl parses")
+}
+
+#[test]
+fn every_shader_parses_and_validates() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    let mut checked = 0;
+    for entry in std::fs::read_dir(&dir).expect("shaders/ exists") {
+        let path = entry.expect("a directory entry").path();
+        if path.extension().is_none_or(|e| e != "wgsl") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).expect("readable");
+        let module = naga::front::wgsl::parse_str(&text).unwrap_or_else(|e| {
+            panic!(
+                "{}",
+                e.emit_to_string_with_path(&text, &path.display().to_string())
+            )
+        });
+        Validator::new(ValidationFlags::all(), Capabilities::empty())
+            .validate(&module)
+            .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&text)));
+        checked += 1;
+    }
+    assert!(checked >= 1, "no shader found in {}", dir.display());
+    // The embedded kernel is the file on disk.
+    let on_disk = std::fs::read_to_string(dir.join("sample.wgsl")).expect("sample.wgsl");
+    assert_eq!(on_disk, SHADER);
+}
+
+/// (member name, offset) and span of a named WGSL struct.
+fn wgsl_struct(m: &naga::Module, name: &str) -> (Vec<(String, u32)>, u32) {
+    for (_, ty) in m.types.iter() {
+        if ty.name.as_deref() == Some(name)
+            && let naga::TypeInner::Struct { members, span } = &ty.inner
+        {
+            let fields = members
+                .iter()
+                .map(|f| (f.name.clone().unwrap_or_default(), f.offset))
+                .collect();
+            return (fields, *span);
+        }
+    }
+    panic!("struct {name} not in sample.wgsl");
+}
+
+macro_rules! check_layout {
+    ($m:expr, $wgsl:literal, $rust:ty, [$($field:ident),* $(,)?]) => {{
+        let (fields, span) = wgsl_struct(&$m, $wgsl);
+        let rust: Vec<(String, u32)> =
+            vec![$((stringify!($field).to_string(), offset_of!($rust, $field) as u32)),*];
+        assert_eq!(fields, rust, "{} field names and offsets", $wgsl);
+        assert_eq!(span as usize, size_of::<$rust>(), "{} size", $wgsl);
+    }};
+}
+
+#[test]
+fn shared_structs_have_the_rust_layout() {
+    let m = module();
+    check_layout!(
+        m,
+        "Params",
+        Params,
+        [
+            n_links,
+            n_polygons,
+            cols,
+            rows,
+            x_min,
+            y_min,
+            inv_tile,
+            flags,
+            w_sum,
+            w_min,
+            w_bend,
+            f5_min_last,
+            f5_max_prev,
+            seed_lo,
+            seed_hi,
+            _pad0,
+            links,
+            limits,
+            polygons,
+            above,
+            edges,
+        ]
+    );
+    check_layout!(m, "Edge", Edge, [a, b, d, inv_len2, _pad]);
+    check_layout!(
+        m,
+        "Job",
+        Job,
+        [
+            stream,
+            boxes,
+            first_lo,
+            first_hi,
+            source_first,
+            offset,
+            per_tile,
+            count,
+            iters,
+            counts_base,
+            cap,
+            tag,
+        ]
+    );
+    check_layout!(
+        m,
+        "Candidate",
+        GpuCandidate,
+        [tile, fitness, index_lo, index_hi]
+    );
+    check_layout!(
+        m,
+        "ProbeOut",
+        ProbeOut,
+        [tile, verdict, fitness, _pad0, beta, px, py]
+    );
+}
+
+/// The value of a named `const` of the module.
+fn constant(m: &naga::Module, name: &str) -> naga::Literal {
+    for (_, c) in m.constants.iter() {
+        if c.name.as_deref() == Some(name) {
+            match m.global_expressions[c.init] {
+                naga::Expression::Literal(l) => return l,
+                ref e => panic!("{name} is not a literal: {e:?}"),
+            }
+        }
+    }
+    panic!("const {name} not in sample.wgsl");
+}
+
+fn f32_const(m: &naga::Module, name: &str) -> f32 {
+    match constant(m, name) {
+        naga::Literal::F32(v) => v,
+        l => panic!("{name}: {l:?}"),
+    }
+}
+
+fn u32_const(m: &naga::Module, name: &str) -> u32 {
+    match constant(m, name) {
+        naga::Literal::U32(v) => v,
+        l => panic!("{name}: {l:?}"),
+    }
+}
+
+#[test]
+fn shared_constants_are_the_same_bits() {
+    use preselect::arm;
+    use preselect::sampling::kernel::{self, Verdict};
+    use preselect::sampling::stream;
+    let m = module();
+    for (name, rust) in [
+        ("TWO_OVER_PI", arm::TWO_OVER_PI),
+        ("PIO2_HI", arm::PIO2_HI),
+        ("PIO2_MID", arm::PIO2_MID),
+        ("PIO2_LO", arm::PIO2_LO),
+        ("S1", arm::S1),
+        ("S2", arm::S2),
+        ("S3", arm::S3),
+        ("C1", arm::C1),
+        ("C2", arm::C2),
+        ("C3", arm::C3),
+        ("BIG", f32::MAX),
+    ] {
+        assert_eq!(f32_const(&m, name).to_bits(), rust.to_bits(), "{name}");
+    }
+    for (name, rust) in [
+        ("PHILOX_M0", stream::PHILOX_M0),
+        ("PHILOX_M1", stream::PHILOX_M1),
+        ("PHILOX_W0", stream::PHILOX_W0),
+        ("PHILOX_W1", stream::PHILOX_W1),
+        ("FLAG_F4", kernel::FLAG_F4),
+        ("FLAG_F5", kernel::FLAG_F5),
+        ("FLAG_F6", kernel::FLAG_F6),
+        ("FEASIBLE", Verdict::Feasible as u32),
+        ("AREA", Verdict::Area as u32),
+        ("READJUST", Verdict::Readjust as u32),
+        ("REFINE", Verdict::Refine as u32),
+        ("APPROACH", Verdict::Approach as u32),
+        ("OBSTACLE", Verdict::Obstacle as u32),
+        ("SELF_CROSSING", Verdict::SelfCrossing as u32),
+        ("MAX_LINKS", preselect::scenario::MAX_LINKS as u32),
+        ("MAX_POLYGONS", kernel::MAX_POLYGONS as u32),
+        ("MAX_VERTICES", preselect::scenario::MAX_VERTICES as u32),
+        ("WG_SIZE", WG_SIZE),
+    ] {
+        assert_eq!(u32_const(&m, name), rust, "{name}");
+    }
+}
