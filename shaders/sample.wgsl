@@ -47,6 +47,9 @@ const BIG: f32 = 3.40282347e38;
 // Number of links: a pipeline constant, so the driver unrolls the joint loops and keeps the
 // pose in registers.
 override N_LINKS: u32 = 7u;
+// Angles from the boxes of `sources` (refinement) rather than the joint limits: a pipeline
+// constant too, so neither kind of dispatch pays for the other's branch.
+override BOXES: bool = false;
 
 // Tiles whose counts a workgroup accumulates in shared memory before one flush; larger grids
 // count straight into the storage buffer.
@@ -93,6 +96,7 @@ struct Job {
     // 0: angles from the joint limits, key index = first + v.
     // 1: angles from the boxes of `sources`, sample v is j = offset + v of source
     //    source_first + (offset + v) / per_tile; key index = tile * per_tile + j.
+    // The pipeline constant BOXES says the same to the shader.
     boxes: u32,
     first_lo: u32,
     first_hi: u32,
@@ -108,6 +112,12 @@ struct Job {
     cap: u32,
     // The dispatch's number within its submit, returned above the tile's 24 bits.
     tag: u32,
+    // The columns and rows (inclusive) holding every active tile: pass 1 keeps the samples
+    // that land inside, without reading `active_tiles` per sample.
+    col_lo: u32,
+    col_hi: u32,
+    row_lo: u32,
+    row_hi: u32,
 }
 
 // Twin of gpu.rs `GpuCandidate`: what comes back of a sample that may enter a pool.
@@ -501,7 +511,7 @@ fn add64(a: vec2<u32>, b: u32) -> vec2<u32> {
 }
 
 fn sample_key(v: u32) -> Key {
-    if job.boxes == 0u {
+    if !BOXES {
         return Key(add64(vec2<u32>(job.first_lo, job.first_hi), v), -1);
     }
     let w = job.offset + v;
@@ -513,7 +523,7 @@ fn sample_key(v: u32) -> Key {
 
 // The centre and half range of angle i drawn from `source` (-1: the joint limits).
 fn source_box(source: i32, i: u32) -> vec2<f32> {
-    if source < 0 {
+    if !BOXES {
         return vec2<f32>(0.0, limit(i));
     }
     return boxes[u32(source) * N_LINKS + i].xy;
@@ -535,7 +545,7 @@ fn end_point(v: u32) -> vec2<f32> {
     var alpha = 0.0;
     for (var i = 0u; i < N_LINKS; i++) {
         var box = vec2<f32>(0.0, limit(i));
-        if job.boxes != 0u {
+        if BOXES {
             box = boxes[u32(k.source) * N_LINKS + i].xy;
         }
         alpha += angle_from_bits(bits_of(b, i), box.x, box.y);
@@ -546,19 +556,22 @@ fn end_point(v: u32) -> vec2<f32> {
     return vec2<f32>(x, y);
 }
 
-// Pass 1, every sample: does it land in an active tile? Those that do are listed for pass 2.
+// Pass 1, every sample: does it land near an active tile (in the box of rows and columns
+// that holds them all; tile_of's arithmetic, no memory read)? Those that do are listed for
+// pass 2, which checks the tile itself.
 @compute @workgroup_size(WG_SIZE)
 fn sample(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
     let invocations = nwg.x * WG_SIZE;
+    let lo = vec2<f32>(f32(job.col_lo), f32(job.row_lo));
+    let hi = vec2<f32>(f32(job.col_hi), f32(job.row_hi));
     for (var it = 0u; it < job.iters; it++) {
         let v = it * invocations + gid.x;
         if v < job.count {
             let e = end_point(v);
-            let tile = tile_of(e.x, e.y);
-            if tile >= 0 {
-                if active_tiles[tile] != 0u {
-                    landed[atomicAdd(&counts[1u + job.tag], 1u)] = v;
-                }
+            let c = floor((e.x - params.x_min) * params.inv_tile);
+            let r = floor((e.y - params.y_min) * params.inv_tile);
+            if (c >= lo.x) & (c <= hi.x) & (r >= lo.y) & (r <= hi.y) {
+                landed[atomicAdd(&counts[1u + job.tag], 1u)] = v;
             }
         }
     }

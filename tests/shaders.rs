@@ -114,6 +114,10 @@ fn shared_structs_have_the_rust_layout() {
             counts_base,
             cap,
             tag,
+            col_lo,
+            col_hi,
+            row_lo,
+            row_hi,
         ]
     );
     check_layout!(

@@ -61,6 +61,11 @@ pub struct Job {
     pub cap: u32,
     /// The dispatch's number within its submit, returned in the tile word's top bits.
     pub tag: u32,
+    /// Columns and rows (inclusive) holding every active tile.
+    pub col_lo: u32,
+    pub col_hi: u32,
+    pub row_lo: u32,
+    pub row_hi: u32,
 }
 
 /// Twin of `struct Candidate` in the shader: 16 bytes per returned sample.
@@ -396,6 +401,8 @@ struct TableBuffers {
     /// What was last written, to know when pending work must be submitted before a rewrite.
     written: Option<Written>,
     tiles: usize,
+    /// Columns and rows (inclusive) holding every active tile.
+    tile_box: [u32; 4],
 }
 
 pub struct GpuSampler {
@@ -405,8 +412,8 @@ pub struct GpuSampler {
     layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
     module: wgpu::ShaderModule,
-    /// Pipelines specialised on the number of links.
-    pipelines: Vec<(u32, Pipelines)>,
+    /// Pipelines specialised on (number of links, drawing from boxes).
+    pipelines: Vec<((u32, bool), Pipelines)>,
     args_layout: wgpu::BindGroupLayout,
     args_pipeline_layout: wgpu::PipelineLayout,
     tables: TableBuffers,
@@ -580,6 +587,7 @@ impl GpuSampler {
             ),
             written: None,
             tiles: 0,
+            tile_box: [0; 4],
         };
         let oom = pollster::block_on(scope_m.pop());
         let invalid = pollster::block_on(scope_v.pop());
@@ -656,12 +664,13 @@ impl GpuSampler {
         Err(err(format!("{}: {msg}", self.info.name)))
     }
 
-    fn pipeline(&mut self, n: u32) -> Result<usize, SamplingError> {
-        if let Some(i) = self.pipelines.iter().position(|p| p.0 == n) {
+    /// The pipelines for `n` links drawing from boxes or the limits, compiled on first use.
+    fn pipeline(&mut self, n: u32, boxes: bool) -> Result<usize, SamplingError> {
+        if let Some(i) = self.pipelines.iter().position(|p| p.0 == (n, boxes)) {
             return Ok(i);
         }
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let constants = [("N_LINKS", n as f64)];
+        let constants = [("N_LINKS", n as f64), ("BOXES", boxes as u32 as f64)];
         let make = |entry: &str, layout: &wgpu::PipelineLayout| {
             self.device
                 .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
@@ -688,7 +697,7 @@ impl GpuSampler {
                 self.info.name
             )));
         }
-        self.pipelines.push((n, p));
+        self.pipelines.push(((n, boxes), p));
         Ok(self.pipelines.len() - 1)
     }
 
@@ -755,6 +764,14 @@ impl GpuSampler {
                 sources.to_vec()
             };
             tb.written = Some((*t.params, t.active.to_vec(), t.boxes.to_vec(), kept_sources));
+            let cols = t.params.cols as usize;
+            let mut bx = [u32::MAX, 0, u32::MAX, 0];
+            for (i, _) in t.active.iter().enumerate().filter(|(_, a)| **a != 0) {
+                let (c, r) = ((i % cols) as u32, (i / cols) as u32);
+                bx = [bx[0].min(c), bx[1].max(c), bx[2].min(r), bx[3].max(r)];
+            }
+            // No active tile: an empty box (lo > hi) keeps nothing.
+            tb.tile_box = if bx[0] == u32::MAX { [1, 0, 1, 0] } else { bx };
         }
         // Thresholds only ever rise, and a looser one only returns more: always safe to
         // overwrite under work in flight.
@@ -822,7 +839,9 @@ impl GpuSampler {
                 sources = s;
             }
         }
-        self.pipeline(t.params.n_links)?;
+        for b in batches {
+            self.pipeline(t.params.n_links, matches!(b.draw, Draw::Boxes { .. }))?;
+        }
         self.upload(t, sources)?;
         let id = self.next_ticket;
         self.next_ticket += 1;
@@ -882,10 +901,14 @@ impl GpuSampler {
             pieces.push(p);
         }
         let tiles = self.tables.tiles as u32;
-        let pi = self.pipeline(self.tables.written.as_ref().expect("uploaded").0.n_links)?;
+        let n = self.tables.written.as_ref().expect("uploaded").0.n_links;
+        let [col_lo, col_hi, row_lo, row_hi] = self.tables.tile_box;
         let mut jobs = vec![0u8; self.job_stride as usize * pieces.len()];
         let mut dispatch = Vec::new();
         for (j, p) in pieces.iter_mut().enumerate() {
+            let pi = self.pipeline(n, p.job.boxes != 0)?;
+            (p.job.col_lo, p.job.col_hi, p.job.row_lo, p.job.row_hi) =
+                (col_lo, col_hi, row_lo, row_hi);
             let wg = p
                 .count
                 .div_ceil(WG_SIZE as u64 * SAMPLES_PER_INVOCATION)
@@ -896,7 +919,7 @@ impl GpuSampler {
             p.job.tag = j as u32;
             let at = j * self.job_stride as usize;
             jobs[at..at + std::mem::size_of::<Job>()].copy_from_slice(bytemuck::bytes_of(&p.job));
-            dispatch.push(wg as u32);
+            dispatch.push((wg as u32, pi));
         }
         let counts_bytes = 4 * (COUNTS_HEADER + pieces.len() as u64 * 2 * tiles as u64);
         let copied = ((self.cand_rate * samples as f64 * 2.0) as u64 + 4096).min(self.cap as u64);
@@ -910,8 +933,8 @@ impl GpuSampler {
         enc.clear_buffer(&slot.counts, 0, Some(counts_bytes));
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor::default());
-            let p = &self.pipelines[pi].1;
-            for (j, &wg) in dispatch.iter().enumerate() {
+            for (j, &(wg, pi)) in dispatch.iter().enumerate() {
+                let p = &self.pipelines[pi].1;
                 let offset = (j as u64 * self.job_stride) as u32;
                 pass.set_bind_group(0, main, &[offset]);
                 pass.set_pipeline(&p.sample);
@@ -1196,7 +1219,7 @@ impl GpuSampler {
             Draw::Boxes { sources, .. } => sources,
             Draw::Range { .. } => &[],
         };
-        let pi = self.pipeline(t.params.n_links)?;
+        let pi = self.pipeline(t.params.n_links, !sources.is_empty())?;
         self.upload(t, sources)?;
         while !self.order.is_empty() || !self.pending.is_empty() {
             self.advance()?;
