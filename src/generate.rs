@@ -1,10 +1,12 @@
 //! The generation pipeline: sample into pools, smooth, refine, select (SPEC sections 3-7).
 
-use crate::sampling::{Backend, Batch, Draw, Params, SamplingError, Tables, kernel};
+use crate::sampling::gpu::AdapterSummary;
+use crate::sampling::{Backend, Batch, Draw, Params, SamplingError, Tables, Ticket, kernel};
 use crate::scenario::{Grid, Scenario};
 use crate::smoothing::{self, Smoothed, TilePass};
 use crate::tiles::{Origin, Pool, Pools, Sample};
 use indicatif::{ProgressBar, ProgressStyle};
+use std::collections::VecDeque;
 use std::time::Instant;
 
 /// Samples per generation round; pools are checked for fullness between rounds. Fixed, so
@@ -88,6 +90,8 @@ pub struct Generated {
     pub stages: StageSeconds,
     pub seed: u64,
     pub backend: String,
+    /// The GPU adapter that sampled, if one did.
+    pub adapter: Option<AdapterSummary>,
     /// The final smoothing: survivors by origin, references, what the pass did per tile.
     pub smoothed: Smoothed,
 }
@@ -156,26 +160,37 @@ pub fn generate(
     let pb = bar(quiet, budget, "sampling");
     let mut drawn = 0u64;
     let active_tiles = grid.active_count();
+    // Rounds are submitted ahead of the one being filed, so a GPU computes while the host
+    // files; a round past the stop is discarded unfiled, so every executor files the same
+    // rounds. Thresholds only rise, so a round submitted early returns a superset of its
+    // candidates, cut to the fresh thresholds when it is collected.
+    let mut in_flight: VecDeque<(Ticket, u64)> = VecDeque::new();
+    let mut next = 0u64;
     while drawn < budget && !pools.all_full() {
-        let count = ROUND.min(budget - drawn);
-        let thresholds = pools.thresholds();
-        let tables = Tables {
-            params: &params,
-            active: &active,
-            boxes: &[],
-            thresholds: &thresholds,
-        };
-        let t = Instant::now();
-        let r = backend.run(
-            &tables,
-            &Batch {
+        while in_flight.len() < backend.rounds_ahead(ROUND) && next < budget {
+            let count = ROUND.min(budget - next);
+            let thresholds = pools.thresholds();
+            let tables = Tables {
+                params: &params,
+                active: &active,
+                boxes: &[],
+                thresholds: &thresholds,
+            };
+            let batch = Batch {
                 stream: 0,
-                draw: Draw::Range {
-                    first: drawn,
-                    count,
-                },
-            },
-        )?;
+                draw: Draw::Range { first: next, count },
+            };
+            let t = Instant::now();
+            in_flight.push_back((backend.submit(&tables, &[batch])?, count));
+            sampling_seconds += t.elapsed().as_secs_f64();
+            next += count;
+        }
+        let (ticket, count) = in_flight.pop_front().expect("a round in flight");
+        let t = Instant::now();
+        let r = backend
+            .collect(ticket, &pools.thresholds())?
+            .pop()
+            .expect("one result per batch");
         sampling_seconds += t.elapsed().as_secs_f64();
         pools.file(&r);
         drawn += count;
@@ -185,6 +200,9 @@ pub fn generate(
             pools.full_count(),
             active_tiles
         ));
+    }
+    for (ticket, _) in in_flight {
+        backend.discard(ticket);
     }
     pb.finish_and_clear();
     let budget_spent = !pools.all_full();
@@ -310,6 +328,7 @@ pub fn generate(
         stages,
         seed,
         backend: backend.describe(),
+        adapter: backend.adapter().cloned(),
         smoothed,
     })
 }

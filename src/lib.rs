@@ -5,6 +5,7 @@
 //! (pools) -> [`smoothing`] (smoothing, refinement) -> [`dataset`].
 
 pub mod arm;
+pub mod bench;
 pub mod dataset;
 pub mod generate;
 pub mod geometry;

@@ -27,6 +27,9 @@ enum Command {
     /// Sample, smooth, refine and select a training set; writes dataset.csv, pools.csv and
     /// summary.json.
     Generate(GenerateArgs),
+    /// Raw samples per second of the GPU and the CPU measured in the same run, and the whole
+    /// generate of the scenario on each; prints a table.
+    Bench(BenchArgs),
     /// List the built-in scenarios.
     Scenarios,
     /// Inspect a scenario.
@@ -81,6 +84,51 @@ struct GenerateArgs {
     require_full: bool,
 }
 
+#[derive(clap::Args)]
+struct BenchArgs {
+    /// Scenario: a built-in name or a TOML file.
+    #[arg(long, short, default_value = "obstacle-refined")]
+    scenario: String,
+    /// Executors to measure besides the CPU: auto (any wgpu adapter, software ones included,
+    /// else the CPU alone), gpu (an error without an adapter) or cpu (the CPU alone).
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    backend: BackendChoice,
+    /// Seconds each raw measurement runs; the table shows the median of --repeats.
+    #[arg(long, default_value_t = 2.0)]
+    seconds: f64,
+    #[arg(long, default_value_t = 3)]
+    repeats: usize,
+    /// Skip the whole generate.
+    #[arg(long)]
+    no_generate: bool,
+    /// CPU sampler threads (0: one per core).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// No progress output on stderr.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+fn run_bench(a: &BenchArgs) -> Result<ExitCode> {
+    let s = Scenario::resolve(&a.scenario)?;
+    if !(a.seconds > 0.0 && a.seconds.is_finite()) {
+        return Err(BadInput(format!("--seconds must be positive, not {}", a.seconds)).into());
+    }
+    let report = preselect::bench::bench(
+        &s,
+        &preselect::bench::BenchOptions {
+            backend: a.backend,
+            threads: a.threads,
+            seconds: a.seconds,
+            repeats: a.repeats,
+            generate: !a.no_generate,
+            quiet: a.quiet,
+        },
+    )?;
+    print!("{}", report.table());
+    Ok(ExitCode::SUCCESS)
+}
+
 /// Bad input (exit code 2), as opposed to a failure while working (exit code 1).
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
@@ -107,6 +155,9 @@ fn run_generate(a: &GenerateArgs) -> Result<ExitCode> {
     check_writable(&out)?;
     let mut backend = Backend::choose(a.sampling.backend, a.sampling.threads, a.sampling.quiet)?;
     let g = generate::generate(&s, &mut backend, a.sampling.quiet)?;
+    if let Some(line) = backend.report().filter(|_| !a.sampling.quiet) {
+        eprintln!("{line}");
+    }
     let files =
         dataset::write_all(&out, &g, &s).with_context(|| format!("writing {}", out.display()))?;
     report(&g, &s);
@@ -182,6 +233,7 @@ fn report(g: &Generated, s: &Scenario) {
 fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Generate(a) => run_generate(&a),
+        Command::Bench(a) => run_bench(&a),
         Command::Scenarios => {
             for name in BUILTIN_NAMES {
                 let s = builtin(name).expect("listed built-in");

@@ -1294,6 +1294,50 @@ impl GpuSampler {
     }
 }
 
+impl GpuSampler {
+    /// Seconds to copy `bytes` of a storage buffer back to the host and read them: what
+    /// returning more per candidate would cost.
+    pub fn readback_seconds(&mut self, bytes: u64) -> Result<f64, SamplingError> {
+        let bytes = bytes.min(self.device.limits().max_buffer_size) & !255;
+        let make = |usage| {
+            self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("readback test"),
+                size: bytes,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        use wgpu::BufferUsages as U;
+        let (src, dst) = (
+            make(U::STORAGE | U::COPY_SRC),
+            make(U::MAP_READ | U::COPY_DST),
+        );
+        let mut best = f64::INFINITY;
+        for _ in 0..3 {
+            let start = Instant::now();
+            let mut enc = self
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+            enc.copy_buffer_to_buffer(&src, 0, &dst, 0, bytes);
+            let sub = self.queue.submit([enc.finish()]);
+            let ok = Arc::new(AtomicU32::new(0));
+            let o = ok.clone();
+            dst.map_async(wgpu::MapMode::Read, .., move |r| {
+                o.store(if r.is_ok() { 1 } else { 2 }, Ordering::SeqCst);
+            });
+            self.wait(sub, 10.0)?;
+            if ok.load(Ordering::SeqCst) != 1 {
+                return Err(err("mapping a readback buffer failed"));
+            }
+            let copy: Vec<u8> = dst.get_mapped_range(..).map_err(err)?.to_vec();
+            std::hint::black_box(&copy);
+            dst.unmap();
+            best = best.min(start.elapsed().as_secs_f64());
+        }
+        Ok(best)
+    }
+}
+
 /// A threshold as the GPU tests it: looser by [`THRESHOLD_SLACK`], relative (and absolute
 /// near zero), so a sample the CPU keeps is not lost to the GPU's last bits.
 pub fn loosen(f: f32) -> f32 {
