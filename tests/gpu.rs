@@ -588,21 +588,21 @@ fn candidates_and_counts_match_the_cpu_executor() {
         );
     };
     compare(&mut b, &setup, "half the tiles with a threshold");
-    // Nothing returned for a while, then everything feasible into a small buffer: the
-    // readback copy (sized from the recent rate) falls short and the buffer overflows.
-    let mut closed = Setup::new(&fine());
-    closed.thresholds.fill(f32::INFINITY);
-    let r = b.run(&closed.tables(), &batch).expect("gpu");
-    assert!(r.candidates.is_empty());
-    sampler(&mut b).set_candidate_capacity(Some(20_000));
+    // Everything feasible into a small buffer, the first submit sized as if little would
+    // return: the readback copy falls short and the buffer overflows, then the rerun fits.
+    sampler(&mut b).set_candidate_capacity(Some(2000));
     let open = Setup::new(&fine());
-    compare(&mut b, &open, "no threshold, 20 000 candidates per submit");
+    compare(&mut b, &open, "no threshold, 2000 candidates per submit");
+    // A buffer large enough, but the copy sized for few: a second readback.
+    sampler(&mut b).set_candidate_capacity(Some(100_000));
+    compare(&mut b, &open, "no threshold, copy sized for few");
     sampler(&mut b).set_candidate_capacity(None);
     let stats = sampler(&mut b).stats;
     assert!(
         stats.overflows > 0,
         "the small buffer overflowed: {stats:?}"
     );
+    assert!(stats.second_reads > 0, "a second readback: {stats:?}");
 }
 
 #[test]
@@ -622,6 +622,9 @@ fn obstacle_refined_dataset_matches_the_cpu() {
         "obstacle-refined: gpu {gpu_s:.1} s, cpu {cpu_s:.1} s; {}",
         b.report().unwrap_or_default()
     );
+    let adapter = gpu.adapter.as_ref().expect("the GPU run names its adapter");
+    assert!(!adapter.name.is_empty() && !adapter.backend.is_empty());
+    assert!(cpu.adapter.is_none());
     assert_eq!(cpu.rows.len(), 1680);
     assert_eq!(gpu.rows.len(), cpu.rows.len());
     assert_eq!(gpu.generation_samples, cpu.generation_samples);

@@ -288,6 +288,8 @@ pub struct GpuStats {
     pub worst_fitness_rel: f32,
     /// Submits whose candidates overflowed the buffer and were rerun smaller.
     pub overflows: u64,
+    /// Submits that returned more candidates than their own readback copied.
+    pub second_reads: u64,
     pub submits: u64,
 }
 
@@ -634,10 +636,13 @@ impl GpuSampler {
         &self.info
     }
 
-    /// Returns fewer candidates per submit than the buffers hold (None: all): for tests of
+    /// Returns fewer candidates per submit than the buffers hold (None: all), and forgets
+    /// the measured rates, so the next submit is sized as if few would return: for tests of
     /// the overflow path.
     pub fn set_candidate_capacity(&mut self, cap: Option<u32>) {
         self.cap = cap.unwrap_or(self.cap_alloc).clamp(1, self.cap_alloc);
+        self.cand_rate = 1e-6;
+        self.target = (1 << 20) as f64;
     }
 
     /// Samples one submit aims to carry: [`SUBMIT_SECONDS`] at the measured rate, bounded
@@ -1054,6 +1059,7 @@ impl GpuSampler {
             return Ok(());
         }
         if total > f.copied {
+            self.stats.second_reads += 1;
             cands.extend(self.read_rest(s, f.copied, total)?);
         }
         self.stats.returned += total as u64;
