@@ -17,7 +17,7 @@ if command -v nvidia-smi >/dev/null; then
     nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader || true
 fi
 # wgpu reaches NVIDIA and AMD GPUs through Vulkan: the loader and the vendor's ICD.
-if ! ls /usr/share/vulkan/icd.d/*.json /etc/vulkan/icd.d/*.json >/dev/null 2>&1; then
+if ! compgen -G "/usr/share/vulkan/icd.d/*.json" >/dev/null && ! compgen -G "/etc/vulkan/icd.d/*.json" >/dev/null; then
     echo "bench/gpu.sh: no Vulkan ICD found (install the GPU driver's Vulkan part and" \
          "libvulkan1); expect wgpu to find no hardware adapter" >&2
 fi

@@ -1054,7 +1054,9 @@ impl GpuSampler {
             // Overflow: rerun these pieces in submits the buffer can take.
             self.stats.overflows += 1;
             for p in f.pieces.into_iter().rev() {
-                self.pending.push_front(p);
+                if self.tickets.contains_key(&p.ticket) {
+                    self.pending.push_front(p);
+                }
             }
             return Ok(());
         }
