@@ -18,7 +18,7 @@
 //   same results); each feasibility stage tests all its cases before its one early return;
 //   sin_cos picks its quadrant with select().
 //
-// Entry points: `sample`, `landed_args` and `finish_landed` (production: counts per tile and
+// Entry points: `sample` and `finish_landed` (production: counts per tile and
 // an atomic append of the candidates that can still enter a pool), `probe` (every output of
 // every sample, for the parity tests).
 
@@ -118,6 +118,11 @@ struct Job {
     col_hi: u32,
     row_lo: u32,
     row_hi: u32,
+    // Where in `landed` each workgroup's count of listed samples goes.
+    landed_counts: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 // Twin of gpu.rs `GpuCandidate`: what comes back of a sample that may enter a pool.
@@ -148,18 +153,15 @@ struct ProbeOut {
 @group(0) @binding(3) var<storage, read> boxes: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read> thresholds: array<f32>;
 @group(0) @binding(5) var<storage, read> sources: array<u32>;
-// [0]: candidates appended (may pass cap: then the host reruns smaller); [1 + tag]: samples
-// of dispatch `tag` in `landed`; from counts_base: (landed, feasible) per tile.
+// [0]: candidates appended (may pass cap: then the host reruns smaller); from counts_base:
+// (landed, feasible) per tile.
 @group(0) @binding(6) var<storage, read_write> counts: array<atomic<u32>>;
 @group(0) @binding(7) var<storage, read_write> candidates: array<Candidate>;
 @group(0) @binding(8) var<storage, read_write> probe_out: array<ProbeOut>;
-// The sample numbers of this dispatch that landed in an active tile (pass 1 appends,
-// pass 2 finishes them).
+// Pass 1's list of samples for pass 2: workgroup w of a dispatch lists its samples at
+// [w * iters * WG_SIZE ..) and their number at [landed_counts + w], so that no two
+// workgroups append to one counter.
 @group(0) @binding(9) var<storage, read_write> landed: array<u32>;
-// The indirect dispatch arguments of pass 2 per job tag. Bound only for `landed_args`, with
-// `job` and `counts`, by a layout of its own: a buffer may not be both writable storage and
-// the indirect arguments of one dispatch.
-@group(0) @binding(10) var<storage, read_write> indirect: array<u32>;
 
 var<workgroup> wg_counts: array<atomic<u32>, 2048>;
 
@@ -559,9 +561,21 @@ fn end_point(v: u32) -> vec2<f32> {
 // Pass 1, every sample: does it land near an active tile (in the box of rows and columns
 // that holds them all; tile_of's arithmetic, no memory read)? Those that do are listed for
 // pass 2, which checks the tile itself.
+var<workgroup> listed: atomic<u32>;
+
 @compute @workgroup_size(WG_SIZE)
-fn sample(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
+fn sample(
+    @builtin(global_invocation_id) gid: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+    @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
+) {
+    if lid == 0u {
+        atomicStore(&listed, 0u);
+    }
+    workgroupBarrier();
     let invocations = nwg.x * WG_SIZE;
+    let base = wid.x * job.iters * WG_SIZE;
     let lo = vec2<f32>(f32(job.col_lo), f32(job.row_lo));
     let hi = vec2<f32>(f32(job.col_hi), f32(job.row_hi));
     for (var it = 0u; it < job.iters; it++) {
@@ -571,23 +585,14 @@ fn sample(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups
             let c = floor((e.x - params.x_min) * params.inv_tile);
             let r = floor((e.y - params.y_min) * params.inv_tile);
             if (c >= lo.x) & (c <= hi.x) & (r >= lo.y) & (r <= hi.y) {
-                landed[atomicAdd(&counts[1u + job.tag], 1u)] = v;
+                landed[base + atomicAdd(&listed, 1u)] = v;
             }
         }
     }
-}
-
-// Samples per invocation of pass 2, whose workgroups (x) `landed_args` writes for
-// dispatch_workgroups_indirect.
-const FINISH_PER_INVOCATION: u32 = 16u;
-
-@compute @workgroup_size(1)
-fn landed_args() {
-    let n = atomicLoad(&counts[1u + job.tag]);
-    let wg = (n + WG_SIZE * FINISH_PER_INVOCATION - 1u) / (WG_SIZE * FINISH_PER_INVOCATION);
-    indirect[3u * job.tag] = max(wg, 1u);
-    indirect[3u * job.tag + 1u] = 1u;
-    indirect[3u * job.tag + 2u] = 1u;
+    workgroupBarrier();
+    if lid == 0u {
+        landed[job.landed_counts + wid.x] = atomicLoad(&listed);
+    }
 }
 
 fn count(local: bool, tile: u32, which: u32) {
@@ -624,12 +629,12 @@ fn finish(v: u32, local: bool) {
     }
 }
 
-// Pass 2: the samples of pass 1 that landed, counted per tile in workgroup memory first.
+// Pass 2, dispatched as pass 1 was: workgroup w finishes what workgroup w listed, counting
+// per tile in workgroup memory first.
 @compute @workgroup_size(WG_SIZE)
 fn finish_landed(
-    @builtin(global_invocation_id) gid: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
-    @builtin(num_workgroups) nwg: vec3<u32>,
+    @builtin(workgroup_id) wid: vec3<u32>,
 ) {
     let tiles = params.cols * params.rows;
     let local = tiles <= WG_TILES;
@@ -639,10 +644,10 @@ fn finish_landed(
         }
     }
     workgroupBarrier();
-    let n = atomicLoad(&counts[1u + job.tag]);
-    let invocations = nwg.x * WG_SIZE;
-    for (var i = gid.x; i < n; i += invocations) {
-        finish(landed[i], local);
+    let base = wid.x * job.iters * WG_SIZE;
+    let n = landed[job.landed_counts + wid.x];
+    for (var i = lid; i < n; i += WG_SIZE) {
+        finish(landed[base + i], local);
     }
     workgroupBarrier();
     if local {

@@ -118,6 +118,10 @@ fn shared_structs_have_the_rust_layout() {
             col_hi,
             row_lo,
             row_hi,
+            landed_counts,
+            _pad0,
+            _pad1,
+            _pad2,
         ]
     );
     check_layout!(

@@ -24,18 +24,18 @@ pub const SHADER: &str = include_str!("../../shaders/sample.wgsl");
 /// Invocations per workgroup (twin of `WG_SIZE`).
 pub const WG_SIZE: u32 = 64;
 /// Samples each invocation aims to loop over: amortises the workgroup's count flush.
-const SAMPLES_PER_INVOCATION: u64 = 32;
+const SAMPLES_PER_INVOCATION: u64 = 128;
 /// Dispatches per submit (counts regions of a slot).
 const MAX_JOBS: usize = 16;
 /// Work per submit: a launch costs far more under wgpu than under CUDA.
 pub const SUBMIT_SECONDS: f64 = 0.025;
 /// Candidates a slot can hold; less where the adapter's storage binding is smaller.
 const MAX_CANDIDATES: u64 = 1 << 21;
-/// Samples of one dispatch: its landed list must hold them all (in the free scenario most
-/// land); less where the adapter's storage binding is smaller.
-const MAX_PIECE: u64 = 1 << 23;
-/// u32 words before the per-tile counts: candidates appended, then landed per dispatch.
-const COUNTS_HEADER: u64 = 32;
+/// Entries of a dispatch's landed list, which must hold all its samples (in the free
+/// scenario most land); less where the adapter's storage binding is smaller.
+const MAX_LANDED: u64 = 1 << 23;
+/// u32 words before the per-tile counts (the candidates appended).
+const COUNTS_HEADER: u64 = 4;
 /// The GPU fitness may differ from the CPU's in the last bits (an approximate sqrt): the
 /// threshold test on the GPU is this much looser, relative, so boundary cases come back.
 pub const THRESHOLD_SLACK: f32 = 1e-5;
@@ -66,6 +66,11 @@ pub struct Job {
     pub col_hi: u32,
     pub row_lo: u32,
     pub row_hi: u32,
+    /// Where in the landed list each workgroup's count goes.
+    pub landed_counts: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
 }
 
 /// Twin of `struct Candidate` in the shader: 16 bytes per returned sample.
@@ -371,7 +376,6 @@ struct InFlight {
 /// The entry points of `sample.wgsl` for one arm length.
 struct Pipelines {
     sample: wgpu::ComputePipeline,
-    landed_args: wgpu::ComputePipeline,
     finish_landed: wgpu::ComputePipeline,
     probe: wgpu::ComputePipeline,
 }
@@ -379,9 +383,8 @@ struct Pipelines {
 struct Slot {
     jobs: wgpu::Buffer,
     landed: wgpu::Buffer,
-    indirect: wgpu::Buffer,
-    /// Bind groups of the main layout and of `landed_args`'s, rebuilt when a buffer grows.
-    groups: Option<(wgpu::BindGroup, wgpu::BindGroup)>,
+    /// Rebuilt when a buffer grows.
+    group: Option<wgpu::BindGroup>,
     counts: wgpu::Buffer,
     candidates: wgpu::Buffer,
     read_counts: wgpu::Buffer,
@@ -416,8 +419,8 @@ pub struct GpuSampler {
     module: wgpu::ShaderModule,
     /// Pipelines specialised on (number of links, drawing from boxes).
     pipelines: Vec<((u32, bool), Pipelines)>,
-    args_layout: wgpu::BindGroupLayout,
-    args_pipeline_layout: wgpu::PipelineLayout,
+    /// Entries of the landed list before the per-workgroup counts.
+    landed_entries: u64,
     tables: TableBuffers,
     slots: Vec<Slot>,
     /// Submission order of busy slots.
@@ -513,22 +516,9 @@ impl GpuSampler {
                 entry(9, rw, false),
             ],
         });
-        let args_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("landed args"),
-            entries: &[
-                entry(1, wgpu::BufferBindingType::Uniform, true),
-                entry(6, rw, false),
-                entry(10, rw, false),
-            ],
-        });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("sample"),
             bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let args_pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("landed args"),
-            bind_group_layouts: &[Some(&args_layout)],
             immediate_size: 0,
         });
         let dl = device.limits();
@@ -537,7 +527,11 @@ impl GpuSampler {
         let binding = dl.max_storage_buffer_binding_size.min(dl.max_buffer_size);
         let cap = MAX_CANDIDATES.min(binding / std::mem::size_of::<GpuCandidate>() as u64) as u32;
         let max_probe = (binding / std::mem::size_of::<ProbeOut>() as u64).min(1 << 18);
-        let max_piece = MAX_PIECE.min(binding / 4);
+        // The list's entries, then one count per workgroup.
+        let max_wg = dl.max_compute_workgroups_per_dimension as u64;
+        let landed_entries = MAX_LANDED.min(binding / 4 - max_wg);
+        // Workgroups may list up to WG_SIZE past a piece's count each: keep a margin.
+        let max_piece = landed_entries - landed_entries / SAMPLES_PER_INVOCATION;
         let storage = |label: &str, size: u64, usage: wgpu::BufferUsages| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -549,27 +543,19 @@ impl GpuSampler {
         use wgpu::BufferUsages as U;
         let cand_bytes = cap as u64 * std::mem::size_of::<GpuCandidate>() as u64;
         let slots = (0..2)
-            .map(|_| {
-                let indirect = storage("indirect", 12 * MAX_JOBS as u64, U::STORAGE | U::INDIRECT);
-                Slot {
-                    jobs: storage(
-                        "jobs",
-                        job_stride * MAX_JOBS as u64,
-                        U::UNIFORM | U::COPY_DST,
-                    ),
-                    landed: storage("landed", 4 * max_piece, U::STORAGE),
-                    indirect,
-                    counts: storage("counts", 16, U::STORAGE | U::COPY_DST | U::COPY_SRC),
-                    candidates: storage("candidates", cand_bytes, U::STORAGE | U::COPY_SRC),
-                    read_counts: storage("read counts", 16, U::MAP_READ | U::COPY_DST),
-                    read_candidates: storage(
-                        "read candidates",
-                        cand_bytes,
-                        U::MAP_READ | U::COPY_DST,
-                    ),
-                    groups: None,
-                    busy: None,
-                }
+            .map(|_| Slot {
+                jobs: storage(
+                    "jobs",
+                    job_stride * MAX_JOBS as u64,
+                    U::UNIFORM | U::COPY_DST,
+                ),
+                landed: storage("landed", 4 * (landed_entries + max_wg), U::STORAGE),
+                counts: storage("counts", 16, U::STORAGE | U::COPY_DST | U::COPY_SRC),
+                candidates: storage("candidates", cand_bytes, U::STORAGE | U::COPY_SRC),
+                read_counts: storage("read counts", 16, U::MAP_READ | U::COPY_DST),
+                read_candidates: storage("read candidates", cand_bytes, U::MAP_READ | U::COPY_DST),
+                group: None,
+                busy: None,
             })
             .collect();
         let tables = TableBuffers {
@@ -608,8 +594,7 @@ impl GpuSampler {
             pipeline_layout,
             module,
             pipelines: Vec::new(),
-            args_layout,
-            args_pipeline_layout,
+            landed_entries,
             tables,
             slots,
             order: VecDeque::new(),
@@ -692,7 +677,6 @@ impl GpuSampler {
         };
         let p = Pipelines {
             sample: make("sample", &self.pipeline_layout),
-            landed_args: make("landed_args", &self.args_pipeline_layout),
             finish_landed: make("finish_landed", &self.pipeline_layout),
             probe: make("probe", &self.pipeline_layout),
         };
@@ -750,7 +734,7 @@ impl GpuSampler {
         if rebuilt {
             // In-flight submits keep their bind groups (and the old buffers) alive.
             for s in &mut self.slots {
-                s.groups = None;
+                s.group = None;
             }
         }
         if !same {
@@ -786,8 +770,8 @@ impl GpuSampler {
         Ok(())
     }
 
-    fn bind_groups(&mut self, s: usize) {
-        if self.slots[s].groups.is_some() {
+    fn bind_group(&mut self, s: usize) {
+        if self.slots[s].group.is_some() {
             return;
         }
         let tb = &self.tables;
@@ -806,12 +790,12 @@ impl GpuSampler {
                 size: wgpu::BufferSize::new(std::mem::size_of::<Job>() as u64),
             }),
         };
-        let main = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        let group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("sample"),
             layout: &self.layout,
             entries: &[
                 entry(0, &tb.params),
-                job.clone(),
+                job,
                 entry(2, &tb.active),
                 entry(3, &tb.boxes),
                 entry(4, &tb.thresholds),
@@ -822,12 +806,7 @@ impl GpuSampler {
                 entry(9, &slot.landed),
             ],
         });
-        let args = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("landed args"),
-            layout: &self.args_layout,
-            entries: &[job, entry(6, &slot.counts), entry(10, &slot.indirect)],
-        });
-        self.slots[s].groups = Some((main, args));
+        self.slots[s].group = Some(group);
     }
 
     /// Queues a ticket's batches; starts as much as the free slots take.
@@ -922,6 +901,8 @@ impl GpuSampler {
             p.job.counts_base = COUNTS_HEADER as u32 + j as u32 * 2 * tiles;
             p.job.cap = self.cap;
             p.job.tag = j as u32;
+            p.job.landed_counts = self.landed_entries as u32;
+            debug_assert!(wg * p.job.iters as u64 * WG_SIZE as u64 <= self.landed_entries);
             let at = j * self.job_stride as usize;
             jobs[at..at + std::mem::size_of::<Job>()].copy_from_slice(bytemuck::bytes_of(&p.job));
             dispatch.push((wg as u32, pi));
@@ -929,27 +910,25 @@ impl GpuSampler {
         let counts_bytes = 4 * (COUNTS_HEADER + pieces.len() as u64 * 2 * tiles as u64);
         let copied = ((self.cand_rate * samples as f64 * 2.0) as u64 + 4096).min(self.cap as u64);
         self.queue.write_buffer(&self.slots[s].jobs, 0, &jobs);
-        self.bind_groups(s);
+        self.bind_group(s);
         let slot = &self.slots[s];
-        let (main, args) = slot.groups.as_ref().expect("just built");
+        let group = slot.group.as_ref().expect("just built");
         let mut enc = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
         enc.clear_buffer(&slot.counts, 0, Some(counts_bytes));
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor::default());
+            // The landed list is reused dispatch after dispatch: WebGPU orders each
+            // dispatch's writes before the next one's reads.
             for (j, &(wg, pi)) in dispatch.iter().enumerate() {
                 let p = &self.pipelines[pi].1;
                 let offset = (j as u64 * self.job_stride) as u32;
-                pass.set_bind_group(0, main, &[offset]);
+                pass.set_bind_group(0, group, &[offset]);
                 pass.set_pipeline(&p.sample);
                 pass.dispatch_workgroups(wg, 1, 1);
-                pass.set_bind_group(0, args, &[offset]);
-                pass.set_pipeline(&p.landed_args);
-                pass.dispatch_workgroups(1, 1, 1);
-                pass.set_bind_group(0, main, &[offset]);
                 pass.set_pipeline(&p.finish_landed);
-                pass.dispatch_workgroups_indirect(&slot.indirect, 12 * j as u64);
+                pass.dispatch_workgroups(wg, 1, 1);
             }
         }
         enc.copy_buffer_to_buffer(&slot.counts, 0, &slot.read_counts, 0, counts_bytes);
@@ -1241,7 +1220,7 @@ impl GpuSampler {
                 mapped_at_creation: false,
             });
             for s in &mut self.slots {
-                s.groups = None;
+                s.group = None;
             }
         }
         let read = self.device.create_buffer(&wgpu::BufferDescriptor {
@@ -1269,7 +1248,7 @@ impl GpuSampler {
             p.job.iters = k.div_ceil(wg * WG_SIZE as u64) as u32;
             self.queue
                 .write_buffer(&self.slots[0].jobs, 0, bytemuck::bytes_of(&p.job));
-            self.bind_groups(0);
+            self.bind_group(0);
             let size = k * std::mem::size_of::<ProbeOut>() as u64;
             let mut enc = self
                 .device
@@ -1277,7 +1256,7 @@ impl GpuSampler {
             {
                 let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor::default());
                 pass.set_pipeline(&self.pipelines[pi].1.probe);
-                pass.set_bind_group(0, &self.slots[0].groups.as_ref().expect("built").0, &[0]);
+                pass.set_bind_group(0, self.slots[0].group.as_ref().expect("built"), &[0]);
                 pass.dispatch_workgroups(wg as u32, 1, 1);
             }
             enc.copy_buffer_to_buffer(&self.tables.probe, 0, &read, 0, size);
