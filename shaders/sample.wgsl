@@ -112,8 +112,8 @@ struct Job {
     cap: u32,
     // The dispatch's number within its submit, returned above the tile's 24 bits.
     tag: u32,
-    // The columns and rows (inclusive) holding every active tile: pass 1 keeps the samples
-    // that land inside, without reading `active_tiles` per sample.
+    // The columns and rows (inclusive) holding every active tile: pass 1 reads
+    // `active_tiles` only for samples that land inside.
     col_lo: u32,
     col_hi: u32,
     row_lo: u32,
@@ -558,9 +558,9 @@ fn end_point(v: u32) -> vec2<f32> {
     return vec2<f32>(x, y);
 }
 
-// Pass 1, every sample: does it land near an active tile (in the box of rows and columns
-// that holds them all; tile_of's arithmetic, no memory read)? Those that do are listed for
-// pass 2, which checks the tile itself.
+// Pass 1, every sample: does it land in an active tile? tile_of's arithmetic, tested first
+// against the box of rows and columns holding every active tile, so that only the few
+// inside read `active_tiles`. Those that land are listed for pass 2.
 var<workgroup> listed: atomic<u32>;
 
 @compute @workgroup_size(WG_SIZE)
@@ -585,7 +585,9 @@ fn sample(
             let c = floor((e.x - params.x_min) * params.inv_tile);
             let r = floor((e.y - params.y_min) * params.inv_tile);
             if (c >= lo.x) & (c <= hi.x) & (r >= lo.y) & (r <= hi.y) {
-                landed[base + atomicAdd(&listed, 1u)] = v;
+                if active_tiles[i32(r) * i32(params.cols) + i32(c)] != 0u {
+                    landed[base + atomicAdd(&listed, 1u)] = v;
+                }
             }
         }
     }
