@@ -6,6 +6,7 @@
 //! -> [`eval`] with [`check`] and [`readjust`] -> [`render`] (figures).
 
 pub mod arm;
+pub mod bench;
 pub mod check;
 pub mod dataset;
 pub mod eval;
