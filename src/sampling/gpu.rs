@@ -1,6 +1,8 @@
 //! The GPU executor: `shaders/sample.wgsl` through wgpu (Vulkan, Metal, DX12; lavapipe
-//! counts, being Vulkan). One fused kernel draws, moves, tests and scores many samples per
-//! invocation; only candidates that can still enter a pool come back, as
+//! counts, being Vulkan). Each dispatch runs two passes over many samples per invocation:
+//! `sample` draws every sample and lists those landing in an active tile, `finish_landed`
+//! tests and scores those (SIMD lanes would otherwise idle, or on lavapipe run, through the
+//! long tests of the few). Only candidates that can still enter a pool come back, as
 //! (tile, fitness, key), and the host re-evaluates each with the scalar CPU kernel, so the
 //! pools hold CPU-exact values and the two executors differ only where the GPU rejects a
 //! sample right at a boundary.
