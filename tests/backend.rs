@@ -28,7 +28,11 @@ fn gpu_without_a_matching_adapter_fails_and_suggests_the_cpu() {
         .expect("the binary runs");
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.contains("no-such-adapter-anywhere"), "{err}");
+    // Names the adapter asked for, or says there is none at all.
+    assert!(
+        err.contains("no-such-adapter-anywhere") || err.contains("no wgpu adapter"),
+        "{err}"
+    );
     assert!(err.contains("--backend cpu"), "{err}");
 }
 
@@ -49,7 +53,10 @@ fn auto_without_a_hardware_adapter_samples_on_the_cpu_saying_why() {
         .filter(|l| l.starts_with("backend: cpu (no hardware GPU"))
         .collect();
     assert_eq!(why.len(), 1, "{err}");
-    assert!(why[0].contains("no-such-adapter-anywhere"), "{err}");
+    assert!(
+        why[0].contains("no-such-adapter-anywhere") || why[0].contains("no wgpu adapter"),
+        "{err}"
+    );
     let summary: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(dir.path().join("summary.json")).expect("summary.json"),
     )

@@ -14,8 +14,8 @@ use rayon::prelude::*;
 use std::sync::{Mutex, MutexGuard, OnceLock};
 
 /// One GPU backend for the whole test binary: lavapipe with two cores is no place for
-/// several devices at once.
-static GPU: OnceLock<Option<Mutex<Backend>>> = OnceLock::new();
+/// several devices at once. Err: why there is none.
+static GPU: OnceLock<Result<Mutex<Backend>, String>> = OnceLock::new();
 
 fn gpu_or_skip(test: &str) -> Option<MutexGuard<'static, Backend>> {
     let g = GPU.get_or_init(|| {
@@ -29,24 +29,21 @@ fn gpu_or_skip(test: &str) -> Option<MutexGuard<'static, Backend>> {
                     }))
                 })
         });
-        match opened {
-            Ok(b) => {
-                eprintln!("gpu tests on {}", b.describe());
-                Some(Mutex::new(b))
-            }
-            Err(why) => {
-                if std::env::var("PRESELECT_REQUIRE_GPU").is_ok_and(|v| v == "1") {
-                    panic!("PRESELECT_REQUIRE_GPU=1 but no GPU: {why}");
-                }
-                None
-            }
-        }
+        opened.map(|b| {
+            eprintln!("gpu tests on {}", b.describe());
+            Mutex::new(b)
+        })
     });
     match g {
-        Some(m) => Some(m.lock().unwrap_or_else(|e| e.into_inner())),
-        None => {
-            eprintln!(
-                "SKIP {test}: no wgpu adapter (install a Vulkan driver, e.g. mesa-vulkan-drivers for lavapipe)"
+        Ok(m) => Some(m.lock().unwrap_or_else(|e| e.into_inner())),
+        Err(why) => {
+            if std::env::var("PRESELECT_REQUIRE_GPU").is_ok_and(|v| v == "1") {
+                panic!("PRESELECT_REQUIRE_GPU=1 but no GPU: {why}");
+            }
+            // Straight to the file descriptor: the test harness would hide an eprintln!.
+            use std::io::Write;
+            let _ = writeln!(std::io::stderr(), "SKIP {test}: no GPU to test on: {why}"); install a Vulkan driver, e.g. \
+                 mesa-vulkan-drivers for lavapipe"
             );
             None
         }
