@@ -42,9 +42,7 @@ fn gpu_or_skip(test: &str) -> Option<MutexGuard<'static, Backend>> {
             }
             // Straight to the file descriptor: the test harness would hide an eprintln!.
             use std::io::Write;
-            let _ = writeln!(std::io::stderr(), "SKIP {test}: no GPU to test on: {why}"); install a Vulkan driver, e.g. \
-                 mesa-vulkan-drivers for lavapipe"
-            );
+            let _ = writeln!(std::io::stderr(), "SKIP {test}: no GPU to test on: {why}");
             None
         }
     }
