@@ -234,7 +234,15 @@ fn saved_network_loads_back_bit_for_bit() {
         near_path: None,
     };
     json::save(&path, &net, info.clone()).unwrap();
-    assert!(!dir.path().join("net.json.tmp").exists());
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(
+        names,
+        ["net.json"],
+        "only the network file, no temporary left"
+    );
     let (loaded, loaded_info) = json::load(&path).unwrap();
     assert_eq!(loaded_info, info);
     let bits = |m: &Mlp| m.params().iter().map(|v| v.to_bits()).collect::<Vec<u64>>();

@@ -19,7 +19,7 @@ use nalgebra::DVector;
 use rand::SeedableRng;
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::seq::SliceRandom;
-use std::path::Path;
+
 use std::time::Instant;
 
 /// Bad input other than a dataset's content: network files, options, a scenario that does
@@ -340,14 +340,8 @@ pub fn rows_near_path(
         .collect())
 }
 
-/// Writes `bytes` to `path` through `path.tmp` in the same directory and a rename, so a
-/// reader never sees half a file.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    std::fs::write(&tmp, bytes)?;
-    std::fs::rename(&tmp, path)
-}
+/// One atomic writer for every stage's files.
+pub use crate::dataset::write_atomic;
 
 #[cfg(test)]
 mod tests {
