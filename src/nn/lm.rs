@@ -151,15 +151,7 @@ pub(crate) fn levenberg_marquardt(
             v.observe(epoch, net);
         }
     };
-    if let Some(v) = &watch {
-        v.restore(net);
-    }
-    Outcome {
-        epochs: epoch,
-        stop,
-        gamma: reg.map(|r| r.gamma),
-        best_epoch: watch.map(|v| v.best_epoch),
-    }
+    Outcome::finish(net, watch, epoch, stop, reg.map(|r| r.gamma))
 }
 
 fn alpha_beta(r: &Option<Bayes>) -> (f64, f64) {

@@ -168,6 +168,27 @@ pub(crate) struct Outcome {
     pub best_epoch: Option<usize>,
 }
 
+impl Outcome {
+    /// Ends a training loop: with validation, back to the best validation network.
+    pub(crate) fn finish(
+        net: &mut Mlp,
+        watch: Option<Watch>,
+        epochs: usize,
+        stop: StopReason,
+        gamma: Option<f64>,
+    ) -> Self {
+        if let Some(v) = &watch {
+            v.restore(net);
+        }
+        Self {
+            epochs,
+            stop,
+            gamma,
+            best_epoch: watch.map(|v| v.best_epoch),
+        }
+    }
+}
+
 /// Early stopping on a validation set, as Matlab: a failure is an epoch whose validation
 /// error exceeds the best so far; the best network is the one returned.
 pub(crate) struct Watch<'a> {

@@ -133,13 +133,5 @@ pub(crate) fn scaled_conjugate_gradient(
             v.observe(epoch, net);
         }
     };
-    if let Some(v) = &watch {
-        v.restore(net);
-    }
-    Outcome {
-        epochs: epoch,
-        stop,
-        gamma: None,
-        best_epoch: watch.map(|v| v.best_epoch),
-    }
+    Outcome::finish(net, watch, epoch, stop, None)
 }
