@@ -87,6 +87,7 @@ impl CpuSampler {
                 })
                 .collect(),
         };
+        let active_box = active_box(t);
         let limits: Vec<JointBox> = (0..n).map(|i| [0.0, t.params.limit(i), 0.0, 0.0]).collect();
         // Collect per-chunk results and concatenate once: a rayon reduce would copy the
         // candidate vectors at every level of its tree.
@@ -100,8 +101,10 @@ impl CpuSampler {
                         Some(tile) => &t.boxes[tile as usize * n..tile as usize * n + n],
                     };
                     match self.lanes {
-                        16 => lanes16::run(t, batch.stream, first, count, src, &mut acc),
-                        8 => lanes8::run(t, batch.stream, first, count, src, &mut acc),
+                        16 => {
+                            lanes16::run(t, active_box, batch.stream, first, count, src, &mut acc)
+                        }
+                        8 => lanes8::run(t, active_box, batch.stream, first, count, src, &mut acc),
                         _ => run_scalar(t, batch.stream, first, count, src, &mut acc),
                     }
                     acc
@@ -110,6 +113,22 @@ impl CpuSampler {
         });
         BatchResult::concat(parts, tiles)
     }
+}
+
+/// [c_lo, c_hi, r_lo, r_hi] of the active tiles, in tile units (None: no active tile): the
+/// SIMD lanes pre-test F2 against it, so only lanes that may be active reach the scalar
+/// kernel.
+fn active_box(t: &Tables) -> Option<[u32; 4]> {
+    let cols = t.params.cols;
+    let mut b: Option<[u32; 4]> = None;
+    for (i, _) in t.active.iter().enumerate().filter(|(_, a)| **a != 0) {
+        let (c, r) = (i as u32 % cols, i as u32 / cols);
+        b = Some(match b {
+            None => [c, c, r, r],
+            Some([c0, c1, r0, r1]) => [c0.min(c), c1.max(c), r0.min(r), r1.max(r)],
+        });
+    }
+    b
 }
 
 /// Files one sample whose kinematics are known: counts, feasibility, fitness, threshold.
@@ -236,6 +255,7 @@ macro_rules! lanes {
 
             pub fn run(
                 t: &Tables,
+                active_box: Option<[u32; 4]>,
                 stream: u32,
                 first: u64,
                 count: u64,
@@ -253,17 +273,10 @@ macro_rules! lanes {
                     std::array::from_fn(|i| F::splat(if i < n { p.link(i) } else { 0.0 }));
                 let (x_min, y_min, inv) =
                     (F::splat(p.x_min), F::splat(p.y_min), F::splat(p.inv_tile));
-                // Bounding box of the active tiles, in tile units: a SIMD pre-test of F2, so only lanes
-                // that may be active reach the scalar kernel.
-                let (mut c_lo, mut c_hi, mut r_lo, mut r_hi) = (u32::MAX, 0, u32::MAX, 0);
-                for (i, _) in t.active.iter().enumerate().filter(|(_, a)| **a != 0) {
-                    let (c, r) = (i as u32 % p.cols, i as u32 / p.cols);
-                    (c_lo, c_hi, r_lo, r_hi) = (c_lo.min(c), c_hi.max(c), r_lo.min(r), r_hi.max(r));
-                }
-                if c_lo == u32::MAX {
+                let Some([c_lo, c_hi, r_lo, r_hi]) = active_box else {
                     acc.samples += count;
                     return;
-                }
+                };
                 let cols = F::splat(p.cols as f32);
                 let (c_lo, c_hi) = (F::splat(c_lo as f32), F::splat(c_hi as f32));
                 let (r_lo, r_hi) = (F::splat(r_lo as f32), F::splat(r_hi as f32));
