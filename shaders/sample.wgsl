@@ -8,12 +8,15 @@
 // the Rust floors fma(a, 2/pi, 0.5).
 //
 // Shaped for SIMD lanes (a GPU's warp, lavapipe's AVX vector), none of it changing a value:
-// - Two passes. `sample` draws every sample and keeps the few that land in an active tile;
-//   `finish_landed` runs the long tests on those only, every lane busy. (lavapipe runs the
-//   code of a branch even when no lane takes it.)
+// - Two passes. `sample` draws every sample and marks, one bit each, those whose end point
+//   falls in the box of the active tiles (no atomics, no scattered writes); `finish_landed`
+//   lists the marked samples of its workgroup and runs the long tests on those only, every
+//   lane busy. (lavapipe runs the code of a branch even when no lane takes it.)
 // - The pose lives in private variables, not passed by value (which copies it per call).
-// - Loops over joints are innermost, with the constant trip count N_LINKS, so the compiler
-//   unrolls them and keeps the joints in registers; loops over polygon edges go outside.
+// - Every loop has a trip count fixed when the pipeline is built (the override constants
+//   N_LINKS, N_POLYGONS, POLY_EDGES), so the compiler unrolls it: the joints stay in
+//   registers and every edge is read from a constant address. A loop it cannot unroll
+//   turns the pose into memory, gathered lane by lane. (Hence F1's one call per link.)
 // - Predicates combine with the non-short-circuit `&`, `|` (the Rust's `&&`, `||` give the
 //   same results); each feasibility stage tests all its cases before its one early return;
 //   sin_cos picks its quadrant with select().
@@ -25,6 +28,8 @@
 const MAX_LINKS: u32 = 16u;
 const MAX_POLYGONS: u32 = 16u;
 const MAX_VERTICES: u32 = 64u;
+// Padded edges: MAX_POLYGONS polygons of the most edges of one (kernel.rs MAX_EDGES).
+const MAX_EDGES: u32 = 384u;
 
 // Flag bits of Params.flags (kernel.rs FLAG_*).
 const FLAG_F4: u32 = 1u;
@@ -47,6 +52,11 @@ const BIG: f32 = 3.40282347e38;
 // Number of links: a pipeline constant, so the driver unrolls the joint loops and keeps the
 // pose in registers.
 override N_LINKS: u32 = 7u;
+// Params.n_polygons and the edges per polygon (polygon k's edges are
+// params.edges[k * POLY_EDGES ..][.. POLY_EDGES], the shorter ones padded by repeating an
+// edge): pipeline constants too, so the edge loops unroll.
+override N_POLYGONS: u32 = 1u;
+override POLY_EDGES: u32 = 4u;
 // Angles from the boxes of `sources` (refinement) rather than the joint limits: a pipeline
 // constant too, so neither kind of dispatch pays for the other's branch.
 override BOXES: bool = false;
@@ -55,6 +65,8 @@ override BOXES: bool = false;
 // count straight into the storage buffer.
 const WG_TILES: u32 = 1024u;
 const WG_SIZE: u32 = 64u;
+// Samples per invocation of a dispatch (Job.iters) at most, in 32-bit mask words.
+const MAX_MASK_WORDS: u32 = 16u;
 
 // Twin of geometry.rs `Edge` (32 bytes).
 struct Edge {
@@ -87,7 +99,7 @@ struct Params {
     limits: array<vec4<f32>, 4>,
     polygons: array<vec4<u32>, 16>,
     above: array<vec4<f32>, 16>,
-    edges: array<Edge, 64>,
+    edges: array<Edge, MAX_EDGES>,
 }
 
 // Twin of gpu.rs `Job`: one dispatch's share of a batch (uniform binding 1, dynamic offset).
@@ -118,8 +130,7 @@ struct Job {
     col_hi: u32,
     row_lo: u32,
     row_hi: u32,
-    // Where in `landed` each workgroup's count of listed samples goes.
-    landed_counts: u32,
+    _pad3: u32,
     _pad0: u32,
     _pad1: u32,
     _pad2: u32,
@@ -158,19 +169,16 @@ struct ProbeOut {
 @group(0) @binding(6) var<storage, read_write> counts: array<atomic<u32>>;
 @group(0) @binding(7) var<storage, read_write> candidates: array<Candidate>;
 @group(0) @binding(8) var<storage, read_write> probe_out: array<ProbeOut>;
-// Pass 1's list of samples for pass 2: workgroup w of a dispatch lists its samples at
-// [w * iters * WG_SIZE ..) and their number at [landed_counts + w], so that no two
-// workgroups append to one counter.
+// Workgroup w of a dispatch owns [w * iters * WG_SIZE ..)[.. iters * WG_SIZE]: pass 1 writes
+// its invocations' bit masks at the start (word m of invocation l at m * WG_SIZE + l), pass 2
+// reads them and then lists the marked samples over them.
 @group(0) @binding(9) var<storage, read_write> landed: array<u32>;
 
 var<workgroup> wg_counts: array<atomic<u32>, 2048>;
 
 // ---- stream.rs ----------------------------------------------------------------------
 
-const PHILOX_M0: u32 = 0xD2511F53u;
-const PHILOX_M1: u32 = 0xCD9E8D57u;
-const PHILOX_W0: u32 = 0x9E3779B9u;
-const PHILOX_W1: u32 = 0xBB67AE85u;
+const THREEFRY_PARITY: u32 = 0x1BD11BDAu;
 
 // (high, low) words of the 64-bit product, from 16-bit halves: core WGSL has no mulhi.
 fn mulhilo(a: u32, b: u32) -> vec2<u32> {
@@ -187,19 +195,67 @@ fn mulhilo(a: u32, b: u32) -> vec2<u32> {
     return vec2<u32>(hi, a * b);
 }
 
-fn philox4x32_10(c: vec4<u32>, key: vec2<u32>) -> vec4<u32> {
-    var ctr = c;
-    var k0 = key.x;
-    var k1 = key.y;
-    for (var round = 0u; round < 10u; round++) {
-        let p0 = mulhilo(PHILOX_M0, ctr.x);
-        let p1 = mulhilo(PHILOX_M1, ctr.z);
-        ctr = vec4<u32>(p1.x ^ ctr.y ^ k0, p1.y, p0.x ^ ctr.w ^ k1, p0.y);
-        // The Rust bumps the key before rounds 1..9; bumping after each round is the same.
-        k0 = k0 + PHILOX_W0;
-        k1 = k1 + PHILOX_W1;
-    }
-    return ctr;
+fn rotl(x: u32, r: u32) -> u32 {
+    return (x << r) | (x >> (32u - r));
+}
+
+// The Rust's rounds written out, its THREEFRY_ROT inlined (tests/shaders.rs checks them): a
+// table indexed in a loop would live in memory on lavapipe.
+fn threefry4x32_20(c: vec4<u32>, key: vec4<u32>) -> vec4<u32> {
+    let k0 = key.x;
+    let k1 = key.y;
+    let k2 = key.z;
+    let k3 = key.w;
+    let k4 = THREEFRY_PARITY ^ k0 ^ k1 ^ k2 ^ k3;
+    var x0 = c.x + k0;
+    var x1 = c.y + k1;
+    var x2 = c.z + k2;
+    var x3 = c.w + k3;
+    x0 += x1; x1 = rotl(x1, 10u) ^ x0; x2 += x3; x3 = rotl(x3, 26u) ^ x2;
+    x0 += x3; x3 = rotl(x3, 11u) ^ x0; x2 += x1; x1 = rotl(x1, 21u) ^ x2;
+    x0 += x1; x1 = rotl(x1, 13u) ^ x0; x2 += x3; x3 = rotl(x3, 27u) ^ x2;
+    x0 += x3; x3 = rotl(x3, 23u) ^ x0; x2 += x1; x1 = rotl(x1, 5u) ^ x2;
+    x0 += k1;
+    x1 += k2;
+    x2 += k3;
+    x3 += k4 + 1u;
+    x0 += x1; x1 = rotl(x1, 6u) ^ x0; x2 += x3; x3 = rotl(x3, 20u) ^ x2;
+    x0 += x3; x3 = rotl(x3, 17u) ^ x0; x2 += x1; x1 = rotl(x1, 11u) ^ x2;
+    x0 += x1; x1 = rotl(x1, 25u) ^ x0; x2 += x3; x3 = rotl(x3, 10u) ^ x2;
+    x0 += x3; x3 = rotl(x3, 18u) ^ x0; x2 += x1; x1 = rotl(x1, 20u) ^ x2;
+    x0 += k2;
+    x1 += k3;
+    x2 += k4;
+    x3 += k0 + 2u;
+    x0 += x1; x1 = rotl(x1, 10u) ^ x0; x2 += x3; x3 = rotl(x3, 26u) ^ x2;
+    x0 += x3; x3 = rotl(x3, 11u) ^ x0; x2 += x1; x1 = rotl(x1, 21u) ^ x2;
+    x0 += x1; x1 = rotl(x1, 13u) ^ x0; x2 += x3; x3 = rotl(x3, 27u) ^ x2;
+    x0 += x3; x3 = rotl(x3, 23u) ^ x0; x2 += x1; x1 = rotl(x1, 5u) ^ x2;
+    x0 += k3;
+    x1 += k4;
+    x2 += k0;
+    x3 += k1 + 3u;
+    x0 += x1; x1 = rotl(x1, 6u) ^ x0; x2 += x3; x3 = rotl(x3, 20u) ^ x2;
+    x0 += x3; x3 = rotl(x3, 17u) ^ x0; x2 += x1; x1 = rotl(x1, 11u) ^ x2;
+    x0 += x1; x1 = rotl(x1, 25u) ^ x0; x2 += x3; x3 = rotl(x3, 10u) ^ x2;
+    x0 += x3; x3 = rotl(x3, 18u) ^ x0; x2 += x1; x1 = rotl(x1, 20u) ^ x2;
+    x0 += k4;
+    x1 += k0;
+    x2 += k1;
+    x3 += k2 + 4u;
+    x0 += x1; x1 = rotl(x1, 10u) ^ x0; x2 += x3; x3 = rotl(x3, 26u) ^ x2;
+    x0 += x3; x3 = rotl(x3, 11u) ^ x0; x2 += x1; x1 = rotl(x1, 21u) ^ x2;
+    x0 += x1; x1 = rotl(x1, 13u) ^ x0; x2 += x3; x3 = rotl(x3, 27u) ^ x2;
+    x0 += x3; x3 = rotl(x3, 23u) ^ x0; x2 += x1; x1 = rotl(x1, 5u) ^ x2;
+    x0 += k0;
+    x1 += k1;
+    x2 += k2;
+    x3 += k3 + 5u;
+    return vec4<u32>(x0, x1, x2, x3);
+}
+
+fn stream_key(key: vec2<u32>) -> vec4<u32> {
+    return vec4<u32>(key.x, key.y, 0u, 0u);
 }
 
 fn counter(index: vec2<u32>, stream: u32, block: u32) -> vec4<u32> {
@@ -221,16 +277,17 @@ struct Blocks {
 }
 
 fn draw_blocks(key: vec2<u32>, stream: u32, index: vec2<u32>) -> Blocks {
+    let k = stream_key(key);
     var b: Blocks;
-    b.r0 = philox4x32_10(counter(index, stream, 0u), key);
+    b.r0 = threefry4x32_20(counter(index, stream, 0u), k);
     if N_LINKS > 4u {
-        b.r1 = philox4x32_10(counter(index, stream, 1u), key);
+        b.r1 = threefry4x32_20(counter(index, stream, 1u), k);
     }
     if N_LINKS > 8u {
-        b.r2 = philox4x32_10(counter(index, stream, 2u), key);
+        b.r2 = threefry4x32_20(counter(index, stream, 2u), k);
     }
     if N_LINKS > 12u {
-        b.r3 = philox4x32_10(counter(index, stream, 3u), key);
+        b.r3 = threefry4x32_20(counter(index, stream, 3u), k);
     }
     return b;
 }
@@ -357,33 +414,61 @@ fn segments_intersect(a: vec2<f32>, b: vec2<f32>, c: vec2<f32>, d: vec2<f32>, ep
         | ((abs(d4) <= eps) & within_box(a, b, d));
 }
 
-// The polygon tests, edge by edge for all joints at once (loops over joints innermost):
-// bit i of the result is set when p_i lies outside polygon k, i.e. when the Rust's
-// point_in_convex_polygon(p_i) is false.
-fn outside_convex_polygon(k: u32) -> u32 {
-    let first = params.polygons[k].x;
-    let end = first + params.polygons[k].y;
+// F3 against polygon k: point_in_convex_polygon(p_i) for i = 0..n and
+// segment_hits_polygon(p_i, p_i+1) for i = 0..n-1 of the Rust, edge by edge for all joints
+// at once (loops over joints innermost). Bit i of `out` is set when p_i lies strictly outside
+// the edge's line: p_i is inside when no edge sets it, and link i is apart from the polygon
+// when one edge sets bits i and i + 1 (the Rust's first separating test, the same
+// orientations), or when every vertex lies strictly on one side of the link's line.
+fn hits_polygon(k: u32) -> bool {
     var outside = 0u;
-    for (var e = first; e < end; e++) {
-        let edge = params.edges[e];
+    var apart = 0u;
+    for (var e = 0u; e < POLY_EDGES; e++) {
+        let edge = params.edges[k * POLY_EDGES + e];
+        var out = 0u;
         for (var i = 0u; i <= N_LINKS; i++) {
-            outside |= select(0u, 1u << i, orient(edge.a, edge.b, p[i]) < 0.0);
+            out |= select(0u, 1u << i, orient(edge.a, edge.b, p[i]) < 0.0);
         }
+        outside |= out;
+        apart |= out & (out >> 1u);
     }
-    return outside;
+    var hit = outside != (2u << N_LINKS) - 1u;
+    for (var i = 0u; i < N_LINKS; i++) {
+        var left = true;
+        var right = true;
+        for (var e = 0u; e < POLY_EDGES; e++) {
+            let o = orient(p[i], p[i + 1u], params.edges[k * POLY_EDGES + e].a);
+            left = left & (o > 0.0);
+            right = right & (o < 0.0);
+        }
+        hit = hit | (((apart >> i) & 1u) == 0u) & !(left | right);
+    }
+    return hit;
 }
 
-fn distance_to_segment(q: vec2<f32>, e: Edge) -> f32 {
+fn distance2_to_segment(q: vec2<f32>, e: Edge) -> f32 {
     let px = q.x - e.a.x;
     let py = q.y - e.a.y;
     let dot = fma(px, e.d.x, py * e.d.y);
     let t = clamp(dot * e.inv_len2, 0.0, 1.0);
     let qx = fma(-t, e.d.x, px);
     let qy = fma(-t, e.d.y, py);
-    return sqrt(fma(qx, qx, qy * qy));
+    return fma(qx, qx, qy * qy);
 }
 
 // ---- kernel.rs: feasibility, fitness ------------------------------------------------
+
+// F1 for link i: does it cross a link j >= i + 2? Called with a constant i, so that the loop
+// over j has a constant trip count.
+fn crosses_later(i: u32) -> bool {
+    let a = joint(i);
+    let b = joint(i + 1u);
+    var crossing = false;
+    for (var j = i + 2u; j < N_LINKS; j++) {
+        crossing = crossing | segments_intersect(a, b, joint(j), joint(j + 1u), 0.0);
+    }
+    return crossing;
+}
 
 fn feasibility(tile: i32) -> u32 {
     let n = N_LINKS;
@@ -411,7 +496,7 @@ fn feasibility(tile: i32) -> u32 {
     let end = joint(n);
     if (params.flags & FLAG_F4) != 0u {
         var below = false;
-        for (var k = 0u; k < params.n_polygons; k++) {
+        for (var k = 0u; k < N_POLYGONS; k++) {
             let above = params.above[k];
             below = below | ((end.x >= above.x) & (end.x <= above.y) & (end.y > above.z)
                 & (joint(n - 1u).y <= end.y));
@@ -420,33 +505,30 @@ fn feasibility(tile: i32) -> u32 {
             return APPROACH;
         }
     }
-    // F3: a joint inside, or a link through an edge.
+    // F3: a joint inside, or a link meeting the polygon.
     var hit = false;
-    let all = (2u << n) - 1u;
-    for (var k = 0u; k < params.n_polygons; k++) {
-        hit = hit | (outside_convex_polygon(k) != all);
-        let first = params.polygons[k].x;
-        let last = first + params.polygons[k].y;
-        for (var e = first; e < last; e++) {
-            let edge = params.edges[e];
-            for (var i = 0u; i < n; i++) {
-                hit = hit | segments_intersect(joint(i), joint(i + 1u), edge.a, edge.b, 0.0);
-            }
-        }
+    for (var k = 0u; k < N_POLYGONS; k++) {
+        hit = hit | hits_polygon(k);
     }
     if hit {
         return OBSTACLE;
     }
-    // F1: links i and j >= i + 2.
+    // F1: links i and j >= i + 2, one call per i (MAX_LINKS - 2 of them).
     var crossing = false;
-    for (var i = 0u; i + 2u < n; i++) {
-        let a = joint(i);
-        let b = joint(i + 1u);
-        for (var j = 2u; j < n; j++) {
-            crossing = crossing
-                | ((j >= i + 2u) & segments_intersect(a, b, joint(j), joint(j + 1u), 0.0));
-        }
-    }
+    if n > 2u { crossing = crossing | crosses_later(0u); }
+    if n > 3u { crossing = crossing | crosses_later(1u); }
+    if n > 4u { crossing = crossing | crosses_later(2u); }
+    if n > 5u { crossing = crossing | crosses_later(3u); }
+    if n > 6u { crossing = crossing | crosses_later(4u); }
+    if n > 7u { crossing = crossing | crosses_later(5u); }
+    if n > 8u { crossing = crossing | crosses_later(6u); }
+    if n > 9u { crossing = crossing | crosses_later(7u); }
+    if n > 10u { crossing = crossing | crosses_later(8u); }
+    if n > 11u { crossing = crossing | crosses_later(9u); }
+    if n > 12u { crossing = crossing | crosses_later(10u); }
+    if n > 13u { crossing = crossing | crosses_later(11u); }
+    if n > 14u { crossing = crossing | crosses_later(12u); }
+    if n > 15u { crossing = crossing | crosses_later(13u); }
     if crossing {
         return SELF_CROSSING;
     }
@@ -457,36 +539,28 @@ fn fitness() -> f32 {
     let n = N_LINKS;
     var sum = 0.0;
     var mn = 0.0;
-    if params.n_polygons > 0u {
-        // The Rust: d_i = min over polygons of distance_to_polygon(p_i) (0 inside, else the
-        // least distance to an edge), then sum and min over i = 1..n in order. min() is
-        // exact, so taking it edge by edge for all joints at once gives the same bits.
-        var d: array<f32, 17>;
+    if N_POLYGONS > 0u {
+        // As the Rust: the least squared distance of p_i to any edge, then its square root
+        // (feasible poses only: F3 keeps every joint outside), summed and min'd over
+        // i = 1..n in order. min() is exact, so taking it edge by edge for all joints at
+        // once gives the same bits.
+        var d2: array<f32, 17>;
         for (var i = 1u; i <= n; i++) {
-            d[i] = BIG;
+            d2[i] = BIG;
         }
-        for (var k = 0u; k < params.n_polygons; k++) {
-            let outside = outside_convex_polygon(k);
-            var dk: array<f32, 17>;
-            for (var i = 1u; i <= n; i++) {
-                dk[i] = BIG;
-            }
-            let first = params.polygons[k].x;
-            let last = first + params.polygons[k].y;
-            for (var e = first; e < last; e++) {
-                let edge = params.edges[e];
+        for (var k = 0u; k < N_POLYGONS; k++) {
+            for (var e = 0u; e < POLY_EDGES; e++) {
+                let edge = params.edges[k * POLY_EDGES + e];
                 for (var i = 1u; i <= n; i++) {
-                    dk[i] = min(dk[i], distance_to_segment(p[i], edge));
+                    d2[i] = min(d2[i], distance2_to_segment(p[i], edge));
                 }
-            }
-            for (var i = 1u; i <= n; i++) {
-                d[i] = min(d[i], select(0.0, dk[i], (outside & (1u << i)) != 0u));
             }
         }
         mn = BIG;
         for (var i = 1u; i <= n; i++) {
-            sum += d[i];
-            mn = min(mn, d[i]);
+            let d = sqrt(d2[i]);
+            sum += d;
+            mn = min(mn, d);
         }
     }
     var bend = 0.0;
@@ -558,42 +632,34 @@ fn end_point(v: u32) -> vec2<f32> {
     return vec2<f32>(x, y);
 }
 
-// Pass 1, every sample: does it land in an active tile? tile_of's arithmetic, tested first
-// against the box of rows and columns holding every active tile, so that only the few
-// inside read `active_tiles`. Those that land are listed for pass 2.
-var<workgroup> listed: atomic<u32>;
-
+// Pass 1, every sample: does its end point fall in the box of rows and columns holding every
+// active tile (tile_of's arithmetic)? One bit per sample, in a word per 32 samples of an
+// invocation: pass 2 reads the active tiles.
 @compute @workgroup_size(WG_SIZE)
 fn sample(
-    @builtin(global_invocation_id) gid: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
     @builtin(workgroup_id) wid: vec3<u32>,
     @builtin(num_workgroups) nwg: vec3<u32>,
 ) {
-    if lid == 0u {
-        atomicStore(&listed, 0u);
-    }
-    workgroupBarrier();
     let invocations = nwg.x * WG_SIZE;
+    let g = wid.x * WG_SIZE + lid;
     let base = wid.x * job.iters * WG_SIZE;
     let lo = vec2<f32>(f32(job.col_lo), f32(job.row_lo));
     let hi = vec2<f32>(f32(job.col_hi), f32(job.row_hi));
+    var word = 0u;
     for (var it = 0u; it < job.iters; it++) {
-        let v = it * invocations + gid.x;
+        let v = it * invocations + g;
         if v < job.count {
             let e = end_point(v);
             let c = floor((e.x - params.x_min) * params.inv_tile);
             let r = floor((e.y - params.y_min) * params.inv_tile);
-            if (c >= lo.x) & (c <= hi.x) & (r >= lo.y) & (r <= hi.y) {
-                if active_tiles[i32(r) * i32(params.cols) + i32(c)] != 0u {
-                    landed[base + atomicAdd(&listed, 1u)] = v;
-                }
-            }
+            let inside = (c >= lo.x) & (c <= hi.x) & (r >= lo.y) & (r <= hi.y);
+            word |= select(0u, 1u << (it & 31u), inside);
         }
-    }
-    workgroupBarrier();
-    if lid == 0u {
-        landed[job.landed_counts + wid.x] = atomicLoad(&listed);
+        if ((it & 31u) == 31u) | (it + 1u == job.iters) {
+            landed[base + (it >> 5u) * WG_SIZE + lid] = word;
+            word = 0u;
+        }
     }
 }
 
@@ -631,12 +697,17 @@ fn finish(v: u32, local: bool) {
     }
 }
 
-// Pass 2, dispatched as pass 1 was: workgroup w finishes what workgroup w listed, counting
-// per tile in workgroup memory first.
+// Pass 2, dispatched as pass 1 was: workgroup w lists the samples its invocations marked
+// (each invocation its own, at its place in a prefix sum of the counts) and finishes them,
+// counting per tile in workgroup memory first.
+var<workgroup> wg_prefix: array<u32, WG_SIZE>;
+var<workgroup> wg_total: u32;
+
 @compute @workgroup_size(WG_SIZE)
 fn finish_landed(
     @builtin(local_invocation_index) lid: u32,
     @builtin(workgroup_id) wid: vec3<u32>,
+    @builtin(num_workgroups) nwg: vec3<u32>,
 ) {
     let tiles = params.cols * params.rows;
     let local = tiles <= WG_TILES;
@@ -645,9 +716,44 @@ fn finish_landed(
             atomicStore(&wg_counts[t], 0u);
         }
     }
-    workgroupBarrier();
+    let invocations = nwg.x * WG_SIZE;
+    let g = wid.x * WG_SIZE + lid;
     let base = wid.x * job.iters * WG_SIZE;
-    let n = landed[job.landed_counts + wid.x];
+    let words = (job.iters + 31u) / 32u;
+    var masks: array<u32, MAX_MASK_WORDS>;
+    var marked = 0u;
+    for (var m = 0u; m < MAX_MASK_WORDS; m++) {
+        if m < words {
+            masks[m] = landed[base + m * WG_SIZE + lid];
+            marked += countOneBits(masks[m]);
+        }
+    }
+    wg_prefix[lid] = marked;
+    // Every mask is read before the list overwrites them.
+    storageBarrier();
+    workgroupBarrier();
+    if lid == 0u {
+        var sum = 0u;
+        for (var l = 0u; l < WG_SIZE; l++) {
+            let c = wg_prefix[l];
+            wg_prefix[l] = sum;
+            sum += c;
+        }
+        wg_total = sum;
+    }
+    workgroupBarrier();
+    var at = base + wg_prefix[lid];
+    for (var m = 0u; m < MAX_MASK_WORDS; m++) {
+        var bits = select(0u, masks[m], m < words);
+        while bits != 0u {
+            let it = m * 32u + countTrailingZeros(bits);
+            bits &= bits - 1u;
+            landed[at] = it * invocations + g;
+            at += 1u;
+        }
+    }
+    storageBarrier();
+    let n = workgroupUniformLoad(&wg_total);
     for (var i = lid; i < n; i += WG_SIZE) {
         finish(landed[base + i], local);
     }

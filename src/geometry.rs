@@ -84,25 +84,43 @@ pub fn point_in_convex_polygon(p: P2, edges: &[Edge]) -> bool {
     edges.iter().all(|e| orient(e.a, e.b, p) >= 0.0)
 }
 
-/// Segment ab touches the polygon: an end inside it or a crossing with an edge.
+/// Closed segment ab meets the counter-clockwise convex polygon (twin of the F3 loops of
+/// `feasibility` in the shader). By separating axes: they are apart exactly when both ends lie
+/// strictly outside one edge's line, or every vertex strictly on one side of ab's line.
+/// Touching counts as meeting. Far cheaper than testing ab against every edge, and the
+/// orientations of the first test are those of [`point_in_convex_polygon`] on the ends.
 #[inline(always)]
 pub fn segment_hits_polygon(a: P2, b: P2, edges: &[Edge]) -> bool {
-    point_in_convex_polygon(a, edges)
-        || point_in_convex_polygon(b, edges)
-        || edges
-            .iter()
-            .any(|e| segments_intersect(a, b, e.a, e.b, 0.0))
+    if edges
+        .iter()
+        .any(|e| orient(e.a, e.b, a) < 0.0 && orient(e.a, e.b, b) < 0.0)
+    {
+        return false;
+    }
+    let (mut left, mut right) = (true, true);
+    for e in edges {
+        let o = orient(a, b, e.a);
+        left &= o > 0.0;
+        right &= o < 0.0;
+    }
+    !(left || right)
 }
 
-/// Distance from p to segment e.
+/// Squared distance from p to segment e (twin of `distance2_to_segment`).
 #[inline(always)]
-pub fn distance_to_segment(p: P2, e: &Edge) -> f32 {
+pub fn distance2_to_segment(p: P2, e: &Edge) -> f32 {
     let (px, py) = (p[0] - e.a[0], p[1] - e.a[1]);
     let dot = px.mul_add(e.d[0], py * e.d[1]);
     let t = (dot * e.inv_len2).clamp(0.0, 1.0);
     let qx = (-t).mul_add(e.d[0], px);
     let qy = (-t).mul_add(e.d[1], py);
-    qx.mul_add(qx, qy * qy).sqrt()
+    qx.mul_add(qx, qy * qy)
+}
+
+/// Distance from p to segment e.
+#[inline(always)]
+pub fn distance_to_segment(p: P2, e: &Edge) -> f32 {
+    distance2_to_segment(p, e).sqrt()
 }
 
 /// Distance from p to a convex polygon, 0 inside.

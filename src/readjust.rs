@@ -117,7 +117,8 @@ pub fn damped_least_squares(
     b
 }
 
-/// Two-link where it reaches, else damped least squares; feasibility re-checked.
+/// Two-link where it reaches and leaves a feasible pose, else damped least squares where that
+/// reaches a feasible one, else the two-link pose; feasibility re-checked.
 pub fn readjust(
     links: &[f64],
     limits: &[f64],
@@ -125,12 +126,17 @@ pub fn readjust(
     beta: &[f64],
     target: [f64; 2],
 ) -> Readjusted {
-    let (method, b) = match two_link(links, limits, beta, target) {
-        Some(b) => (Method::TwoLink, b),
-        None => (
-            Method::DampedLeastSquares,
-            damped_least_squares(links, limits, beta, target),
-        ),
+    let two = two_link(links, limits, beta, target);
+    let (method, b) = match two {
+        Some(b) if checker.violations(&b).is_empty() => (Method::TwoLink, b),
+        two => {
+            let d = damped_least_squares(links, limits, beta, target);
+            let reached = distance(arm::end_point(links, &d), target) < TOLERANCE;
+            match two {
+                Some(b) if !(reached && checker.violations(&d).is_empty()) => (Method::TwoLink, b),
+                _ => (Method::DampedLeastSquares, d),
+            }
+        }
     };
     let max_change_deg = b
         .iter()

@@ -236,6 +236,21 @@ fn bad_polygons() {
         &with(rect, "polygon = [[10.0, 20.0], [50.0, 20.0], [30.0, nan]]"),
         &["obstacles[0].polygon[2][1]", "finite"],
     );
+    // 17 small triangles: 51 vertices, within the 64 in all, but one obstacle too many.
+    let many: String = (0..17)
+        .map(|k| {
+            let x = -80.0 + 9.0 * k as f64;
+            format!(
+                "[[obstacles]]\npolygon = [[{x}, 110.0], [{}, 110.0], [{}, 115.0]]\n",
+                x + 4.0,
+                x + 2.0
+            )
+        })
+        .collect();
+    assert_bad(
+        &with("[[obstacles]]\n\n", &many).replacen(rect, "", 1),
+        &["obstacles", "17", "at most 16 obstacles"],
+    );
 }
 
 #[test]

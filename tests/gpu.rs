@@ -9,7 +9,7 @@ use preselect::sampling::kernel::{self, FLAG_F5, FLAG_F6, Source, Verdict};
 use preselect::sampling::{
     Backend, BackendChoice, Batch, BatchResult, Draw, GpuBackend, JointBox, Params, Tables,
 };
-use preselect::scenario::{Grid, Scenario, builtin};
+use preselect::scenario::{Grid, Obstacle, Scenario, builtin};
 use rayon::prelude::*;
 use std::sync::{Mutex, MutexGuard, OnceLock};
 
@@ -505,6 +505,44 @@ fn refinement_and_readjustment_agree() {
         "free (least bending)",
         &parity(g, &setup, &batch, 2_000_000),
     );
+}
+
+/// Polygons of 3 and 5 edges: the shader's edge loops run over the padded table (5 edges
+/// each, the triangle's last repeated), the CPU over the same table.
+#[test]
+fn polygons_of_different_sizes_agree() {
+    let Some(mut b) = gpu_or_skip("polygons_of_different_sizes_agree") else {
+        return;
+    };
+    let g = sampler(&mut b);
+    let mut s = fine();
+    s.obstacles = vec![
+        Obstacle {
+            rect: None,
+            polygon: Some(vec![[10.0, 30.0], [50.0, 30.0], [30.0, 70.0]]),
+        },
+        Obstacle {
+            rect: None,
+            polygon: Some(vec![
+                [-40.0, 60.0],
+                [-20.0, 55.0],
+                [-10.0, 70.0],
+                [-25.0, 85.0],
+                [-45.0, 75.0],
+            ]),
+        },
+    ];
+    s.validate().expect("a valid scenario");
+    let setup = Setup::new(&s);
+    assert_eq!(setup.params.poly_edges(), 5);
+    let batch = Batch {
+        stream: 0,
+        draw: Draw::Range {
+            first: 0,
+            count: 2_000_000,
+        },
+    };
+    check("triangle + pentagon", &parity(g, &setup, &batch, 2_000_000));
 }
 
 fn sorted(mut r: BatchResult) -> BatchResult {

@@ -5,7 +5,9 @@
 use naga::valid::{Capabilities, ValidationFlags, Validator};
 use preselect::geometry::Edge;
 use preselect::sampling::Params;
-use preselect::sampling::gpu::{GpuCandidate, Job, ProbeOut, SHADER, WG_SIZE};
+use preselect::sampling::gpu::{
+    GpuCandidate, Job, ProbeOut, SAMPLES_PER_INVOCATION, SHADER, WG_SIZE,
+};
 use std::mem::{offset_of, size_of};
 
 fn module() -> naga::Module {
@@ -118,7 +120,7 @@ fn shared_structs_have_the_rust_layout() {
             col_hi,
             row_lo,
             row_hi,
-            landed_counts,
+            _pad3,
             _pad0,
             _pad1,
             _pad2,
@@ -187,10 +189,7 @@ fn shared_constants_are_the_same_bits() {
         assert_eq!(f32_const(&m, name).to_bits(), rust.to_bits(), "{name}");
     }
     for (name, rust) in [
-        ("PHILOX_M0", stream::PHILOX_M0),
-        ("PHILOX_M1", stream::PHILOX_M1),
-        ("PHILOX_W0", stream::PHILOX_W0),
-        ("PHILOX_W1", stream::PHILOX_W1),
+        ("THREEFRY_PARITY", stream::THREEFRY_PARITY),
         ("FLAG_F4", kernel::FLAG_F4),
         ("FLAG_F5", kernel::FLAG_F5),
         ("FLAG_F6", kernel::FLAG_F6),
@@ -204,8 +203,39 @@ fn shared_constants_are_the_same_bits() {
         ("MAX_LINKS", preselect::scenario::MAX_LINKS as u32),
         ("MAX_POLYGONS", kernel::MAX_POLYGONS as u32),
         ("MAX_VERTICES", preselect::scenario::MAX_VERTICES as u32),
+        ("MAX_EDGES", kernel::MAX_EDGES as u32),
         ("WG_SIZE", WG_SIZE),
+        ("MAX_MASK_WORDS", SAMPLES_PER_INVOCATION as u32 / 32),
     ] {
         assert_eq!(u32_const(&m, name), rust, "{name}");
     }
+}
+
+/// The shader writes Threefry's 20 rounds out: their rotations, in order, are the Rust's
+/// table, and the key is injected after every fourth round.
+#[test]
+fn threefry_rounds_are_the_rust_table() {
+    use preselect::sampling::stream::THREEFRY_ROT;
+    let start = SHADER
+        .find("fn threefry4x32_20(")
+        .expect("threefry4x32_20 in the shader");
+    let body = &SHADER[start..start + SHADER[start..].find("\n}").expect("its end")];
+    let mut got = Vec::new();
+    let mut injections = Vec::new();
+    for line in body.lines() {
+        let mut rest = line;
+        while let Some(at) = rest.find("rotl(") {
+            let args = &rest[at + 5..];
+            let amount = args.split(", ").nth(1).expect("rotl(word, amount)");
+            let amount = amount.split("u)").next().expect("a u32 literal");
+            got.push(amount.parse::<u32>().expect("a number"));
+            rest = &args[1..];
+        }
+        if line.trim_start().starts_with("x0 += k") {
+            injections.push(got.len());
+        }
+    }
+    let want: Vec<u32> = (0..20).flat_map(|r| THREEFRY_ROT[r % 8]).collect();
+    assert_eq!(got, want);
+    assert_eq!(injections, vec![8, 16, 24, 32, 40]);
 }

@@ -4,7 +4,7 @@
 //! depend on the thread count because pools keep a total order.
 
 use super::kernel::{self, JointBox, Pose, Verdict};
-use super::stream::{PHILOX_M0, PHILOX_M1, PHILOX_W0, PHILOX_W1};
+use super::stream::{THREEFRY_PARITY, THREEFRY_ROT, stream_key};
 use super::{Batch, BatchResult, Candidate, Draw, Tables};
 use crate::arm::{C1, C2, C3, PIO2_HI, PIO2_LO, PIO2_MID, S1, S2, S3, TWO_OVER_PI};
 use crate::scenario::MAX_LINKS;
@@ -12,7 +12,7 @@ use rayon::prelude::*;
 
 /// The SIMD lanes reproduce the scalar kernel bit for bit only with hardware fma.
 pub const SIMD: bool = cfg!(all(target_feature = "avx2", target_feature = "fma"));
-/// 16 lanes where AVX-512 is there: half the instructions for the Philox rounds.
+/// 16 lanes where AVX-512 is there: half the instructions for the Threefry rounds.
 pub const SIMD16: bool = SIMD && cfg!(target_feature = "avx512f");
 
 /// Samples per rayon task: large enough to amortise, small enough to balance two cores.
@@ -198,26 +198,39 @@ macro_rules! lanes {
                 }
             }
 
-            /// W lanes of `philox4x32_10`.
             #[inline(always)]
-            pub fn philox(mut c: [U; 4], key: [u32; 2]) -> [U; 4] {
-                let (m0, m1) = (U::splat(PHILOX_M0), U::splat(PHILOX_M1));
-                let (mut k0, mut k1) = (key[0], key[1]);
-                for round in 0..10 {
-                    if round > 0 {
-                        k0 = k0.wrapping_add(PHILOX_W0);
-                        k1 = k1.wrapping_add(PHILOX_W1);
+            fn rotl(x: U, r: u32) -> U {
+                (x << r) | (x >> (32 - r))
+            }
+
+            /// W lanes of `threefry4x32_20`.
+            #[inline(always)]
+            pub fn threefry(c: [U; 4], key: [u32; 4]) -> [U; 4] {
+                let k4 = THREEFRY_PARITY ^ key[0] ^ key[1] ^ key[2] ^ key[3];
+                let ks = [key[0], key[1], key[2], key[3], k4].map(U::splat);
+                let mut x: [U; 4] = std::array::from_fn(|i| c[i] + ks[i]);
+                for r in 0..20 {
+                    let [ra, rb] = THREEFRY_ROT[r % 8];
+                    if r % 2 == 0 {
+                        x[0] += x[1];
+                        x[1] = rotl(x[1], ra) ^ x[0];
+                        x[2] += x[3];
+                        x[3] = rotl(x[3], rb) ^ x[2];
+                    } else {
+                        x[0] += x[3];
+                        x[3] = rotl(x[3], ra) ^ x[0];
+                        x[2] += x[1];
+                        x[1] = rotl(x[1], rb) ^ x[2];
                     }
-                    let (lo0, hi0) = m0.mul_keep_low_high(c[0]);
-                    let (lo1, hi1) = m1.mul_keep_low_high(c[2]);
-                    c = [
-                        hi1 ^ c[1] ^ U::splat(k0),
-                        lo1,
-                        hi0 ^ c[3] ^ U::splat(k1),
-                        lo0,
-                    ];
+                    if r % 4 == 3 {
+                        let q = (r + 1) / 4;
+                        for (i, w) in x.iter_mut().enumerate() {
+                            *w += ks[(q + i) % 5];
+                        }
+                        x[3] += U::splat(q as u32);
+                    }
                 }
-                c
+                x
             }
 
             /// W lanes of `angle_from_bits`.
@@ -264,7 +277,7 @@ macro_rules! lanes {
             ) {
                 let p = t.params;
                 let n = p.n();
-                let key = p.key();
+                let key = stream_key(p.key());
                 let center: [F; MAX_LINKS] =
                     std::array::from_fn(|i| F::splat(if i < n { src[i][0] } else { 0.0 }));
                 let half: [F; MAX_LINKS] =
@@ -299,7 +312,7 @@ macro_rules! lanes {
                         )
                     };
                     for b in 0..blocks {
-                        let r = philox([lo, hi, U::splat(stream), U::splat(b as u32)], key);
+                        let r = threefry([lo, hi, U::splat(stream), U::splat(b as u32)], key);
                         for l in 0..4 {
                             let i = b * 4 + l;
                             if i < n {
@@ -355,7 +368,7 @@ lanes!(lanes16, f32x16, i32x16, u32x16, 16, from_i32x16);
 mod tests {
     use super::*;
     use crate::arm::sin_cos;
-    use crate::sampling::stream::{counter, philox4x32_10};
+    use crate::sampling::stream::{counter, stream_key, threefry4x32_20};
 
     macro_rules! lanes_match_scalar {
         ($test:ident, $m:ident, $f:ident, $u:ident, $enabled:expr) => {
@@ -370,7 +383,7 @@ mod tests {
                     );
                     return;
                 }
-                let key = [0x1234_5678, 0x9abc_def0];
+                let key = stream_key([0x1234_5678, 0x9abc_def0]);
                 for base in [0u64, 1 << 20, (1 << 32) - 3, u64::MAX - 20] {
                     let idx: [u64; W] = std::array::from_fn(|l| base.wrapping_add(l as u64));
                     let c = [
@@ -379,9 +392,9 @@ mod tests {
                         $u::splat(3),
                         $u::splat(1),
                     ];
-                    let r = $m::philox(c, key);
+                    let r = $m::threefry(c, key);
                     for l in 0..W {
-                        let s = philox4x32_10(counter(idx[l], 3, 1), key);
+                        let s = threefry4x32_20(counter(idx[l], 3, 1), key);
                         for w in 0..4 {
                             assert_eq!(r[w].to_array()[l], s[w]);
                         }

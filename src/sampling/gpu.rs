@@ -25,8 +25,9 @@ pub const SHADER: &str = include_str!("../../shaders/sample.wgsl");
 
 /// Invocations per workgroup (twin of `WG_SIZE`).
 pub const WG_SIZE: u32 = 64;
-/// Samples each invocation aims to loop over: amortises the workgroup's count flush.
-const SAMPLES_PER_INVOCATION: u64 = 128;
+/// Samples each invocation loops over at most (twin of 32 * `MAX_MASK_WORDS`): amortises
+/// the workgroup's count flush.
+pub const SAMPLES_PER_INVOCATION: u64 = 512;
 /// Dispatches per submit (counts regions of a slot).
 const MAX_JOBS: usize = 16;
 /// Work per submit: a launch costs far more under wgpu than under CUDA.
@@ -68,8 +69,7 @@ pub struct Job {
     pub col_hi: u32,
     pub row_lo: u32,
     pub row_hi: u32,
-    /// Where in the landed list each workgroup's count goes.
-    pub landed_counts: u32,
+    pub _pad3: u32,
     pub _pad0: u32,
     pub _pad1: u32,
     pub _pad2: u32,
@@ -420,7 +420,7 @@ pub struct GpuSampler {
     pipeline_layout: wgpu::PipelineLayout,
     module: wgpu::ShaderModule,
     /// Pipelines specialised on (number of links, drawing from boxes).
-    pipelines: Vec<((u32, bool), Pipelines)>,
+    pipelines: Vec<((Shape, bool), Pipelines)>,
     /// Entries of the landed list before the per-workgroup counts.
     landed_entries: u64,
     tables: TableBuffers,
@@ -447,6 +447,13 @@ pub struct GpuSampler {
     last_done: Instant,
     pool: rayon::ThreadPool,
     pub stats: GpuStats,
+}
+
+/// What the pipeline constants fix: links, polygons, edges per polygon.
+type Shape = [u32; 3];
+
+fn shape(p: &Params) -> Shape {
+    [p.n_links, p.n_polygons, p.poly_edges()]
 }
 
 fn err(what: impl std::fmt::Display) -> SamplingError {
@@ -529,11 +536,12 @@ impl GpuSampler {
         let binding = dl.max_storage_buffer_binding_size.min(dl.max_buffer_size);
         let cap = MAX_CANDIDATES.min(binding / std::mem::size_of::<GpuCandidate>() as u64) as u32;
         let max_probe = (binding / std::mem::size_of::<ProbeOut>() as u64).min(1 << 18);
-        // The list's entries, then one count per workgroup.
         let max_wg = dl.max_compute_workgroups_per_dimension as u64;
-        let landed_entries = MAX_LANDED.min(binding / 4 - max_wg);
-        // Workgroups may list up to WG_SIZE past a piece's count each: keep a margin.
-        let max_piece = landed_entries - landed_entries / SAMPLES_PER_INVOCATION;
+        let landed_entries = MAX_LANDED.min(binding / 4);
+        // Workgroups may list up to WG_SIZE past a piece's count each: keep a margin. And
+        // no invocation loops over more samples than its mask words hold.
+        let max_piece = (landed_entries - landed_entries / SAMPLES_PER_INVOCATION)
+            .min(max_wg * WG_SIZE as u64 * SAMPLES_PER_INVOCATION);
         let storage = |label: &str, size: u64, usage: wgpu::BufferUsages| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -551,7 +559,7 @@ impl GpuSampler {
                     job_stride * MAX_JOBS as u64,
                     U::UNIFORM | U::COPY_DST,
                 ),
-                landed: storage("landed", 4 * (landed_entries + max_wg), U::STORAGE),
+                landed: storage("landed", 4 * landed_entries, U::STORAGE),
                 counts: storage("counts", 16, U::STORAGE | U::COPY_DST | U::COPY_SRC),
                 candidates: storage("candidates", cand_bytes, U::STORAGE | U::COPY_SRC),
                 read_counts: storage("read counts", 16, U::MAP_READ | U::COPY_DST),
@@ -656,13 +664,20 @@ impl GpuSampler {
         Err(err(format!("{}: {msg}", self.info.name)))
     }
 
-    /// The pipelines for `n` links drawing from boxes or the limits, compiled on first use.
-    fn pipeline(&mut self, n: u32, boxes: bool) -> Result<usize, SamplingError> {
-        if let Some(i) = self.pipelines.iter().position(|p| p.0 == (n, boxes)) {
+    /// The pipelines for a scenario's shape drawing from boxes or the limits, compiled on
+    /// first use.
+    fn pipeline(&mut self, shape: Shape, boxes: bool) -> Result<usize, SamplingError> {
+        if let Some(i) = self.pipelines.iter().position(|p| p.0 == (shape, boxes)) {
             return Ok(i);
         }
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let constants = [("N_LINKS", n as f64), ("BOXES", boxes as u32 as f64)];
+        let [n, polygons, edges] = shape;
+        let constants = [
+            ("N_LINKS", n as f64),
+            ("N_POLYGONS", polygons as f64),
+            ("POLY_EDGES", edges as f64),
+            ("BOXES", boxes as u32 as f64),
+        ];
         let make = |entry: &str, layout: &wgpu::PipelineLayout| {
             self.device
                 .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
@@ -688,7 +703,7 @@ impl GpuSampler {
                 self.info.name
             )));
         }
-        self.pipelines.push(((n, boxes), p));
+        self.pipelines.push(((shape, boxes), p));
         Ok(self.pipelines.len() - 1)
     }
 
@@ -826,7 +841,7 @@ impl GpuSampler {
             }
         }
         for b in batches {
-            self.pipeline(t.params.n_links, matches!(b.draw, Draw::Boxes { .. }))?;
+            self.pipeline(shape(t.params), matches!(b.draw, Draw::Boxes { .. }))?;
         }
         self.upload(t, sources)?;
         let id = self.next_ticket;
@@ -887,12 +902,12 @@ impl GpuSampler {
             pieces.push(p);
         }
         let tiles = self.tables.tiles as u32;
-        let n = self.tables.written.as_ref().expect("uploaded").0.n_links;
+        let shape = shape(&self.tables.written.as_ref().expect("uploaded").0);
         let [col_lo, col_hi, row_lo, row_hi] = self.tables.tile_box;
         let mut jobs = vec![0u8; self.job_stride as usize * pieces.len()];
         let mut dispatch = Vec::new();
         for (j, p) in pieces.iter_mut().enumerate() {
-            let pi = self.pipeline(n, p.job.boxes != 0)?;
+            let pi = self.pipeline(shape, p.job.boxes != 0)?;
             (p.job.col_lo, p.job.col_hi, p.job.row_lo, p.job.row_hi) =
                 (col_lo, col_hi, row_lo, row_hi);
             let wg = p
@@ -903,8 +918,8 @@ impl GpuSampler {
             p.job.counts_base = COUNTS_HEADER as u32 + j as u32 * 2 * tiles;
             p.job.cap = self.cap;
             p.job.tag = j as u32;
-            p.job.landed_counts = self.landed_entries as u32;
             debug_assert!(wg * p.job.iters as u64 * WG_SIZE as u64 <= self.landed_entries);
+            debug_assert!(p.job.iters as u64 <= SAMPLES_PER_INVOCATION);
             let at = j * self.job_stride as usize;
             jobs[at..at + std::mem::size_of::<Job>()].copy_from_slice(bytemuck::bytes_of(&p.job));
             dispatch.push((wg as u32, pi));
@@ -1208,7 +1223,7 @@ impl GpuSampler {
             Draw::Boxes { sources, .. } => sources,
             Draw::Range { .. } => &[],
         };
-        let pi = self.pipeline(t.params.n_links, !sources.is_empty())?;
+        let pi = self.pipeline(shape(t.params), !sources.is_empty())?;
         self.upload(t, sources)?;
         while !self.order.is_empty() || !self.pending.is_empty() {
             self.advance()?;

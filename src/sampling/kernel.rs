@@ -4,12 +4,18 @@
 //! against this scalar reference.
 
 use crate::arm;
-use crate::geometry::{Edge, P2, distance_to_polygon, point_in_convex_polygon, segments_intersect};
+use crate::geometry::{
+    Edge, P2, distance2_to_segment, point_in_convex_polygon, segment_hits_polygon,
+    segments_intersect,
+};
 use crate::scenario::{Grid, MAX_LINKS, MAX_VERTICES, Scenario};
 
 pub use super::stream::{draw_angles, seed_key};
 
-pub const MAX_POLYGONS: usize = 16;
+pub const MAX_POLYGONS: usize = crate::scenario::MAX_OBSTACLES;
+/// Room for the padded edges: polygons times the most edges of one, at most 376 for 16
+/// polygons of 64 vertices in all (one 34-gon and ten triangles).
+pub const MAX_EDGES: usize = 384;
 
 /// Flag bits of [`Params::flags`].
 pub const FLAG_F4: u32 = 1;
@@ -74,11 +80,14 @@ pub struct Params {
     pub _pad0: u32,
     pub links: [[f32; 4]; MAX_LINKS / 4],
     pub limits: [[f32; 4]; MAX_LINKS / 4],
-    /// (first edge, edge count, 0, 0) per polygon.
+    /// (first edge, edge count, 0, 0) per polygon: polygon k holds edges
+    /// [k * E, k * E + E), E the most edges of any polygon, a shorter one repeating its last
+    /// edge (which changes no test: inside is all edges, crossing and distance any edge), so
+    /// the shader's edge loops have one trip count.
     pub polygons: [[u32; 4]; MAX_POLYGONS],
     /// (x_lo, x_hi, top, 0) per polygon, for F4.
     pub above: [[f32; 4]; MAX_POLYGONS],
-    pub edges: [Edge; MAX_VERTICES],
+    pub edges: [Edge; MAX_EDGES],
 }
 
 /// A tile's allowed box for refinement: per joint (center, half, lo, hi). Twin of the
@@ -117,10 +126,14 @@ impl Params {
             p.links[i / 4][i % 4] = s.arm.links[i] as f32;
             p.limits[i / 4][i % 4] = limits[i] as f32;
         }
-        let mut first = 0;
-        for (k, poly) in s.polygons().iter().enumerate() {
-            let edges = Edge::polygon(poly);
-            p.polygons[k] = [first as u32, edges.len() as u32, 0, 0];
+        let polygons = s.polygons();
+        let per = polygons.iter().map(|v| v.len()).max().unwrap_or(0);
+        debug_assert!(polygons.len() * per <= MAX_EDGES && per <= MAX_VERTICES);
+        for (k, poly) in polygons.iter().enumerate() {
+            let mut edges = Edge::polygon(poly);
+            edges.resize(per, *edges.last().expect("validated: at least 3 vertices"));
+            let first = k * per;
+            p.polygons[k] = [first as u32, per as u32, 0, 0];
             let xs = poly.iter().map(|v| v[0]);
             let (lo, hi) = (
                 xs.clone().fold(f64::INFINITY, f64::min),
@@ -128,8 +141,7 @@ impl Params {
             );
             let top = poly.iter().map(|v| v[1]).fold(f64::NEG_INFINITY, f64::max);
             p.above[k] = [lo as f32, hi as f32, top as f32, 0.0];
-            p.edges[first..first + edges.len()].copy_from_slice(&edges);
-            first += edges.len();
+            p.edges[first..first + per].copy_from_slice(&edges);
         }
         p.n_polygons = s.obstacles.len() as u32;
         p
@@ -149,6 +161,15 @@ impl Params {
 
     pub fn key(&self) -> [u32; 2] {
         [self.seed_lo, self.seed_hi]
+    }
+
+    /// Edges per polygon, padded (the shader's POLY_EDGES).
+    pub fn poly_edges(&self) -> u32 {
+        if self.n_polygons == 0 {
+            0
+        } else {
+            self.polygons[0][1]
+        }
     }
 
     pub fn polygon(&self, k: usize) -> &[Edge] {
@@ -257,10 +278,8 @@ pub fn feasibility(
             }
         }
         for i in 0..n {
-            for e in edges {
-                if segments_intersect(joint(pose, i), joint(pose, i + 1), e.a, e.b, 0.0) {
-                    return Verdict::Obstacle;
-                }
+            if segment_hits_polygon(joint(pose, i), joint(pose, i + 1), edges) {
+                return Verdict::Obstacle;
             }
         }
     }
@@ -280,7 +299,10 @@ pub fn feasibility(
     Verdict::Feasible
 }
 
-/// Weighted fitness, higher is better (twin of `fitness`).
+/// Weighted fitness, higher is better (twin of `fitness`), of a feasible pose: F3 keeps every
+/// joint outside every polygon, so a joint's clearance is its least distance to any edge.
+/// The least squared distance, then one square root: the same bits as the least of the
+/// roots (sqrt is correctly rounded, so monotone), and one root per joint, not per edge.
 #[inline(always)]
 pub fn fitness(p: &Params, pose: &Pose) -> f32 {
     let n = p.n();
@@ -288,10 +310,13 @@ pub fn fitness(p: &Params, pose: &Pose) -> f32 {
     if p.n_polygons > 0 {
         min = f32::INFINITY;
         for i in 1..=n {
-            let mut d = f32::INFINITY;
+            let mut d2 = f32::INFINITY;
             for k in 0..p.n_polygons as usize {
-                d = d.min(distance_to_polygon(joint(pose, i), p.polygon(k)));
+                for e in p.polygon(k) {
+                    d2 = d2.min(distance2_to_segment(joint(pose, i), e));
+                }
             }
+            let d = d2.sqrt();
             sum += d;
             min = min.min(d);
         }
@@ -360,5 +385,77 @@ pub fn evaluate(
         tile,
         verdict,
         fitness,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::{Obstacle, builtin};
+
+    /// A triangle and a pentagon: the kernel's padded edge table gives every verdict and
+    /// fitness that the polygons' own edges give, computed here without the table.
+    #[test]
+    fn padded_polygons_change_no_verdict() {
+        let mut s = builtin("obstacle-fine").expect("built-in");
+        s.obstacles = vec![
+            Obstacle {
+                rect: None,
+                polygon: Some(vec![[10.0, 30.0], [50.0, 30.0], [30.0, 70.0]]),
+            },
+            Obstacle {
+                rect: None,
+                polygon: Some(vec![
+                    [-40.0, 60.0],
+                    [-20.0, 55.0],
+                    [-10.0, 70.0],
+                    [-25.0, 85.0],
+                    [-45.0, 75.0],
+                ]),
+            },
+        ];
+        s.validate().expect("a valid scenario");
+        let grid = Grid::new(&s);
+        let p = Params::new(&s, &grid, 5);
+        assert_eq!(p.poly_edges(), 5);
+        assert_eq!(p.polygon(0).len(), 5);
+        assert_eq!(p.polygon(0)[3], p.polygon(0)[2]);
+        assert_eq!(p.polygon(0)[4], p.polygon(0)[2]);
+        let own: Vec<Vec<Edge>> = s.polygons().iter().map(|v| Edge::polygon(v)).collect();
+        assert_eq!(own[0].len(), 3);
+        let active: Vec<u32> = grid.active.iter().map(|&a| a as u32).collect();
+        let n = p.n();
+        let mut seen = std::collections::HashMap::new();
+        for i in 0..200_000u64 {
+            let o = evaluate(&p, 0, i, Source::Limits, &active, &[]);
+            *seen.entry(o.verdict).or_insert(0) += 1;
+            if matches!(o.verdict, Verdict::Area | Verdict::Approach) {
+                continue;
+            }
+            let pt = |i: usize| joint(&o.pose, i);
+            let obstacle = own.iter().any(|e| {
+                (0..=n).any(|i| point_in_convex_polygon(pt(i), e))
+                    || (0..n).any(|i| segment_hits_polygon(pt(i), pt(i + 1), e))
+            });
+            assert_eq!(o.verdict == Verdict::Obstacle, obstacle, "sample {i}");
+            if o.verdict == Verdict::Feasible {
+                let d = |q: P2| {
+                    own.iter()
+                        .flatten()
+                        .map(|e| crate::geometry::distance_to_segment(q, e))
+                        .fold(f32::INFINITY, f32::min)
+                };
+                let sum: f32 = (1..=n).map(|i| d(pt(i))).sum();
+                assert_eq!(o.fitness.to_bits(), (p.w_sum * sum).to_bits(), "sample {i}");
+            }
+        }
+        assert!(
+            seen.get(&Verdict::Obstacle).is_some_and(|&c| c > 1000),
+            "{seen:?}"
+        );
+        assert!(
+            seen.get(&Verdict::Feasible).is_some_and(|&c| c > 1000),
+            "{seen:?}"
+        );
     }
 }

@@ -1,33 +1,63 @@
-//! The counter-based random stream (twin of `philox4x32_10` and `angle_from_bits` in
+//! The counter-based random stream (twin of `threefry4x32_20` and `angle_from_bits` in
 //! `shaders/sample.wgsl`): the angles of a sample are a pure function of
 //! (seed, stream, sample index), so any executor, thread count or batch order draws the
 //! same samples, and a CPU and a GPU run can be compared sample by sample.
 
-pub const PHILOX_M0: u32 = 0xD251_1F53;
-pub const PHILOX_M1: u32 = 0xCD9E_8D57;
-pub const PHILOX_W0: u32 = 0x9E37_79B9;
-pub const PHILOX_W1: u32 = 0xBB67_AE85;
+/// Skein's key-schedule parity constant.
+pub const THREEFRY_PARITY: u32 = 0x1BD1_1BDA;
+/// Rotations of Threefry-4x32, (word 1 or 3, word 3 or 1) for rounds r mod 8.
+pub const THREEFRY_ROT: [[u32; 2]; 8] = [
+    [10, 26],
+    [11, 21],
+    [13, 27],
+    [23, 5],
+    [6, 20],
+    [17, 11],
+    [25, 10],
+    [18, 20],
+];
 
+/// Threefry4x32-20 (Salmon et al. 2011), as Random123 defines it: additions, rotations and
+/// xors only, which every GPU and SIMD unit does at full rate (Philox needs the high word of
+/// a 32-bit product, which core WGSL lacks: emulated, it cost the shader a third of its time).
 #[inline(always)]
-fn mulhilo(a: u32, b: u32) -> (u32, u32) {
-    let p = a as u64 * b as u64;
-    ((p >> 32) as u32, p as u32)
+pub fn threefry4x32_20(ctr: [u32; 4], key: [u32; 4]) -> [u32; 4] {
+    let ks = [
+        key[0],
+        key[1],
+        key[2],
+        key[3],
+        THREEFRY_PARITY ^ key[0] ^ key[1] ^ key[2] ^ key[3],
+    ];
+    let mut x: [u32; 4] = std::array::from_fn(|i| ctr[i].wrapping_add(ks[i]));
+    for r in 0..20 {
+        let [ra, rb] = THREEFRY_ROT[r % 8];
+        if r % 2 == 0 {
+            x[0] = x[0].wrapping_add(x[1]);
+            x[1] = x[1].rotate_left(ra) ^ x[0];
+            x[2] = x[2].wrapping_add(x[3]);
+            x[3] = x[3].rotate_left(rb) ^ x[2];
+        } else {
+            x[0] = x[0].wrapping_add(x[3]);
+            x[3] = x[3].rotate_left(ra) ^ x[0];
+            x[2] = x[2].wrapping_add(x[1]);
+            x[1] = x[1].rotate_left(rb) ^ x[2];
+        }
+        if r % 4 == 3 {
+            let q = (r + 1) / 4;
+            for (i, w) in x.iter_mut().enumerate() {
+                *w = w.wrapping_add(ks[(q + i) % 5]);
+            }
+            x[3] = x[3].wrapping_add(q as u32);
+        }
+    }
+    x
 }
 
-/// Philox4x32-10 (Salmon et al. 2011), as Random123 defines it.
+/// The Threefry key of a seed's key: its two words, then two zero words.
 #[inline(always)]
-pub fn philox4x32_10(mut ctr: [u32; 4], key: [u32; 2]) -> [u32; 4] {
-    let (mut k0, mut k1) = (key[0], key[1]);
-    for round in 0..10 {
-        if round > 0 {
-            k0 = k0.wrapping_add(PHILOX_W0);
-            k1 = k1.wrapping_add(PHILOX_W1);
-        }
-        let (hi0, lo0) = mulhilo(PHILOX_M0, ctr[0]);
-        let (hi1, lo1) = mulhilo(PHILOX_M1, ctr[2]);
-        ctr = [hi1 ^ ctr[1] ^ k0, lo1, hi0 ^ ctr[3] ^ k1, lo0];
-    }
-    ctr
+pub fn stream_key(key: [u32; 2]) -> [u32; 4] {
+    [key[0], key[1], 0, 0]
 }
 
 /// The key of a seed: its two 32-bit halves.
@@ -61,7 +91,7 @@ pub fn draw_angles(
 ) {
     let n = beta.len();
     for block in 0..n.div_ceil(4) {
-        let r = philox4x32_10(counter(index, stream, block as u32), key);
+        let r = threefry4x32_20(counter(index, stream, block as u32), stream_key(key));
         for lane in 0..4 {
             let i = block * 4 + lane;
             if i < n {
@@ -76,22 +106,22 @@ mod tests {
     use super::*;
 
     #[test]
-    fn philox_known_answers() {
-        // Random123's kat_vectors for philox4x32_10.
+    fn threefry_known_answers() {
+        // Random123's kat_vectors for threefry4x32_20: counter, key, result.
         assert_eq!(
-            philox4x32_10([0; 4], [0; 2]),
-            [0x6627e8d5, 0xe169c58d, 0xbc57ac4c, 0x9b00dbd8]
+            threefry4x32_20([0; 4], [0; 4]),
+            [0x9c6ca96a, 0xe17eae66, 0xfc10ecd4, 0x5256a7d8]
         );
         assert_eq!(
-            philox4x32_10([u32::MAX; 4], [u32::MAX; 2]),
-            [0x408f276d, 0x41c83b0e, 0xa20bc7c6, 0x6d5451fd]
+            threefry4x32_20([u32::MAX; 4], [u32::MAX; 4]),
+            [0x2a881696, 0x57012287, 0xf6c7446e, 0xa16a6732]
         );
         assert_eq!(
-            philox4x32_10(
+            threefry4x32_20(
                 [0x243f6a88, 0x85a308d3, 0x13198a2e, 0x03707344],
-                [0xa4093822, 0x299f31d0]
+                [0xa4093822, 0x299f31d0, 0x082efa98, 0xec4e6c89]
             ),
-            [0xd16cfe09, 0x94fdcceb, 0x5001e420, 0x24126ea1]
+            [0x59cd1dbb, 0xb8879579, 0x86b5d00c, 0xac8b6d84]
         );
     }
 

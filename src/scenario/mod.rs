@@ -17,6 +17,8 @@ use std::path::Path;
 pub const MAX_LINKS: usize = 16;
 /// Total polygon vertices the kernel parameter block can hold.
 pub const MAX_VERTICES: usize = 64;
+/// Obstacles at most (the kernel's polygon table).
+pub const MAX_OBSTACLES: usize = 16;
 
 #[derive(Serialize, Deserialize, Clone, Debug, PartialEq)]
 #[serde(deny_unknown_fields)]

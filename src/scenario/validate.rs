@@ -163,6 +163,13 @@ impl Scenario {
             }
             vertices += v.len();
         }
+        if self.obstacles.len() > MAX_OBSTACLES {
+            return Err(bad(
+                "obstacles",
+                self.obstacles.len(),
+                &format!("at most {MAX_OBSTACLES} obstacles are supported"),
+            ));
+        }
         if vertices > MAX_VERTICES {
             return Err(bad(
                 "obstacles",
