@@ -632,6 +632,17 @@ fn end_point(v: u32) -> vec2<f32> {
     return vec2<f32>(x, y);
 }
 
+// Pass 1's bit for end point e of trip `it` of invocation g: set when the sample exists and
+// its end point falls in the box of the active tiles (tile_of's arithmetic).
+fn mark(e: vec2<f32>, it: u32, g: u32, invocations: u32) -> u32 {
+    let c = floor((e.x - params.x_min) * params.inv_tile);
+    let r = floor((e.y - params.y_min) * params.inv_tile);
+    let inside = (it * invocations + g < job.count) & (it < job.iters)
+        & (c >= f32(job.col_lo)) & (c <= f32(job.col_hi)) & (r >= f32(job.row_lo))
+        & (r <= f32(job.row_hi));
+    return select(0u, 1u << (it & 31u), inside);
+}
+
 // Pass 1, every sample: does its end point fall in the box of rows and columns holding every
 // active tile (tile_of's arithmetic)? One bit per sample, in a word per 32 samples of an
 // invocation: pass 2 reads the active tiles.
@@ -644,19 +655,20 @@ fn sample(
     let invocations = nwg.x * WG_SIZE;
     let g = wid.x * WG_SIZE + lid;
     let base = wid.x * job.iters * WG_SIZE;
-    let lo = vec2<f32>(f32(job.col_lo), f32(job.row_lo));
-    let hi = vec2<f32>(f32(job.col_hi), f32(job.row_hi));
+    // Past the count, the last sample again (its bit is not set).
+    let last = job.count - 1u;
     var word = 0u;
-    for (var it = 0u; it < job.iters; it++) {
-        let v = it * invocations + g;
-        if v < job.count {
-            let e = end_point(v);
-            let c = floor((e.x - params.x_min) * params.inv_tile);
-            let r = floor((e.y - params.y_min) * params.inv_tile);
-            let inside = (c >= lo.x) & (c <= hi.x) & (r >= lo.y) & (r <= hi.y);
-            word |= select(0u, 1u << (it & 31u), inside);
-        }
-        if ((it & 31u) == 31u) | (it + 1u == job.iters) {
+    // Four samples a trip, written out (a loop this long is not unrolled): their long chains
+    // of dependent operations (the stream's rounds, the running angle) interleave, which one
+    // sample at a time left idle (+20 % on lavapipe).
+    for (var it = 0u; it < job.iters; it += 4u) {
+        let e0 = end_point(min(it * invocations + g, last));
+        let e1 = end_point(min((it + 1u) * invocations + g, last));
+        let e2 = end_point(min((it + 2u) * invocations + g, last));
+        let e3 = end_point(min((it + 3u) * invocations + g, last));
+        word |= mark(e0, it, g, invocations) | mark(e1, it + 1u, g, invocations)
+            | mark(e2, it + 2u, g, invocations) | mark(e3, it + 3u, g, invocations);
+        if (((it + 4u) & 31u) == 0u) | (it + 4u >= job.iters) {
             landed[base + (it >> 5u) * WG_SIZE + lid] = word;
             word = 0u;
         }

@@ -26,6 +26,8 @@ pub struct BenchRow {
     /// Median samples per second with every pool filling (every feasible sample returns and
     /// is filed).
     pub filling: f64,
+    /// Median over the repeats of raw / the CPU's raw in the same repeat.
+    pub ratio: f64,
     pub generate_seconds: Option<f64>,
     pub rows: Option<usize>,
     /// Rows that differ from the first executor's dataset.
@@ -47,14 +49,16 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// Samples per second of `backend` on `t`: calibrated to about `seconds` a run, the median
-/// of `repeats` runs over fresh key ranges.
-fn rate(
-    backend: &mut Backend,
+/// Samples per second of each backend on `t`, each run calibrated to about `seconds`:
+/// per backend, the median of `repeats` runs over fresh key ranges, and the median of its
+/// ratios to the first backend's run in the same repeat. The executors take turns, repeat
+/// by repeat, so that a shared machine's swings reach both alike.
+fn rates(
+    backends: &mut [Backend],
     t: &Tables,
     seconds: f64,
     repeats: usize,
-) -> Result<f64, SamplingError> {
+) -> Result<Vec<(f64, f64)>, SamplingError> {
     let mut first = 0u64;
     let mut run = |backend: &mut Backend, count: u64| -> Result<f64, SamplingError> {
         let batch = Batch {
@@ -67,14 +71,25 @@ fn rate(
         Ok(count as f64 / start.elapsed().as_secs_f64())
     };
     // Warm up (pipeline compilation, pools of threads) and calibrate.
-    run(backend, 1 << 20)?;
-    let r = run(backend, 1 << 22)?;
-    let count = ((r * seconds) as u64).clamp(1 << 22, 1 << 40);
-    let mut rates = Vec::new();
-    for _ in 0..repeats.max(1) {
-        rates.push(run(backend, count)?);
+    let mut counts = Vec::new();
+    for b in backends.iter_mut() {
+        run(b, 1 << 20)?;
+        let r = run(b, 1 << 22)?;
+        counts.push(((r * seconds) as u64).clamp(1 << 22, 1 << 40));
     }
-    Ok(median(rates))
+    let mut rates = vec![Vec::new(); backends.len()];
+    for _ in 0..repeats.max(1) {
+        for (k, b) in backends.iter_mut().enumerate() {
+            rates[k].push(run(b, counts[k])?);
+        }
+    }
+    Ok(rates
+        .iter()
+        .map(|r| {
+            let ratios = r.iter().zip(&rates[0]).map(|(a, b)| a / b).collect();
+            (median(r.clone()), median(ratios))
+        })
+        .collect())
 }
 
 fn differing(a: &Generated, b: &Generated) -> usize {
@@ -117,15 +132,17 @@ pub fn bench(s: &Scenario, o: &BenchOptions) -> Result<BenchReport, SamplingErro
         },
     }
 
-    let mut rows = Vec::new();
-    let mut first_dataset: Option<Generated> = None;
-    let mut readback_ns = None;
-    for backend in &mut backends {
+    for backend in &backends {
         if !o.quiet {
             eprintln!("bench: {}", backend.describe());
         }
-        let raw = rate(backend, &tables(&full), o.seconds, o.repeats)?;
-        let filling = rate(backend, &tables(&open), o.seconds / 2.0, o.repeats)?;
+    }
+    let raw = rates(&mut backends, &tables(&full), o.seconds, o.repeats)?;
+    let filling = rates(&mut backends, &tables(&open), o.seconds / 2.0, o.repeats)?;
+    let mut rows = Vec::new();
+    let mut first_dataset: Option<Generated> = None;
+    let mut readback_ns = None;
+    for (k, backend) in backends.iter_mut().enumerate() {
         let (mut generate_seconds, mut n_rows, mut rows_differing) = (None, None, None);
         if o.generate {
             let start = Instant::now();
@@ -148,8 +165,9 @@ pub fn bench(s: &Scenario, o: &BenchOptions) -> Result<BenchReport, SamplingErro
         }
         rows.push(BenchRow {
             executor: backend.describe(),
-            raw,
-            filling,
+            raw: raw[k].0,
+            filling: filling[k].0,
+            ratio: raw[k].1,
             generate_seconds,
             rows: n_rows,
             rows_differing,
@@ -187,8 +205,8 @@ impl BenchReport {
             out.push_str(&format!("  {}\n", r.executor));
         }
         out.push_str(&format!(
-            "{:<40} {:>9} {:>12} {:>11}  {}\n",
-            "executor", "raw M/s", "filling M/s", "generate s", "rows"
+            "{:<40} {:>9} {:>7} {:>12} {:>11}  {}\n",
+            "executor", "raw M/s", "x cpu", "filling M/s", "generate s", "rows"
         ));
         for r in &self.rows {
             let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.2}"));
@@ -199,16 +217,18 @@ impl BenchReport {
                 (None, _) => "-".to_string(),
             };
             out.push_str(&format!(
-                "{:<40} {:>9.1} {:>12.1} {:>11}  {}\n",
+                "{:<40} {:>9.1} {:>7.2} {:>12.1} {:>11}  {}\n",
                 r.executor.chars().take(40).collect::<String>(),
                 r.raw / 1e6,
+                r.ratio,
                 r.filling / 1e6,
                 opt(r.generate_seconds),
                 rows
             ));
         }
         out.push_str(
-            "raw: every pool full, nothing returned; filling: every feasible sample returned \
+            "raw: every pool full, nothing returned; x cpu: median of raw / the cpu's raw, \
+             the executors taking turns run by run; filling: every feasible sample returned \
              and filed\n",
         );
         out.push_str(&format!(
