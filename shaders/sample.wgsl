@@ -12,6 +12,8 @@
 //   falls in the box of the active tiles (no atomics, no scattered writes); `finish_landed`
 //   lists the marked samples of its workgroup and runs the long tests on those only, every
 //   lane busy. (lavapipe runs the code of a branch even when no lane takes it.)
+// - `sample` draws four samples a trip: their long chains of dependent operations (the
+//   stream's rounds, the running angle) interleave.
 // - The pose lives in private variables, not passed by value (which copies it per call).
 // - Every loop has a trip count fixed when the pipeline is built (the override constants
 //   N_LINKS, N_POLYGONS, POLY_EDGES), so the compiler unrolls it: the joints stay in
