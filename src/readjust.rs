@@ -193,4 +193,51 @@ mod tests {
         assert!(r.error < 1e-5, "{}", r.error);
         assert!(r.max_change_deg < 15.0, "kept close: {}", r.max_change_deg);
     }
+
+    /// Over many start poses and nearby targets: the two-link pose is kept only when it is
+    /// feasible or least squares reaches no feasible pose, and least squares replaces a
+    /// reaching two-link pose only when that pose violates a rule and its own is feasible.
+    #[test]
+    fn a_feasible_result_is_preferred() {
+        let (links, limits, c) = setup();
+        let mut rng = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            (rng >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut replaced, mut kept) = (0, 0);
+        for _ in 0..20000 {
+            let beta: Vec<f64> = limits.iter().map(|l| (2.0 * next() - 1.0) * l).collect();
+            if !c.violations(&beta).is_empty() {
+                continue;
+            }
+            let e = arm::end_point(&links, &beta);
+            let target = [e[0] + 10.0 * next() - 5.0, e[1] + 10.0 * next() - 5.0];
+            let r = readjust(&links, &limits, &c, &beta, target);
+            let two = two_link(&links, &limits, &beta, target);
+            let dls = damped_least_squares(&links, &limits, &beta, target);
+            let dls_ok = distance(arm::end_point(&links, &dls), target) < TOLERANCE
+                && c.violations(&dls).is_empty();
+            match (&two, r.method) {
+                (Some(t), Method::TwoLink) => {
+                    assert_eq!(&r.beta, t);
+                    assert!(r.violations.is_empty() || !dls_ok);
+                    kept += 1;
+                }
+                (Some(t), Method::DampedLeastSquares) => {
+                    assert!(!c.violations(t).is_empty() && dls_ok);
+                    assert!(r.violations.is_empty());
+                    replaced += 1;
+                }
+                (None, m) => assert_eq!(m, Method::DampedLeastSquares),
+            }
+        }
+        assert!(kept > 100, "two-link kept {kept} times");
+        assert!(
+            replaced > 0,
+            "an infeasible two-link pose was never replaced ({kept} kept)"
+        );
+    }
 }
