@@ -1,8 +1,9 @@
 //! The GPU executor: `shaders/sample.wgsl` through wgpu (Vulkan, Metal, DX12; lavapipe
 //! counts, being Vulkan). Each dispatch runs two passes over many samples per invocation:
-//! `sample` draws every sample and lists those landing in an active tile, `finish_landed`
-//! tests and scores those (SIMD lanes would otherwise idle, or on lavapipe run, through the
-//! long tests of the few). Only candidates that can still enter a pool come back, as
+//! `sample` draws every sample and marks (one bit each) those landing in the box of the
+//! active tiles, `finish_landed` lists the marked ones of its workgroup and tests and scores
+//! them (SIMD lanes would otherwise idle, or on lavapipe run, through the long tests of the
+//! few). Only candidates that can still enter a pool come back, as
 //! (tile, fitness, key), and the host re-evaluates each with the scalar CPU kernel, so the
 //! pools hold CPU-exact values and the two executors differ only where the GPU rejects a
 //! sample right at a boundary.
@@ -419,9 +420,9 @@ pub struct GpuSampler {
     layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
     module: wgpu::ShaderModule,
-    /// Pipelines specialised on (number of links, drawing from boxes).
+    /// Pipelines specialised on ((links, polygons, edges per polygon), drawing from boxes).
     pipelines: Vec<((Shape, bool), Pipelines)>,
-    /// Entries of the landed list before the per-workgroup counts.
+    /// Entries of the landed buffer: pass 1's masks, then pass 2's lists, per workgroup.
     landed_entries: u64,
     tables: TableBuffers,
     slots: Vec<Slot>,
