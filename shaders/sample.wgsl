@@ -54,7 +54,7 @@ const BIG: f32 = 3.40282347e38;
 // Number of links: a pipeline constant, so the driver unrolls the joint loops and keeps the
 // pose in registers.
 override N_LINKS: u32 = 7u;
-// Params.n_polygons and the edges per polygon (polygon k's edges are
+// Params.n_polygons and Params.poly_edges (polygon k's edges are
 // params.edges[k * POLY_EDGES ..][.. POLY_EDGES], the shorter ones padded by repeating an
 // edge): pipeline constants too, so the edge loops unroll.
 override N_POLYGONS: u32 = 1u;
@@ -96,10 +96,10 @@ struct Params {
     f5_max_prev: f32,
     seed_lo: u32,
     seed_hi: u32,
-    _pad0: u32,
+    // The shader reads the pipeline constant POLY_EDGES instead.
+    poly_edges: u32,
     links: array<vec4<f32>, 4>,
     limits: array<vec4<f32>, 4>,
-    polygons: array<vec4<u32>, 16>,
     above: array<vec4<f32>, 16>,
     edges: array<Edge, MAX_EDGES>,
 }
@@ -132,10 +132,10 @@ struct Job {
     col_hi: u32,
     row_lo: u32,
     row_hi: u32,
-    _pad3: u32,
     _pad0: u32,
     _pad1: u32,
     _pad2: u32,
+    _pad3: u32,
 }
 
 // Twin of gpu.rs `GpuCandidate`: what comes back of a sample that may enter a pool.

@@ -534,7 +534,7 @@ fn polygons_of_different_sizes_agree() {
     ];
     s.validate().expect("a valid scenario");
     let setup = Setup::new(&s);
-    assert_eq!(setup.params.poly_edges(), 5);
+    assert_eq!(setup.params.poly_edges, 5);
     let batch = Batch {
         stream: 0,
         draw: Draw::Range {

@@ -90,10 +90,9 @@ fn shared_structs_have_the_rust_layout() {
             f5_max_prev,
             seed_lo,
             seed_hi,
-            _pad0,
+            poly_edges,
             links,
             limits,
-            polygons,
             above,
             edges,
         ]
@@ -120,10 +119,10 @@ fn shared_structs_have_the_rust_layout() {
             col_hi,
             row_lo,
             row_hi,
-            _pad3,
             _pad0,
             _pad1,
             _pad2,
+            _pad3,
         ]
     );
     check_layout!(

@@ -70,10 +70,10 @@ pub struct Job {
     pub col_hi: u32,
     pub row_lo: u32,
     pub row_hi: u32,
-    pub _pad3: u32,
     pub _pad0: u32,
     pub _pad1: u32,
     pub _pad2: u32,
+    pub _pad3: u32,
 }
 
 /// Twin of `struct Candidate` in the shader: 16 bytes per returned sample.
@@ -454,7 +454,7 @@ pub struct GpuSampler {
 type Shape = [u32; 3];
 
 fn shape(p: &Params) -> Shape {
-    [p.n_links, p.n_polygons, p.poly_edges()]
+    [p.n_links, p.n_polygons, p.poly_edges]
 }
 
 fn err(what: impl std::fmt::Display) -> SamplingError {

@@ -77,14 +77,13 @@ pub struct Params {
     pub f5_max_prev: f32,
     pub seed_lo: u32,
     pub seed_hi: u32,
-    pub _pad0: u32,
+    /// Edges per polygon: polygon k holds edges [k * E, k * E + E), E the most edges of any
+    /// polygon, a shorter one repeating its last edge (which changes no test: inside is all
+    /// edges, crossing and distance any edge), so the shader's edge loops have one trip
+    /// count (its POLY_EDGES).
+    pub poly_edges: u32,
     pub links: [[f32; 4]; MAX_LINKS / 4],
     pub limits: [[f32; 4]; MAX_LINKS / 4],
-    /// (first edge, edge count, 0, 0) per polygon: polygon k holds edges
-    /// [k * E, k * E + E), E the most edges of any polygon, a shorter one repeating its last
-    /// edge (which changes no test: inside is all edges, crossing and distance any edge), so
-    /// the shader's edge loops have one trip count.
-    pub polygons: [[u32; 4]; MAX_POLYGONS],
     /// (x_lo, x_hi, top, 0) per polygon, for F4.
     pub above: [[f32; 4]; MAX_POLYGONS],
     pub edges: [Edge; MAX_EDGES],
@@ -133,7 +132,6 @@ impl Params {
             let mut edges = Edge::polygon(poly);
             edges.resize(per, *edges.last().expect("validated: at least 3 vertices"));
             let first = k * per;
-            p.polygons[k] = [first as u32, per as u32, 0, 0];
             let xs = poly.iter().map(|v| v[0]);
             let (lo, hi) = (
                 xs.clone().fold(f64::INFINITY, f64::min),
@@ -144,6 +142,7 @@ impl Params {
             p.edges[first..first + per].copy_from_slice(&edges);
         }
         p.n_polygons = s.obstacles.len() as u32;
+        p.poly_edges = per as u32;
         p
     }
 
@@ -163,18 +162,9 @@ impl Params {
         [self.seed_lo, self.seed_hi]
     }
 
-    /// Edges per polygon, padded (the shader's POLY_EDGES).
-    pub fn poly_edges(&self) -> u32 {
-        if self.n_polygons == 0 {
-            0
-        } else {
-            self.polygons[0][1]
-        }
-    }
-
     pub fn polygon(&self, k: usize) -> &[Edge] {
-        let [first, count, ..] = self.polygons[k];
-        &self.edges[first as usize..(first + count) as usize]
+        let e = self.poly_edges as usize;
+        &self.edges[k * e..k * e + e]
     }
 
     pub fn links_vec(&self) -> [f32; MAX_LINKS] {
@@ -417,7 +407,7 @@ mod tests {
         s.validate().expect("a valid scenario");
         let grid = Grid::new(&s);
         let p = Params::new(&s, &grid, 5);
-        assert_eq!(p.poly_edges(), 5);
+        assert_eq!(p.poly_edges, 5);
         assert_eq!(p.polygon(0).len(), 5);
         assert_eq!(p.polygon(0)[3], p.polygon(0)[2]);
         assert_eq!(p.polygon(0)[4], p.polygon(0)[2]);
