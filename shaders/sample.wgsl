@@ -8,10 +8,13 @@
 // the Rust floors fma(a, 2/pi, 0.5).
 //
 // Shaped for SIMD lanes (a GPU's warp, lavapipe's AVX vector), none of it changing a value:
-// - Two passes. `sample` draws every sample and marks, one bit each, those whose end point
-//   falls in the box of the active tiles (no atomics, no scattered writes); `finish_landed`
-//   lists the marked samples of its workgroup and runs the long tests on those only, every
-//   lane busy. (lavapipe runs the code of a branch even when no lane takes it.)
+// - Three passes, each over the survivors of the last, so that lanes stay busy. `sample`
+//   draws every sample and marks, one bit each, those whose end point falls in an active
+//   tile (no atomics, no scattered writes); `finish_landed` lists the marked samples of its
+//   workgroup, counts them and runs every test but F1 on those only, listing the survivors;
+//   `finish_survivors` runs F1 and the fitness on the survivors (a quarter of the landed in
+//   the obstacle scenario). (lavapipe runs the code of a branch even when no lane takes it,
+//   and a GPU's warp waits for its slowest lane.)
 // - `sample` draws four samples a trip: their long chains of dependent operations (the
 //   stream's rounds, the running angle) interleave.
 // - The pose lives in private variables, not passed by value (which copies it per call).
@@ -23,9 +26,9 @@
 //   same results); each feasibility stage tests all its cases before its one early return;
 //   sin_cos picks its quadrant with select().
 //
-// Entry points: `sample` and `finish_landed` (production: counts per tile and
-// an atomic append of the candidates that can still enter a pool), `probe` (every output of
-// every sample, for the parity tests).
+// Entry points: `sample`, `finish_landed` and `finish_survivors` (production: counts per
+// tile and an atomic append of the candidates that can still enter a pool), `probe` (every
+// output of every sample, for the parity tests).
 
 const MAX_LINKS: u32 = 16u;
 const MAX_POLYGONS: u32 = 16u;
@@ -132,7 +135,8 @@ struct Job {
     col_hi: u32,
     row_lo: u32,
     row_hi: u32,
-    _pad0: u32,
+    // Where the survivors' regions start in `landed` (its second half).
+    survivors_at: u32,
     _pad1: u32,
     _pad2: u32,
     _pad3: u32,
@@ -171,9 +175,11 @@ struct ProbeOut {
 @group(0) @binding(6) var<storage, read_write> counts: array<atomic<u32>>;
 @group(0) @binding(7) var<storage, read_write> candidates: array<Candidate>;
 @group(0) @binding(8) var<storage, read_write> probe_out: array<ProbeOut>;
-// Workgroup w of a dispatch owns [w * iters * WG_SIZE ..)[.. iters * WG_SIZE]: pass 1 writes
-// its invocations' bit masks at the start (word m of invocation l at m * WG_SIZE + l), pass 2
-// reads them and then lists the marked samples over them.
+// Two halves. In the first, workgroup w of a dispatch owns [w * iters * WG_SIZE ..)
+// [.. iters * WG_SIZE]: pass 1 writes its invocations' bit masks at the start (word m of
+// invocation l at m * WG_SIZE + l), pass 2 reads them and then lists the marked samples over
+// them. From job.survivors_at, workgroup w owns iters * WG_SIZE + 1 words: the number of its
+// survivors of pass 2, then their samples, for pass 3.
 @group(0) @binding(9) var<storage, read_write> landed: array<u32>;
 
 var<workgroup> wg_counts: array<atomic<u32>, 2048>;
@@ -473,6 +479,18 @@ fn crosses_later(i: u32) -> bool {
 }
 
 fn feasibility(tile: i32) -> u32 {
+    let v = feasibility_but_self_crossing(tile);
+    if v != FEASIBLE {
+        return v;
+    }
+    if self_crossing() {
+        return SELF_CROSSING;
+    }
+    return FEASIBLE;
+}
+
+// Every test but F1: pass 2 runs these, pass 3 F1 and the fitness on the survivors.
+fn feasibility_but_self_crossing(tile: i32) -> u32 {
     let n = N_LINKS;
     if tile < 0 {
         return AREA;
@@ -515,7 +533,12 @@ fn feasibility(tile: i32) -> u32 {
     if hit {
         return OBSTACLE;
     }
-    // F1: links i and j >= i + 2, one call per i (MAX_LINKS - 2 of them).
+    return FEASIBLE;
+}
+
+// F1: links i and j >= i + 2, one call per i (MAX_LINKS - 2 of them).
+fn self_crossing() -> bool {
+    let n = N_LINKS;
     var crossing = false;
     if n > 2u { crossing = crossing | crosses_later(0u); }
     if n > 3u { crossing = crossing | crosses_later(1u); }
@@ -531,10 +554,7 @@ fn feasibility(tile: i32) -> u32 {
     if n > 13u { crossing = crossing | crosses_later(11u); }
     if n > 14u { crossing = crossing | crosses_later(12u); }
     if n > 15u { crossing = crossing | crosses_later(13u); }
-    if crossing {
-        return SELF_CROSSING;
-    }
-    return FEASIBLE;
+    return crossing;
 }
 
 fn fitness() -> f32 {
@@ -635,19 +655,22 @@ fn end_point(v: u32) -> vec2<f32> {
 }
 
 // Pass 1's bit for end point e of trip `it` of invocation g: set when the sample exists and
-// its end point falls in the box of the active tiles (tile_of's arithmetic).
+// its end point falls in an active tile (tile_of's arithmetic). The box of the active tiles
+// first, so that `active_tiles` is read at a tile that exists.
 fn mark(e: vec2<f32>, it: u32, g: u32, invocations: u32) -> u32 {
     let c = floor((e.x - params.x_min) * params.inv_tile);
     let r = floor((e.y - params.y_min) * params.inv_tile);
     let inside = (it * invocations + g < job.count) & (it < job.iters)
         & (c >= f32(job.col_lo)) & (c <= f32(job.col_hi)) & (r >= f32(job.row_lo))
         & (r <= f32(job.row_hi));
-    return select(0u, 1u << (it & 31u), inside);
+    let t = i32(r) * i32(params.cols) + i32(c);
+    let on = active_tiles[select(0, t, inside)] != 0u;
+    return select(0u, 1u << (it & 31u), inside & on);
 }
 
-// Pass 1, every sample: does its end point fall in the box of rows and columns holding every
-// active tile (tile_of's arithmetic)? One bit per sample, in a word per 32 samples of an
-// invocation: pass 2 reads the active tiles.
+// Pass 1, every sample: does its end point fall in an active tile? One bit per sample, in a
+// word per 32 samples of an invocation. (Reading `active_tiles` here rather than in pass 2
+// spares pass 2 the samples in the box's inactive tiles: +13 % on lavapipe.)
 @compute @workgroup_size(WG_SIZE)
 fn sample(
     @builtin(local_invocation_index) lid: u32,
@@ -685,8 +708,38 @@ fn count(local: bool, tile: u32, which: u32) {
     }
 }
 
-// The rest for a sample that landed: counts, feasibility, fitness, threshold, append.
-fn finish(v: u32, local: bool) {
+// Workgroup counts per tile, (landed, feasible): zeroed before a pass's samples, added to
+// `counts` after them.
+fn clear_counts(lid: u32, local: bool) {
+    if local {
+        for (var t = lid; t < 2u * params.cols * params.rows; t += WG_SIZE) {
+            atomicStore(&wg_counts[t], 0u);
+        }
+    }
+}
+
+fn flush_counts(lid: u32, local: bool) {
+    if local {
+        for (var t = lid; t < 2u * params.cols * params.rows; t += WG_SIZE) {
+            let c = atomicLoad(&wg_counts[t]);
+            if c != 0u {
+                atomicAdd(&counts[job.counts_base + t], c);
+            }
+        }
+    }
+}
+
+// Where workgroup w's survivors of pass 2 go in `landed`: their number, then their samples.
+fn survivors_region(w: u32) -> u32 {
+    return job.survivors_at + w * (job.iters * WG_SIZE + 1u);
+}
+
+var<workgroup> wg_survivors: atomic<u32>;
+
+// Pass 2 for a sample that landed: the landed count, then every test but F1. The survivors
+// (a quarter of those landing in the obstacle scenario) are listed for pass 3, so that F1
+// and the fitness run on full lanes.
+fn screen(v: u32, local: bool, region: u32) {
     let k = sample_key(v);
     draw(k);
     let tile = tile_of(p[N_LINKS].x, p[N_LINKS].y);
@@ -698,7 +751,19 @@ fn finish(v: u32, local: bool) {
         return;
     }
     count(local, t, 0u);
-    if feasibility(tile) != FEASIBLE {
+    if feasibility_but_self_crossing(tile) != FEASIBLE {
+        return;
+    }
+    let s = atomicAdd(&wg_survivors, 1u);
+    landed[region + 1u + s] = v;
+}
+
+// Pass 3 for a survivor of pass 2: F1, the feasible count, fitness, threshold, append.
+fn finish(v: u32, local: bool) {
+    let k = sample_key(v);
+    draw(k);
+    let t = u32(tile_of(p[N_LINKS].x, p[N_LINKS].y));
+    if self_crossing() {
         return;
     }
     count(local, t, 1u);
@@ -712,8 +777,8 @@ fn finish(v: u32, local: bool) {
 }
 
 // Pass 2, dispatched as pass 1 was: workgroup w lists the samples its invocations marked
-// (each invocation its own, at its place in a prefix sum of the counts) and finishes them,
-// counting per tile in workgroup memory first.
+// (each invocation its own, at its place in a prefix sum of the counts), screens them and
+// lists the survivors, counting per tile in workgroup memory first.
 var<workgroup> wg_prefix: array<u32, WG_SIZE>;
 var<workgroup> wg_total: u32;
 
@@ -723,12 +788,10 @@ fn finish_landed(
     @builtin(workgroup_id) wid: vec3<u32>,
     @builtin(num_workgroups) nwg: vec3<u32>,
 ) {
-    let tiles = params.cols * params.rows;
-    let local = tiles <= WG_TILES;
-    if local {
-        for (var t = lid; t < 2u * tiles; t += WG_SIZE) {
-            atomicStore(&wg_counts[t], 0u);
-        }
+    let local = params.cols * params.rows <= WG_TILES;
+    clear_counts(lid, local);
+    if lid == 0u {
+        atomicStore(&wg_survivors, 0u);
     }
     let invocations = nwg.x * WG_SIZE;
     let g = wid.x * WG_SIZE + lid;
@@ -768,18 +831,33 @@ fn finish_landed(
     }
     storageBarrier();
     let n = workgroupUniformLoad(&wg_total);
+    let region = survivors_region(wid.x);
     for (var i = lid; i < n; i += WG_SIZE) {
-        finish(landed[base + i], local);
+        screen(landed[base + i], local, region);
     }
     workgroupBarrier();
-    if local {
-        for (var t = lid; t < 2u * tiles; t += WG_SIZE) {
-            let c = atomicLoad(&wg_counts[t]);
-            if c != 0u {
-                atomicAdd(&counts[job.counts_base + t], c);
-            }
-        }
+    if lid == 0u {
+        landed[region] = atomicLoad(&wg_survivors);
     }
+    flush_counts(lid, local);
+}
+
+// Pass 3, dispatched as pass 2 was: workgroup w finishes its survivors of pass 2.
+@compute @workgroup_size(WG_SIZE)
+fn finish_survivors(
+    @builtin(local_invocation_index) lid: u32,
+    @builtin(workgroup_id) wid: vec3<u32>,
+) {
+    let local = params.cols * params.rows <= WG_TILES;
+    clear_counts(lid, local);
+    workgroupBarrier();
+    let region = survivors_region(wid.x);
+    let n = landed[region];
+    for (var i = lid; i < n; i += WG_SIZE) {
+        finish(landed[region + 1u + i], local);
+    }
+    workgroupBarrier();
+    flush_counts(lid, local);
 }
 
 // Twin of kernel.rs `evaluate`: every output of sample v, feasible or not.

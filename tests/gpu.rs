@@ -630,6 +630,12 @@ fn candidates_and_counts_match_the_cpu_executor() {
     sampler(&mut b).set_candidate_capacity(Some(100_000));
     compare(&mut b, &open, "no threshold, copy sized for few");
     sampler(&mut b).set_candidate_capacity(None);
+    // More tiles than a workgroup counts in shared memory: counts go straight to storage.
+    let mut finer = fine();
+    finer.area.tile = 2.5;
+    let many = Setup::new(&finer);
+    assert!(many.active.len() > 1024, "{} tiles", many.active.len());
+    compare(&mut b, &many, "2880 tiles, no threshold");
     let stats = sampler(&mut b).stats;
     assert!(
         stats.overflows > 0,

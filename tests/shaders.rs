@@ -119,7 +119,7 @@ fn shared_structs_have_the_rust_layout() {
             col_hi,
             row_lo,
             row_hi,
-            _pad0,
+            survivors_at,
             _pad1,
             _pad2,
             _pad3,

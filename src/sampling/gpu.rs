@@ -1,12 +1,13 @@
 //! The GPU executor: `shaders/sample.wgsl` through wgpu (Vulkan, Metal, DX12; lavapipe
-//! counts, being Vulkan). Each dispatch runs two passes over many samples per invocation:
-//! `sample` draws every sample and marks (one bit each) those landing in the box of the
-//! active tiles, `finish_landed` lists the marked ones of its workgroup and tests and scores
-//! them (SIMD lanes would otherwise idle, or on lavapipe run, through the long tests of the
-//! few). Only candidates that can still enter a pool come back, as
-//! (tile, fitness, key), and the host re-evaluates each with the scalar CPU kernel, so the
-//! pools hold CPU-exact values and the two executors differ only where the GPU rejects a
-//! sample right at a boundary.
+//! counts, being Vulkan). Each dispatch runs three passes over many samples per invocation,
+//! each on the survivors of the last so that SIMD lanes stay busy (they would otherwise idle,
+//! or on lavapipe run, through the long tests of the few): `sample` draws every sample and
+//! marks (one bit each) those landing in an active tile, `finish_landed` lists the marked
+//! ones of its workgroup, counts them and runs every test but F1, listing the survivors, and
+//! `finish_survivors` runs F1 and the fitness on those. Only candidates that can still enter
+//! a pool come back, as (tile, fitness, key), and the host re-evaluates each with the scalar
+//! CPU kernel, so the pools hold CPU-exact values and the two executors differ only where
+//! the GPU rejects a sample right at a boundary.
 //!
 //! Memory is fixed at creation: a batch of any size is cut into dispatches, dispatches are
 //! grouped into submits of about [`SUBMIT_SECONDS`] of work, and two submits are in flight
@@ -70,7 +71,8 @@ pub struct Job {
     pub col_hi: u32,
     pub row_lo: u32,
     pub row_hi: u32,
-    pub _pad0: u32,
+    /// Where pass 2's per-workgroup survivor lists start in the landed buffer.
+    pub survivors_at: u32,
     pub _pad1: u32,
     pub _pad2: u32,
     pub _pad3: u32,
@@ -380,6 +382,7 @@ struct InFlight {
 struct Pipelines {
     sample: wgpu::ComputePipeline,
     finish_landed: wgpu::ComputePipeline,
+    finish_survivors: wgpu::ComputePipeline,
     probe: wgpu::ComputePipeline,
 }
 
@@ -422,7 +425,8 @@ pub struct GpuSampler {
     module: wgpu::ShaderModule,
     /// Pipelines specialised on ((links, polygons, edges per polygon), drawing from boxes).
     pipelines: Vec<((Shape, bool), Pipelines)>,
-    /// Entries of the landed buffer: pass 1's masks, then pass 2's lists, per workgroup.
+    /// Entries of the landed buffer's first half: pass 1's masks, then pass 2's lists, per
+    /// workgroup. Pass 2's survivors follow, from this entry on.
     landed_entries: u64,
     tables: TableBuffers,
     slots: Vec<Slot>,
@@ -538,7 +542,9 @@ impl GpuSampler {
         let cap = MAX_CANDIDATES.min(binding / std::mem::size_of::<GpuCandidate>() as u64) as u32;
         let max_probe = (binding / std::mem::size_of::<ProbeOut>() as u64).min(1 << 18);
         let max_wg = dl.max_compute_workgroups_per_dimension as u64;
-        let landed_entries = MAX_LANDED.min(binding / 4);
+        // Two halves: the masks and lists, then pass 2's survivors (a count and a list per
+        // workgroup, so a word more per workgroup than the first half).
+        let landed_entries = MAX_LANDED.min(binding / 4 / 2 - binding / 4 / 2 / WG_SIZE as u64);
         // Workgroups may list up to WG_SIZE past a piece's count each: keep a margin. And
         // no invocation loops over more samples than its mask words hold.
         let max_piece = (landed_entries - landed_entries / SAMPLES_PER_INVOCATION)
@@ -560,7 +566,11 @@ impl GpuSampler {
                     job_stride * MAX_JOBS as u64,
                     U::UNIFORM | U::COPY_DST,
                 ),
-                landed: storage("landed", 4 * landed_entries, U::STORAGE),
+                landed: storage(
+                    "landed",
+                    4 * (2 * landed_entries + landed_entries / WG_SIZE as u64),
+                    U::STORAGE,
+                ),
                 counts: storage("counts", 16, U::STORAGE | U::COPY_DST | U::COPY_SRC),
                 candidates: storage("candidates", cand_bytes, U::STORAGE | U::COPY_SRC),
                 read_counts: storage("read counts", 16, U::MAP_READ | U::COPY_DST),
@@ -696,6 +706,7 @@ impl GpuSampler {
         let p = Pipelines {
             sample: make("sample", &self.pipeline_layout),
             finish_landed: make("finish_landed", &self.pipeline_layout),
+            finish_survivors: make("finish_survivors", &self.pipeline_layout),
             probe: make("probe", &self.pipeline_layout),
         };
         if let Some(e) = pollster::block_on(scope.pop()) {
@@ -919,6 +930,7 @@ impl GpuSampler {
             p.job.counts_base = COUNTS_HEADER as u32 + j as u32 * 2 * tiles;
             p.job.cap = self.cap;
             p.job.tag = j as u32;
+            p.job.survivors_at = self.landed_entries as u32;
             debug_assert!(wg * p.job.iters as u64 * WG_SIZE as u64 <= self.landed_entries);
             debug_assert!(p.job.iters as u64 <= SAMPLES_PER_INVOCATION);
             let at = j * self.job_stride as usize;
@@ -946,6 +958,8 @@ impl GpuSampler {
                 pass.set_pipeline(&p.sample);
                 pass.dispatch_workgroups(wg, 1, 1);
                 pass.set_pipeline(&p.finish_landed);
+                pass.dispatch_workgroups(wg, 1, 1);
+                pass.set_pipeline(&p.finish_survivors);
                 pass.dispatch_workgroups(wg, 1, 1);
             }
         }

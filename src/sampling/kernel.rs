@@ -234,6 +234,26 @@ pub fn feasibility(
     active: &[u32],
     boxes: &[JointBox],
 ) -> Verdict {
+    let v = feasibility_but_self_crossing(p, tile, pose, active, boxes);
+    if v != Verdict::Feasible {
+        return v;
+    }
+    if self_crossing(p, pose) {
+        return Verdict::SelfCrossing;
+    }
+    Verdict::Feasible
+}
+
+/// Every test of [`feasibility`] but the last, F1 (twin of `feasibility_but_self_crossing`):
+/// the GPU runs F1 and the fitness in a pass of their own over the survivors of these.
+#[inline(always)]
+pub fn feasibility_but_self_crossing(
+    p: &Params,
+    tile: i32,
+    pose: &Pose,
+    active: &[u32],
+    boxes: &[JointBox],
+) -> Verdict {
     let n = p.n();
     if tile < 0 || active[tile as usize] == 0 {
         return Verdict::Area;
@@ -273,6 +293,13 @@ pub fn feasibility(
             }
         }
     }
+    Verdict::Feasible
+}
+
+/// F1: does link i cross a link j >= i + 2 (twin of `self_crossing`)?
+#[inline(always)]
+pub fn self_crossing(p: &Params, pose: &Pose) -> bool {
+    let n = p.n();
     for i in 0..n {
         for j in i + 2..n {
             if segments_intersect(
@@ -282,11 +309,11 @@ pub fn feasibility(
                 joint(pose, j + 1),
                 0.0,
             ) {
-                return Verdict::SelfCrossing;
+                return true;
             }
         }
     }
-    Verdict::Feasible
+    false
 }
 
 /// Weighted fitness, higher is better (twin of `fitness`), of a feasible pose: F3 keeps every
