@@ -66,9 +66,9 @@ override POLY_EDGES: u32 = 4u;
 // constant too, so neither kind of dispatch pays for the other's branch.
 override BOXES: bool = false;
 
-// Tiles whose counts a workgroup accumulates in shared memory before one flush; larger grids
-// count straight into the storage buffer.
-const WG_TILES: u32 = 1024u;
+// Tiles whose landed counts a workgroup accumulates in shared memory before one flush; larger
+// grids count straight into the storage buffer.
+const WG_TILES: u32 = 2048u;
 const WG_SIZE: u32 = 64u;
 // Samples per invocation of a dispatch (Job.iters) at most, in 32-bit mask words.
 const MAX_MASK_WORDS: u32 = 16u;
@@ -700,33 +700,20 @@ fn sample(
     }
 }
 
-fn count(local: bool, tile: u32, which: u32) {
+// Pass 2's landed count for a tile: in shared memory where the grid fits, flushed once per
+// workgroup (a tenth of all samples land).
+fn count_landed(local: bool, tile: u32) {
     if local {
-        atomicAdd(&wg_counts[2u * tile + which], 1u);
+        atomicAdd(&wg_counts[tile], 1u);
     } else {
-        atomicAdd(&counts[job.counts_base + 2u * tile + which], 1u);
+        atomicAdd(&counts[job.counts_base + 2u * tile], 1u);
     }
 }
 
-// Workgroup counts per tile, (landed, feasible): zeroed before a pass's samples, added to
-// `counts` after them.
-fn clear_counts(lid: u32, local: bool) {
-    if local {
-        for (var t = lid; t < 2u * params.cols * params.rows; t += WG_SIZE) {
-            atomicStore(&wg_counts[t], 0u);
-        }
-    }
-}
-
-fn flush_counts(lid: u32, local: bool) {
-    if local {
-        for (var t = lid; t < 2u * params.cols * params.rows; t += WG_SIZE) {
-            let c = atomicLoad(&wg_counts[t]);
-            if c != 0u {
-                atomicAdd(&counts[job.counts_base + t], c);
-            }
-        }
-    }
+// Pass 3's feasible count: straight into storage, the feasible being too few to repay a
+// workgroup's clearing and flushing of every tile's counter.
+fn count_feasible(tile: u32) {
+    atomicAdd(&counts[job.counts_base + 2u * tile + 1u], 1u);
 }
 
 // Where workgroup w's survivors of pass 2 go in `landed`: their number, then their samples.
@@ -750,7 +737,7 @@ fn screen(v: u32, local: bool, region: u32) {
     if active_tiles[t] == 0u {
         return;
     }
-    count(local, t, 0u);
+    count_landed(local, t);
     if feasibility_but_self_crossing(tile) != FEASIBLE {
         return;
     }
@@ -759,14 +746,14 @@ fn screen(v: u32, local: bool, region: u32) {
 }
 
 // Pass 3 for a survivor of pass 2: F1, the feasible count, fitness, threshold, append.
-fn finish(v: u32, local: bool) {
+fn finish(v: u32) {
     let k = sample_key(v);
     draw(k);
     let t = u32(tile_of(p[N_LINKS].x, p[N_LINKS].y));
     if self_crossing() {
         return;
     }
-    count(local, t, 1u);
+    count_feasible(t);
     let f = fitness();
     if f >= thresholds[t] {
         let slot = atomicAdd(&counts[0], 1u);
@@ -778,7 +765,7 @@ fn finish(v: u32, local: bool) {
 
 // Pass 2, dispatched as pass 1 was: workgroup w lists the samples its invocations marked
 // (each invocation its own, at its place in a prefix sum of the counts), screens them and
-// lists the survivors, counting per tile in workgroup memory first.
+// lists the survivors, counting the landed per tile in workgroup memory first.
 var<workgroup> wg_prefix: array<u32, WG_SIZE>;
 var<workgroup> wg_total: u32;
 
@@ -789,7 +776,11 @@ fn finish_landed(
     @builtin(num_workgroups) nwg: vec3<u32>,
 ) {
     let local = params.cols * params.rows <= WG_TILES;
-    clear_counts(lid, local);
+    if local {
+        for (var t = lid; t < params.cols * params.rows; t += WG_SIZE) {
+            atomicStore(&wg_counts[t], 0u);
+        }
+    }
     if lid == 0u {
         atomicStore(&wg_survivors, 0u);
     }
@@ -839,7 +830,14 @@ fn finish_landed(
     if lid == 0u {
         landed[region] = atomicLoad(&wg_survivors);
     }
-    flush_counts(lid, local);
+    if local {
+        for (var t = lid; t < params.cols * params.rows; t += WG_SIZE) {
+            let c = atomicLoad(&wg_counts[t]);
+            if c != 0u {
+                atomicAdd(&counts[job.counts_base + 2u * t], c);
+            }
+        }
+    }
 }
 
 // Pass 3, dispatched as pass 2 was: workgroup w finishes its survivors of pass 2.
@@ -848,16 +846,11 @@ fn finish_survivors(
     @builtin(local_invocation_index) lid: u32,
     @builtin(workgroup_id) wid: vec3<u32>,
 ) {
-    let local = params.cols * params.rows <= WG_TILES;
-    clear_counts(lid, local);
-    workgroupBarrier();
     let region = survivors_region(wid.x);
     let n = landed[region];
     for (var i = lid; i < n; i += WG_SIZE) {
-        finish(landed[region + 1u + i], local);
+        finish(landed[region + 1u + i]);
     }
-    workgroupBarrier();
-    flush_counts(lid, local);
 }
 
 // Twin of kernel.rs `evaluate`: every output of sample v, feasible or not.

@@ -634,7 +634,7 @@ fn candidates_and_counts_match_the_cpu_executor() {
     let mut finer = fine();
     finer.area.tile = 2.5;
     let many = Setup::new(&finer);
-    assert!(many.active.len() > 1024, "{} tiles", many.active.len());
+    assert!(many.active.len() > 2048, "{} tiles", many.active.len());
     compare(&mut b, &many, "2880 tiles, no threshold");
     let stats = sampler(&mut b).stats;
     assert!(
