@@ -457,6 +457,13 @@ pub struct GpuSampler {
 /// What the pipeline constants fix: links, polygons, edges per polygon.
 type Shape = [u32; 3];
 
+/// Words of the landed buffer whose first half holds `entries`: then pass 2's survivors, a
+/// count and a list per workgroup, so a word more per workgroup, and a workgroup holds at
+/// least WG_SIZE entries.
+fn landed_words(entries: u64) -> u64 {
+    2 * entries + entries / WG_SIZE as u64
+}
+
 fn shape(p: &Params) -> Shape {
     [p.n_links, p.n_polygons, p.poly_edges]
 }
@@ -542,9 +549,8 @@ impl GpuSampler {
         let cap = MAX_CANDIDATES.min(binding / std::mem::size_of::<GpuCandidate>() as u64) as u32;
         let max_probe = (binding / std::mem::size_of::<ProbeOut>() as u64).min(1 << 18);
         let max_wg = dl.max_compute_workgroups_per_dimension as u64;
-        // Two halves: the masks and lists, then pass 2's survivors (a count and a list per
-        // workgroup, so a word more per workgroup than the first half).
-        let landed_entries = MAX_LANDED.min(binding / 4 / 2 - binding / 4 / 2 / WG_SIZE as u64);
+        let landed_entries =
+            MAX_LANDED.min(binding / 4 * WG_SIZE as u64 / (2 * WG_SIZE as u64 + 1));
         // Workgroups may list up to WG_SIZE past a piece's count each: keep a margin. And
         // no invocation loops over more samples than its mask words hold.
         let max_piece = (landed_entries - landed_entries / SAMPLES_PER_INVOCATION)
@@ -566,11 +572,7 @@ impl GpuSampler {
                     job_stride * MAX_JOBS as u64,
                     U::UNIFORM | U::COPY_DST,
                 ),
-                landed: storage(
-                    "landed",
-                    4 * (2 * landed_entries + landed_entries / WG_SIZE as u64),
-                    U::STORAGE,
-                ),
+                landed: storage("landed", 4 * landed_words(landed_entries), U::STORAGE),
                 counts: storage("counts", 16, U::STORAGE | U::COPY_DST | U::COPY_SRC),
                 candidates: storage("candidates", cand_bytes, U::STORAGE | U::COPY_SRC),
                 read_counts: storage("read counts", 16, U::MAP_READ | U::COPY_DST),
@@ -932,6 +934,10 @@ impl GpuSampler {
             p.job.tag = j as u32;
             p.job.survivors_at = self.landed_entries as u32;
             debug_assert!(wg * p.job.iters as u64 * WG_SIZE as u64 <= self.landed_entries);
+            debug_assert!(
+                wg * (p.job.iters as u64 * WG_SIZE as u64 + 1)
+                    <= landed_words(self.landed_entries) - self.landed_entries
+            );
             debug_assert!(p.job.iters as u64 <= SAMPLES_PER_INVOCATION);
             let at = j * self.job_stride as usize;
             jobs[at..at + std::mem::size_of::<Job>()].copy_from_slice(bytemuck::bytes_of(&p.job));
