@@ -33,6 +33,43 @@ pub fn end_jacobian(links: &[f64], beta: &[f64]) -> Vec<[f64; 2]> {
         .collect()
 }
 
+/// Damped least squares steps towards `target` from `beta`, each angle clamped to
+/// [lo_i, hi_i]: the smallest joint motions that move the end point there. Stops within
+/// `tolerance` or after `steps`.
+pub fn reach_within(
+    links: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+    beta: &[f64],
+    target: [f64; 2],
+    lambda: f64,
+    tolerance: f64,
+    steps: usize,
+) -> Vec<f64> {
+    let mut b = beta.to_vec();
+    for _ in 0..steps {
+        let e = end_point(links, &b);
+        let (ex, ey) = (target[0] - e[0], target[1] - e[1]);
+        if (ex * ex + ey * ey).sqrt() < tolerance {
+            break;
+        }
+        let j = end_jacobian(links, &b);
+        // (J J^T + lambda^2 I) w = e, then step = J^T w.
+        let (mut a, mut bb, mut d) = (lambda * lambda, 0.0, lambda * lambda);
+        for g in &j {
+            a += g[0] * g[0];
+            bb += g[0] * g[1];
+            d += g[1] * g[1];
+        }
+        let det = a * d - bb * bb;
+        let (wx, wy) = ((d * ex - bb * ey) / det, (a * ey - bb * ex) / det);
+        for (i, g) in j.iter().enumerate() {
+            b[i] = (b[i] + g[0] * wx + g[1] * wy).clamp(lo[i], hi[i]);
+        }
+    }
+    b
+}
+
 // Cody-Waite split of pi/2 (sum exact to ~1e-15) and Cephes minimax polynomials on
 // [-pi/4, pi/4]: about 1e-7 absolute error for |a| < 20.
 pub const TWO_OVER_PI: f32 = std::f32::consts::FRAC_2_PI;

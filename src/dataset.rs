@@ -1,4 +1,4 @@
-//! Writing the generation's results: `dataset.csv`, `pools.csv`, `summary.json`, each to a
+//! Writing the generation's results: `dataset.csv`, `pools.csv`, `seams.csv`, `summary.json`, each to a
 //! temporary name and renamed, so an interrupted run never leaves a half-written file.
 
 use crate::generate::Generated;
@@ -51,14 +51,15 @@ pub fn dataset_csv(g: &Generated, n: usize) -> String {
     out
 }
 
-pub const POOLS_HEADER: &str =
-    "tile_col,tile_row,active,landed,pooled,after_smoothing,kept,feasible,refined,shortfall\n";
+pub const POOLS_HEADER: &str = "tile_col,tile_row,active,landed,pooled,after_smoothing,kept,feasible,refined,shortfall,\
+     state,component,ref_col,ref_row,repaired,repair_samples\n";
 
 pub fn pools_csv(g: &Generated) -> String {
     let mut out = String::from(POOLS_HEADER);
+    let opt = |v: Option<usize>| v.map_or(String::new(), |v| v.to_string());
     for t in &g.tiles {
         out.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             t.col,
             t.row,
             t.active as u8,
@@ -68,7 +69,34 @@ pub fn pools_csv(g: &Generated) -> String {
             t.kept,
             t.feasible,
             t.refined,
-            t.shortfall.map_or("", |s| s.as_str())
+            t.shortfall.map_or("", |s| s.as_str()),
+            t.state.as_str(),
+            opt(t.component.map(|c| c as usize)),
+            opt(t.reference.map(|r| r.0)),
+            opt(t.reference.map(|r| r.1)),
+            t.repaired,
+            t.repair_samples,
+        ));
+    }
+    out
+}
+
+pub const SEAMS_HEADER: &str =
+    "tile_col_a,tile_row_a,tile_col_b,tile_row_b,component_a,component_b,joint,difference_rad\n";
+
+/// One line per seam: the two tiles, their components, the joint (1-based) whose best-row
+/// angles differ most and by how much.
+pub fn seams_csv(g: &Generated) -> String {
+    let mut out = String::from(SEAMS_HEADER);
+    let comp = |t: usize| g.smoothed.component[t].map_or(String::new(), |c| c.to_string());
+    for s in &g.seams {
+        let ((ca, ra), (cb, rb)) = (g.grid.col_row(s.a), g.grid.col_row(s.b));
+        out.push_str(&format!(
+            "{ca},{ra},{cb},{rb},{},{},{},{:.6}\n",
+            comp(s.a),
+            comp(s.b),
+            s.joint + 1,
+            s.difference
         ));
     }
     out
@@ -94,7 +122,8 @@ pub fn summary_json(g: &Generated, s: &Scenario, write_seconds: f64) -> serde_js
         "generation_samples": g.generation_samples,
         "refinement_samples": g.refinement_samples,
         "sampling_seconds": g.sampling_seconds,
-        "raw_samples_per_second": raw as f64 / g.sampling_seconds.max(1e-9),
+        "repair_samples": g.repair_samples,
+        "raw_samples_per_second": g.samples_per_second(),
         "feasible_fraction": g.feasible_fraction,
         "survival_pct": g.survival_pct,
         "final_survival_pct": g.final_survival_pct,
@@ -102,6 +131,16 @@ pub fn summary_json(g: &Generated, s: &Scenario, write_seconds: f64) -> serde_js
         "active_tiles": g.grid.active_count(),
         "budget_spent": g.budget_spent,
         "short_tiles": short,
+        "coverage_pct": g.coverage_pct(),
+        "components": g.components(),
+        "seams": g.seams.len(),
+        "path_crosses_seam": g.path_crosses_seam(),
+        "path_crossings": crossings(g),
+        "start": {
+            "tile_col": g.grid.col_row(g.start).0,
+            "tile_row": g.grid.col_row(g.start).1,
+            "auto": g.start_choice,
+        },
         "stage_seconds": stages,
         "seed": g.seed,
         "backend": g.backend,
@@ -110,7 +149,27 @@ pub fn summary_json(g: &Generated, s: &Scenario, write_seconds: f64) -> serde_js
     })
 }
 
-/// Writes the three files into `dir` (created if missing); returns their paths.
+/// The path's crossings with the tiles named by (col, row).
+fn crossings(g: &Generated) -> Vec<serde_json::Value> {
+    use crate::smoothing::Crossing;
+    let at = |t: usize| {
+        let (c, r) = g.grid.col_row(t);
+        serde_json::json!({"tile_col": c, "tile_row": r})
+    };
+    g.crossings
+        .iter()
+        .map(|c| match *c {
+            Crossing::Seam { segment, a, b } => {
+                serde_json::json!({"kind": "seam", "segment": segment, "from": at(a), "to": at(b)})
+            }
+            Crossing::Unfilled { segment, tile } => {
+                serde_json::json!({"kind": "unfilled", "segment": segment, "tile": at(tile)})
+            }
+        })
+        .collect()
+}
+
+/// Writes the four files into `dir` (created if missing); returns their paths.
 pub fn write_all(dir: &Path, g: &Generated, s: &Scenario) -> std::io::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir)?;
     let t = std::time::Instant::now();
@@ -118,6 +177,7 @@ pub fn write_all(dir: &Path, g: &Generated, s: &Scenario) -> std::io::Result<Vec
     let files = [
         (dir.join("dataset.csv"), dataset_csv(g, n)),
         (dir.join("pools.csv"), pools_csv(g)),
+        (dir.join("seams.csv"), seams_csv(g)),
     ];
     for (p, text) in &files {
         write_atomic(p, text.as_bytes())?;
@@ -130,5 +190,7 @@ pub fn write_all(dir: &Path, g: &Generated, s: &Scenario) -> std::io::Result<Vec
             .expect("json")
             .as_bytes(),
     )?;
-    Ok(vec![files[0].0.clone(), files[1].0.clone(), sp])
+    let mut paths: Vec<PathBuf> = files.into_iter().map(|(p, _)| p).collect();
+    paths.push(sp);
+    Ok(paths)
 }

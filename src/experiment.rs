@@ -5,7 +5,7 @@
 use crate::check::{Checker, Rule, dense_path};
 use crate::dataset;
 use crate::eval::{self, PathError, Summary};
-use crate::generate::{self, Generated};
+use crate::generate::{self, Generated, TileState};
 use crate::nn::cli::History;
 use crate::nn::{self, Dataset, Method, Mlp, TrainOptions, TrainReport, TrainingInfo, json};
 use crate::readjust::{self, Readjusted};
@@ -105,7 +105,7 @@ pub fn run(s: &Scenario, backend: &mut Backend, o: &RunOptions) -> Result<Outcom
             "      {} rows from {} samples ({:.1} M/s), survival {:.2} %",
             g.rows.len(),
             g.raw_samples(),
-            g.raw_samples() as f64 / g.sampling_seconds.max(1e-9) / 1e6,
+            g.samples_per_second() / 1e6,
             g.survival_pct
         ),
     );
@@ -271,6 +271,25 @@ fn dense_check(s: &Scenario, checker: &Checker, net: &Mlp) -> DenseCheck {
     }
 }
 
+/// What the tiles plot shows of the generation.
+fn tile_map(g: &Generated) -> render::TileMap {
+    use render::TileShade;
+    let shade = g
+        .tiles
+        .iter()
+        .map(|t| match t.state {
+            TileState::Inactive => TileShade::Inactive,
+            TileState::Unreachable => TileShade::Unreachable,
+            TileState::Short => TileShade::Short,
+            TileState::Kept | TileState::Repaired => TileShade::Component(t.component.unwrap_or(0)),
+        })
+        .collect();
+    render::TileMap {
+        shade,
+        seams: g.seams.iter().map(|s| (s.a, s.b)).collect(),
+    }
+}
+
 fn draw(
     s: &Scenario,
     g: &Generated,
@@ -281,7 +300,7 @@ fn draw(
 ) -> Result<Vec<PathBuf>> {
     let grid = &g.grid;
     let f = |name: &str| out.join(name);
-    render::tiles_png(&f("tiles.png"), s, grid)?;
+    render::tiles_png(&f("tiles.png"), s, grid, Some(&tile_map(g)))?;
     let points: Vec<NetPoints> = nets
         .iter()
         .enumerate()
@@ -302,7 +321,7 @@ fn draw(
         for smp in tile {
             match smp.origin() {
                 Origin::Generated => survived.push(smp.end),
-                Origin::Refined(_) => refined.push(smp.end),
+                Origin::Refined(_) | Origin::Repaired => refined.push(smp.end),
             }
         }
     }
@@ -333,6 +352,90 @@ fn draw(
     .collect())
 }
 
+/// Where the smoothing started, what it covered, its seams and what the path meets; every
+/// tile that is not plainly kept in the first component, and why.
+fn coverage_md(s: &Scenario, g: &Generated) -> String {
+    let mut r = String::new();
+    let at = |t: usize| {
+        let (c, row) = g.grid.col_row(t);
+        format!("({c}, {row})")
+    };
+    let _ = writeln!(r, "\n### Coverage\n");
+    match &g.start_choice {
+        Some(c) => {
+            let _ = writeln!(
+                r,
+                "Start tile {} chosen automatically from {} candidates: {} path tiles and {} tiles in its first component (scored without repair), {:.1} from the centre.",
+                at(c.chosen.tile),
+                c.candidates,
+                c.chosen.path_tiles,
+                c.chosen.tiles,
+                c.chosen.centre_distance
+            );
+            if let Some(u) = &c.runner_up {
+                let _ = writeln!(
+                    r,
+                    "Runner-up {}: {} path tiles, {} tiles, {:.1} from the centre.",
+                    at(u.tile),
+                    u.path_tiles,
+                    u.tiles,
+                    u.centre_distance
+                );
+            }
+        }
+        None => {
+            let _ = writeln!(r, "Start tile {}, given by the scenario.", at(g.start));
+        }
+    }
+    let _ = writeln!(
+        r,
+        "\nOrder `{}`: {:.1} % of the tiles where a feasible sample landed hold {} rows; {} component(s); {} seam(s) (`seams.csv`).\n",
+        serde_json::to_value(s.smoothing.order)
+            .ok()
+            .and_then(|v| v.as_str().map(String::from))
+            .unwrap_or_default(),
+        g.coverage_pct(),
+        s.smoothing.keep,
+        g.components(),
+        g.seams.len()
+    );
+    let lines = g.crossing_lines(&s.path);
+    if lines.is_empty() {
+        let _ = writeln!(r, "The path crosses no seam and no unfilled tile.");
+    }
+    for line in lines {
+        let _ = writeln!(r, "- **Warning:** {line}.");
+    }
+    let odd: Vec<_> = g
+        .tiles
+        .iter()
+        .filter(|t| t.active && !(t.state == TileState::Kept && t.component == Some(0)))
+        .collect();
+    if !odd.is_empty() {
+        let _ = writeln!(
+            r,
+            "\n<details><summary>{} tiles not plainly kept in the first component</summary>\n\n| tile | state | component | rows | repaired rows | repair samples | why short |\n|---|---|---|---|---|---|---|",
+            odd.len()
+        );
+        for t in odd {
+            let _ = writeln!(
+                r,
+                "| ({}, {}) | {} | {} | {} | {} | {} | {} |",
+                t.col,
+                t.row,
+                t.state.as_str(),
+                t.component.map_or("-".into(), |c| c.to_string()),
+                t.kept,
+                t.repaired,
+                t.repair_samples,
+                t.shortfall.map_or("", |x| x.as_str())
+            );
+        }
+        let _ = writeln!(r, "\n</details>");
+    }
+    r
+}
+
 fn report_md(s: &Scenario, o: &Outcome, opts: &RunOptions) -> String {
     let g = &o.generated;
     let mut r = String::new();
@@ -347,13 +450,13 @@ fn report_md(s: &Scenario, o: &Outcome, opts: &RunOptions) -> String {
     let _ = writeln!(r, "| active tiles | {} |", g.grid.active_count());
     let _ = writeln!(
         r,
-        "| samples drawn | {} generation + {} refinement |",
-        g.generation_samples, g.refinement_samples
+        "| samples drawn | {} generation + {} refinement + {} repair |",
+        g.generation_samples, g.refinement_samples, g.repair_samples
     );
     let _ = writeln!(
         r,
         "| sampling rate | {:.1} M samples/s ({:.2} s in the sampler) |",
-        g.raw_samples() as f64 / g.sampling_seconds.max(1e-9) / 1e6,
+        g.samples_per_second() / 1e6,
         g.sampling_seconds
     );
     let _ = writeln!(
@@ -389,6 +492,7 @@ fn report_md(s: &Scenario, o: &Outcome, opts: &RunOptions) -> String {
             t.shortfall.map_or("", |x| x.as_str())
         );
     }
+    r.push_str(&coverage_md(s, g));
     let _ = writeln!(r, "\n### Stage times\n\n| stage | seconds |\n|---|---|");
     let st = &g.stages;
     for (name, v) in [

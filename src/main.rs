@@ -284,11 +284,12 @@ fn report(g: &Generated, s: &Scenario) {
         g.backend
     );
     println!(
-        "samples: {} generation + {} refinement in {:.2} s sampling ({:.1} M/s); feasible {:.3} %",
+        "samples: {} generation + {} refinement + {} repair in {:.2} s sampling ({:.1} M/s); feasible {:.3} %",
         g.generation_samples,
         g.refinement_samples,
+        g.repair_samples,
         g.sampling_seconds,
-        g.raw_samples() as f64 / g.sampling_seconds.max(1e-9) / 1e6,
+        g.samples_per_second() / 1e6,
         100.0 * g.feasible_fraction
     );
     println!(
@@ -296,6 +297,25 @@ fn report(g: &Generated, s: &Scenario) {
         g.survival_pct, g.final_survival_pct
     );
     println!("rows: {} ({} per tile)", g.rows.len(), s.smoothing.keep);
+    let (sc, sr) = g.grid.col_row(g.start);
+    let how = match &g.start_choice {
+        Some(c) => format!(
+            "chosen automatically from {} candidates, {} path tiles in its first component",
+            c.candidates, c.chosen.path_tiles
+        ),
+        None => "given by the scenario".into(),
+    };
+    println!("start tile: ({sc}, {sr}), {how}");
+    println!(
+        "coverage: {:.1} % of the reached tiles hold {} rows; {} component(s), {} seam(s)",
+        g.coverage_pct(),
+        s.smoothing.keep,
+        g.components(),
+        g.seams.len()
+    );
+    for line in g.crossing_lines(&s.path) {
+        eprintln!("warning: {line}");
+    }
     let short = g.short_tiles();
     if !short.is_empty() {
         println!("{} active tiles fell short:", short.len());

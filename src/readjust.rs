@@ -93,28 +93,8 @@ pub fn damped_least_squares(
     beta: &[f64],
     target: [f64; 2],
 ) -> Vec<f64> {
-    let mut b = beta.to_vec();
-    for _ in 0..500 {
-        let e = arm::end_point(links, &b);
-        let (ex, ey) = (target[0] - e[0], target[1] - e[1]);
-        if (ex * ex + ey * ey).sqrt() < TOLERANCE {
-            break;
-        }
-        let j = arm::end_jacobian(links, &b);
-        // (J J^T + lambda^2 I) w = e, then step = J^T w.
-        let (mut a, mut bb, mut d) = (DLS_LAMBDA * DLS_LAMBDA, 0.0, DLS_LAMBDA * DLS_LAMBDA);
-        for g in &j {
-            a += g[0] * g[0];
-            bb += g[0] * g[1];
-            d += g[1] * g[1];
-        }
-        let det = a * d - bb * bb;
-        let (wx, wy) = ((d * ex - bb * ey) / det, (a * ey - bb * ex) / det);
-        for (i, g) in j.iter().enumerate() {
-            b[i] = (b[i] + g[0] * wx + g[1] * wy).clamp(-limits[i], limits[i]);
-        }
-    }
-    b
+    let lo: Vec<f64> = limits.iter().map(|l| -l).collect();
+    arm::reach_within(links, &lo, limits, beta, target, DLS_LAMBDA, TOLERANCE, 500)
 }
 
 /// Two-link where it reaches and leaves a feasible pose, else damped least squares where that

@@ -11,7 +11,13 @@ use std::cmp::Ordering;
 pub enum Origin {
     Generated,
     Refined(u32),
+    /// Drawn by smoothing for a short tile.
+    Repaired,
 }
+
+/// Streams of repair batches start here, clear of generation (0) and refinement rounds
+/// (round + 1).
+pub const REPAIR_STREAM: u32 = 1 << 30;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sample {
@@ -24,10 +30,10 @@ pub struct Sample {
 
 impl Sample {
     pub fn origin(&self) -> Origin {
-        if self.stream == 0 {
-            Origin::Generated
-        } else {
-            Origin::Refined(self.stream - 1)
+        match self.stream {
+            0 => Origin::Generated,
+            s if s >= REPAIR_STREAM => Origin::Repaired,
+            s => Origin::Refined(s - 1),
         }
     }
 

@@ -20,7 +20,7 @@ fn show(name: &str) -> String {
 }
 
 #[test]
-fn scenarios_lists_the_four_built_ins() {
+fn scenarios_lists_every_built_in() {
     let out = bin().arg("scenarios").output().unwrap();
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
@@ -338,55 +338,70 @@ fn unwritable_output_directory_is_bad_input() {
 }
 
 #[test]
-fn generate_writes_the_three_files_and_no_temporaries() {
+fn generate_writes_the_four_files_and_no_temporaries() {
     let dir = tempfile::tempdir().unwrap();
-    let out = bin()
-        .args([
-            "generate",
-            "-q",
-            "--backend",
-            "cpu",
-            "--scenario",
-            "obstacle",
-            "--budget",
-            "3000000",
-            "--out",
-        ])
-        .arg(dir.path())
-        .output()
-        .unwrap();
+    // Without repair a small budget leaves tiles short.
+    let scenario = dir.path().join("no-repair.toml");
+    std::fs::write(&scenario, with("repair = 100000", "repair = 0")).unwrap();
+    let out_dir = dir.path().join("out");
+    let generate = |extra: &[&str]| {
+        bin()
+            .args([
+                "generate",
+                "-q",
+                "--backend",
+                "cpu",
+                "--budget",
+                "3000000",
+                "--scenario",
+            ])
+            .arg(&scenario)
+            .args(extra)
+            .arg("--out")
+            .arg(&out_dir)
+            .output()
+            .unwrap()
+    };
+    let out = generate(&[]);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let mut names: Vec<String> = std::fs::read_dir(dir.path())
+    let mut names: Vec<String> = std::fs::read_dir(&out_dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
-    assert_eq!(names, ["dataset.csv", "pools.csv", "summary.json"]);
+    assert_eq!(
+        names,
+        ["dataset.csv", "pools.csv", "seams.csv", "summary.json"]
+    );
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
         stdout.contains("fell short"),
         "a 3M budget leaves tiles short, and says so: {stdout}"
     );
     // --require-full turns that into a failure.
-    let out = bin()
-        .args([
-            "generate",
-            "-q",
-            "--backend",
-            "cpu",
-            "--scenario",
-            "obstacle",
-            "--budget",
-            "3000000",
-            "--require-full",
-            "--out",
-        ])
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(3));
+    assert_eq!(generate(&["--require-full"]).status.code(), Some(3));
+}
+
+#[test]
+fn smoothing_start_order_and_repair_are_checked() {
+    assert_bad(
+        &with("start = [20.0, 72.0]", "start = \"middle\""),
+        &["start = \"middle\"", "\"auto\" or a point [x, y]"],
+    );
+    assert_bad(
+        &with("order = \"path-first\"", "order = \"spiral\""),
+        &["spiral", "path-first", "breadth-first", "paper"],
+    );
+    assert_bad(
+        &with("repair = 100000", "repair = 20000000"),
+        &["smoothing.repair", "20000000", "at most"],
+    );
+    assert_bad(
+        &with("rounds = 0", "rounds = 1000000000"),
+        &["refinement.rounds", "at most 100"],
+    );
 }

@@ -5,7 +5,7 @@ use preselect::dataset;
 use preselect::generate::{Generated, generate};
 use preselect::sampling::Backend;
 use preselect::sampling::cpu::CpuSampler;
-use preselect::scenario::{Grid, Scenario, builtin};
+use preselect::scenario::{Grid, Order, Scenario, Start, builtin};
 use std::collections::HashMap;
 use std::sync::OnceLock;
 
@@ -217,20 +217,125 @@ fn rows_are_grouped_by_tile_best_first_in_row_major_order() {
     assert!(per_tile.values().all(|&k| k == 7));
 }
 
-/// SPEC 6: every kept row is compatible with the best row of the tile the pass came from
-/// (the start tile: its own best). The pass order is recomputed here from the grid alone.
-#[test]
-fn smoothing_invariant_holds_for_every_row() {
-    let (s, _, dir) = refined();
-    let rows = read_dataset(&dir.path().join("dataset.csv"), s.n_links());
-    let grid = Grid::new(s);
+/// Per tile of `pools.csv`: its state, component and reference tile.
+struct TileLine {
+    state: String,
+    component: Option<u32>,
+    reference: Option<(usize, usize)>,
+}
+
+fn read_pools(path: &std::path::Path) -> HashMap<(usize, usize), TileLine> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (c, r, st, comp, rc, rr) = (
+        col("tile_col"),
+        col("tile_row"),
+        col("state"),
+        col("component"),
+        col("ref_col"),
+        col("ref_row"),
+    );
+    lines
+        .map(|l| {
+            let v: Vec<&str> = l.split(',').collect();
+            let reference =
+                (!v[rc].is_empty()).then(|| (v[rc].parse().unwrap(), v[rr].parse().unwrap()));
+            (
+                (v[c].parse().unwrap(), v[r].parse().unwrap()),
+                TileLine {
+                    state: v[st].to_string(),
+                    component: v[comp].parse().ok(),
+                    reference,
+                },
+            )
+        })
+        .collect()
+}
+
+/// SPEC 6b, from the files alone: every row of a tile is compatible with the best row of
+/// the tile `pools.csv` names as its reference, a 4-neighbour in the same component, or the
+/// tile itself for the one seed of each component.
+fn assert_graph_smoothing(s: &Scenario, dir: &std::path::Path) -> usize {
+    let rows = read_dataset(&dir.join("dataset.csv"), s.n_links());
+    let pools = read_pools(&dir.join("pools.csv"));
     let mut best: HashMap<(usize, usize), &Vec<f64>> = HashMap::new();
     for r in &rows {
         best.entry((r.col, r.row)).or_insert(&r.beta);
     }
-    let start = grid
-        .tile_of(s.smoothing.start[0], s.smoothing.start[1])
-        .unwrap();
+    let mut seeds: HashMap<u32, (usize, usize)> = HashMap::new();
+    for (&t, line) in &pools {
+        if !best.contains_key(&t) {
+            continue;
+        }
+        let reference = line.reference.expect("a tile with rows has a reference");
+        let k = line.component.expect("a tile with rows has a component");
+        if reference == t {
+            assert!(seeds.insert(k, t).is_none(), "component {k} has two seeds");
+        } else {
+            let d = reference.0.abs_diff(t.0) + reference.1.abs_diff(t.1);
+            assert_eq!(
+                d, 1,
+                "tile {t:?}: reference {reference:?} is not a 4-neighbour"
+            );
+            assert_eq!(
+                pools[&reference].component,
+                Some(k),
+                "tile {t:?}: reference in another component"
+            );
+        }
+    }
+    let delta = s.smoothing.delta;
+    for row in &rows {
+        let reference = best[&pools[&(row.col, row.row)].reference.unwrap()];
+        for (i, (a, b)) in row.beta.iter().zip(reference).enumerate() {
+            assert!(
+                (a - b).abs() <= delta + 1e-9,
+                "tile {} {}: beta_{} differs by {} from its reference",
+                row.col,
+                row.row,
+                i + 1,
+                (a - b).abs()
+            );
+        }
+    }
+    let start = pools.iter().filter(|(_, l)| l.component == Some(0)).count();
+    assert!(
+        start > 0 && seeds.contains_key(&0),
+        "component 0 grows from the start"
+    );
+    assert!(pools.values().all(|l| !l.state.is_empty()));
+    rows.len()
+}
+
+#[test]
+fn graph_smoothing_invariant_holds_for_every_row() {
+    let (s, _, dir) = refined();
+    assert_eq!(assert_graph_smoothing(s, dir.path()), 1680);
+}
+
+/// SPEC 6, the paper's order: every kept row is compatible with the best row of the tile
+/// the pass came from (the start tile: its own best). The pass order is recomputed here from
+/// the grid alone.
+#[test]
+fn paper_order_invariant_holds_for_every_row() {
+    let mut s = builtin("obstacle-refined").unwrap();
+    s.smoothing.order = Order::Paper;
+    let g = run(&s, 0);
+    let dir = tempfile::tempdir().unwrap();
+    dataset::write_all(dir.path(), &g, &s).unwrap();
+    let rows = read_dataset(&dir.path().join("dataset.csv"), s.n_links());
+    assert_eq!(rows.len(), 1680, "the paper's order still fills every tile");
+    let grid = Grid::new(&s);
+    let mut best: HashMap<(usize, usize), &Vec<f64>> = HashMap::new();
+    for r in &rows {
+        best.entry((r.col, r.row)).or_insert(&r.beta);
+    }
+    let Start::Point(p) = s.smoothing.start else {
+        panic!("obstacle-refined names its start")
+    };
+    let start = grid.tile_of(p[0], p[1]).unwrap();
     let (c0, r0) = grid.col_row(start);
     // The nearest tile with rows walking from (c, r) towards the start: along the column
     // to row r0, then along row r0 to c0.
@@ -259,7 +364,6 @@ fn smoothing_invariant_holds_for_every_row() {
             .expect("the start tile has rows")
     };
     let delta = s.smoothing.delta;
-    let mut checked = 0;
     for row in &rows {
         let reference = reference(row.col, row.row);
         for (i, (a, b)) in row.beta.iter().zip(reference).enumerate() {
@@ -272,9 +376,79 @@ fn smoothing_invariant_holds_for_every_row() {
                 (a - b).abs()
             );
         }
-        checked += 1;
     }
-    assert_eq!(checked, 1680);
+}
+
+/// The coverage issue's scenario with an automatic start: one component over every tile, and
+/// its rows smooth by the files alone.
+#[test]
+fn five_link_auto_start_covers_every_tile() {
+    let s = builtin("five-link").unwrap();
+    assert_eq!(s.smoothing.start, Start::Auto);
+    let g = run(&s, 0);
+    let active = g.grid.active_count();
+    assert_eq!(active, 336);
+    assert_eq!(g.rows.len(), active * s.smoothing.keep);
+    assert!(g.short_tiles().is_empty());
+    assert_eq!(g.coverage_pct(), 100.0);
+    assert_eq!(g.components(), 1);
+    assert!(!g.path_crosses_seam(), "{:?}", g.crossings);
+    let choice = g.start_choice.as_ref().expect("auto records its choice");
+    assert_eq!(choice.chosen.tile, g.start);
+    assert!(choice.candidates >= 20, "{} candidates", choice.candidates);
+    let dir = tempfile::tempdir().unwrap();
+    dataset::write_all(dir.path(), &g, &s).unwrap();
+    assert_eq!(assert_graph_smoothing(&s, dir.path()), 1680);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["coverage_pct"], 100.0);
+    assert_eq!(summary["components"], 1);
+    assert_eq!(summary["path_crosses_seam"], false);
+}
+
+/// Seams are recomputed from the dataset: exactly the 4-adjacent pairs whose best rows
+/// differ by more than delta in some joint, and `seams.csv` lists them all.
+#[test]
+fn seams_csv_lists_every_incompatible_adjacent_pair() {
+    let s = builtin("two-obstacles").unwrap();
+    let g = run(&s, 0);
+    let dir = tempfile::tempdir().unwrap();
+    dataset::write_all(dir.path(), &g, &s).unwrap();
+    let rows = read_dataset(&dir.path().join("dataset.csv"), s.n_links());
+    let mut best: HashMap<(usize, usize), &Vec<f64>> = HashMap::new();
+    for r in &rows {
+        best.entry((r.col, r.row)).or_insert(&r.beta);
+    }
+    let mut want = std::collections::BTreeSet::new();
+    for (&(c, r), a) in &best {
+        for n in [(c + 1, r), (c, r + 1)] {
+            if let Some(b) = best.get(&n)
+                && a.iter()
+                    .zip(b.iter())
+                    .any(|(x, y)| (x - y).abs() > s.smoothing.delta)
+            {
+                want.insert(((c, r), n));
+            }
+        }
+    }
+    let text = std::fs::read_to_string(dir.path().join("seams.csv")).unwrap();
+    let got: std::collections::BTreeSet<_> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<usize> = l.split(',').take(4).map(|x| x.parse().unwrap()).collect();
+            ((v[0], v[1]), (v[2], v[3]))
+        })
+        .collect();
+    assert!(!want.is_empty(), "two-obstacles has seams");
+    assert_eq!(got, want);
+    assert!(g.coverage_pct() >= 99.0, "coverage {}", g.coverage_pct());
+    // Every tile a feasible sample reached holds rows; the rest say why.
+    for t in g.tiles.iter().filter(|t| t.active) {
+        assert!(t.kept > 0 || !t.reached(), "tile {} {}", t.col, t.row);
+    }
+    assert_eq!(assert_graph_smoothing(&s, dir.path()), rows.len());
 }
 
 #[test]
@@ -323,15 +497,19 @@ fn paper_counts() {
     assert_eq!(summary["rows"], 1680);
     assert_eq!(summary["scenario"]["name"], "obstacle-refined");
 
-    let free = run(&builtin("free").unwrap(), 0);
-    assert_eq!(free.grid.active_count(), 180);
-    assert_eq!(free.rows.len(), 540);
+    for (name, rows) in [("free", 540), ("obstacle", 600), ("obstacle-fine", 1680)] {
+        let g = run(&builtin(name).unwrap(), 0);
+        assert_eq!(g.rows.len(), rows, "{name}");
+        assert!(g.short_tiles().is_empty(), "{name}");
+    }
 }
 
 #[test]
 fn without_refinement_short_tiles_are_reported_with_reasons() {
     let mut s = builtin("obstacle").unwrap();
     s.sampling.pool = 1000;
+    s.smoothing.order = Order::Paper;
+    s.smoothing.repair = 0;
     let g = run(&s, 0);
     let short = g.short_tiles();
     assert!(
@@ -353,6 +531,32 @@ fn without_refinement_short_tiles_are_reported_with_reasons() {
             .iter()
             .any(|t| t.shortfall.unwrap().as_str() == "budget spent")
     );
+}
+
+/// Repair fills, during the pass, the tiles the paper's pass empties or leaves short.
+#[test]
+fn repair_fills_the_tiles_smoothing_left_short() {
+    let mut s = builtin("obstacle").unwrap();
+    s.sampling.pool = 1000;
+    s.smoothing.order = Order::Paper;
+    s.smoothing.repair = 0;
+    let before = run(&s, 0);
+    assert!(!before.short_tiles().is_empty());
+    assert_eq!(before.repair_samples, 0);
+    s.smoothing.repair = 100_000;
+    let after = run(&s, 0);
+    assert!(
+        after.short_tiles().is_empty(),
+        "{} short",
+        after.short_tiles().len()
+    );
+    assert!(after.repair_samples > 0);
+    let repaired: Vec<_> = after.tiles.iter().filter(|t| t.repaired > 0).collect();
+    assert!(!repaired.is_empty());
+    for t in &repaired {
+        assert_eq!(t.state.as_str(), "repaired");
+        assert!(t.repair_samples > 0);
+    }
 }
 
 fn small() -> Scenario {

@@ -51,7 +51,7 @@ fn tiles_png_shades_exactly_the_active_tiles() {
     let (s, g) = scenario();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("tiles.png");
-    tiles_png(&path, &s, &g).unwrap();
+    tiles_png(&path, &s, &g, None).unwrap();
     let img = open(&path);
     assert_eq!(img.dimensions(), (AREA_LAYOUT.width, AREA_LAYOUT.height));
     let view = area_view(&s);

@@ -36,6 +36,19 @@ pub const ACTIVE: Rgb = [205, 205, 205];
 /// Active tiles behind data (results, generator): lighter, so markers keep their contrast.
 pub const ACTIVE_LIGHT: Rgb = [238, 238, 238];
 pub const GRID: Rgb = [150, 150, 150];
+/// Tiles of components after the first (the first is [`ACTIVE`]), cycled.
+pub const COMPONENT_COLOURS: [Rgb; 4] = [
+    [170, 200, 240],
+    [180, 225, 170],
+    [215, 190, 235],
+    [240, 220, 150],
+];
+/// Reached tiles holding fewer than `keep` rows.
+pub const SHORT: Rgb = [250, 160, 90];
+/// Active tiles no feasible sample reached.
+pub const UNREACHABLE: Rgb = [245, 200, 200];
+/// Edges between adjacent tiles whose best rows are incompatible.
+pub const SEAM: Rgb = [200, 0, 160];
 pub const GRID_LIGHT: Rgb = [215, 215, 215];
 /// Outline of the working area.
 pub const AREA_EDGE: Rgb = [90, 90, 90];
@@ -202,9 +215,32 @@ fn write_file(path: &Path, bytes: &[u8]) -> Result<(), RenderError> {
     })
 }
 
+/// What smoothing made of a tile, for the tiles plot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TileShade {
+    Inactive,
+    /// Holds `keep` rows, in this component (0: grown from the start).
+    Component(u32),
+    Short,
+    Unreachable,
+}
+
+/// Per tile its shade, and the seams as pairs of adjacent tiles.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TileMap {
+    pub shade: Vec<TileShade>,
+    pub seams: Vec<(usize, usize)>,
+}
+
 /// The working area with its tiles, active ones shaded, the obstacles and the path points
-/// (the paper's Fig. 2 and 4).
-pub fn tiles_png(path: &Path, scenario: &Scenario, grid: &Grid) -> Result<(), RenderError> {
+/// (the paper's Fig. 2 and 4); with a [`TileMap`], the tiles shaded by component and state
+/// and the seams drawn between them.
+pub fn tiles_png(
+    path: &Path,
+    scenario: &Scenario,
+    grid: &Grid,
+    map: Option<&TileMap>,
+) -> Result<(), RenderError> {
     let title = format!(
         "{}: tiles of side {}, {} active",
         scenario.name,
@@ -213,12 +249,84 @@ pub fn tiles_png(path: &Path, scenario: &Scenario, grid: &Grid) -> Result<(), Re
     );
     let mut plot = Plot::new(AREA_LAYOUT, area_view(scenario), title);
     draw_tiles(&mut plot, grid, ACTIVE, GRID);
+    if let Some(m) = map {
+        draw_tile_map(&mut plot, grid, m);
+    }
     draw_area_edge(&mut plot, scenario);
     draw_obstacles(&mut plot, scenario);
     draw_path_points(&mut plot, scenario, 5.0);
     legend_area(&mut plot, scenario, ACTIVE);
+    if let Some(m) = map {
+        legend_tile_map(&mut plot, m);
+    }
     plot.legend(LegendKey::Marker(Marker::Cross, REQUIRED), "path point");
     save_png(path, plot.finish())
+}
+
+fn shade_colour(s: TileShade) -> Option<Rgb> {
+    match s {
+        TileShade::Inactive | TileShade::Component(0) => None,
+        TileShade::Component(k) => {
+            Some(COMPONENT_COLOURS[(k as usize - 1) % COMPONENT_COLOURS.len()])
+        }
+        TileShade::Short => Some(SHORT),
+        TileShade::Unreachable => Some(UNREACHABLE),
+    }
+}
+
+/// Tiles of later components and unfilled ones over the active shade; seams on top.
+fn draw_tile_map(plot: &mut Plot, grid: &Grid, m: &TileMap) {
+    for (t, &s) in m.shade.iter().enumerate() {
+        if let Some(c) = shade_colour(s) {
+            let [x0, y0, x1, y1] = grid.rect(t);
+            let inset = 0.06 * grid.side;
+            plot.fill_rects([[x0 + inset, y0 + inset, x1 - inset, y1 - inset]], c);
+        }
+    }
+    let edges = m.seams.iter().map(|&(a, b)| {
+        let ([ax0, ay0, ax1, ay1], [bx0, by0, ..]) = (grid.rect(a), grid.rect(b));
+        if bx0 > ax0 {
+            ([ax1, ay0], [ax1, ay1])
+        } else if by0 > ay0 {
+            ([ax0, ay1], [ax1, ay1])
+        } else {
+            ([ax0, ay0], [ax0, ay1])
+        }
+    });
+    plot.segments(edges, SEAM, 3.0);
+}
+
+fn legend_tile_map(plot: &mut Plot, m: &TileMap) {
+    let mut seen: Vec<TileShade> = m.shade.clone();
+    seen.sort_by_key(|s| match s {
+        TileShade::Component(k) => (0, *k),
+        TileShade::Short => (1, 0),
+        TileShade::Unreachable => (2, 0),
+        TileShade::Inactive => (3, 0),
+    });
+    seen.dedup();
+    if seen
+        .iter()
+        .any(|s| matches!(s, TileShade::Component(k) if *k > 0))
+    {
+        plot.legend(LegendKey::Patch(ACTIVE), "component 1 (from the start)");
+    }
+    for s in seen {
+        if let Some(c) = shade_colour(s) {
+            let label = match s {
+                TileShade::Component(k) => format!("component {}", k + 1),
+                TileShade::Short => "short of rows".into(),
+                _ => "unreachable".into(),
+            };
+            plot.legend(LegendKey::Patch(c), label);
+        }
+    }
+    if !m.seams.is_empty() {
+        plot.legend(
+            LegendKey::Line(SEAM, 3.0, 1.0),
+            format!("seam ({})", m.seams.len()),
+        );
+    }
 }
 
 /// Required path points (red crosses), each network's reached points (its own colour and

@@ -1,8 +1,31 @@
-//! The four scenarios of SPEC section 10 (reconstructions of the paper's figures).
+//! The four scenarios of SPEC section 10 (reconstructions of the paper's figures), and three
+//! users' scenarios beyond the paper (other arms, other obstacles) defined by the TOML files
+//! in `scenarios/`.
 
 use super::*;
 
-pub const BUILTIN_NAMES: [&str; 4] = ["free", "obstacle", "obstacle-fine", "obstacle-refined"];
+pub const BUILTIN_NAMES: [&str; 7] = [
+    "free",
+    "obstacle",
+    "obstacle-fine",
+    "obstacle-refined",
+    "five-link",
+    "mid-obstacle",
+    "two-obstacles",
+];
+
+/// The users' scenarios, as files a user would write.
+const USER_SCENARIOS: [(&str, &str); 3] = [
+    ("five-link", include_str!("../../scenarios/five-link.toml")),
+    (
+        "mid-obstacle",
+        include_str!("../../scenarios/mid-obstacle.toml"),
+    ),
+    (
+        "two-obstacles",
+        include_str!("../../scenarios/two-obstacles.toml"),
+    ),
+];
 
 /// The 13-point path shared by all built-ins: every table I point and (-20, 70).
 pub const PAPER_PATH: [[f64; 2]; 13] = [
@@ -37,6 +60,9 @@ fn paper_area(tile: f64) -> Area {
 }
 
 pub fn builtin(name: &str) -> Option<Scenario> {
+    if let Some((_, text)) = USER_SCENARIOS.iter().find(|(n, _)| *n == name) {
+        return Some(Scenario::from_toml_str(text).expect("a built-in scenario is valid"));
+    }
     let obstacle = |name: &str, description: &str, tile: f64, keep: usize, rounds: u32| Scenario {
         name: name.into(),
         description: description.into(),
@@ -57,7 +83,9 @@ pub fn builtin(name: &str) -> Option<Scenario> {
         smoothing: Smoothing {
             delta: 0.5,
             keep,
-            start: [20.0, 72.0],
+            start: Start::Point([20.0, 72.0]),
+            order: Order::default(),
+            repair: default_repair(),
         },
         refinement: Refinement {
             rounds,
@@ -85,7 +113,9 @@ pub fn builtin(name: &str) -> Option<Scenario> {
             smoothing: Smoothing {
                 delta: 0.5,
                 keep: 3,
-                start: [0.0, 70.0],
+                start: Start::Point([0.0, 70.0]),
+                order: Order::default(),
+                repair: default_repair(),
             },
             refinement: Refinement {
                 rounds: 1,

@@ -158,12 +158,81 @@ pub struct Smoothing {
     pub delta: f64,
     /// Rows per tile in the training set.
     pub keep: usize,
-    /// A point in the start tile.
-    pub start: [f64; 2],
+    /// The start tile: a point in it, or chosen from the pools (`"auto"`, the default).
+    #[serde(default)]
+    pub start: Start,
+    /// The order tiles are compared in.
+    #[serde(default)]
+    pub order: Order,
+    /// Samples drawn at most inside a short tile's allowed box, per tile and reference,
+    /// before the pass moves on (0: no repair).
+    #[serde(default = "default_repair")]
+    pub repair: u32,
 }
 
 fn default_delta() -> f64 {
     0.5
+}
+
+pub(crate) fn default_repair() -> u32 {
+    100_000
+}
+
+/// Where smoothing starts (SPEC 6, 6b).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum Start {
+    /// The candidate whose first component holds most path tiles, then most tiles.
+    #[default]
+    Auto,
+    /// The tile containing this point.
+    Point([f64; 2]),
+}
+
+impl Serialize for Start {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Start::Auto => s.serialize_str("auto"),
+            Start::Point(p) => p.serialize(s),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Start {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = Start;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("\"auto\" or a point [x, y]")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Start, E> {
+                if v == "auto" {
+                    Ok(Start::Auto)
+                } else {
+                    Err(E::invalid_value(serde::de::Unexpected::Str(v), &self))
+                }
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, a: A) -> Result<Start, A::Error> {
+                let p = <[f64; 2]>::deserialize(serde::de::value::SeqAccessDeserializer::new(a))?;
+                Ok(Start::Point(p))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// The order smoothing compares tiles in (SPEC 6, 6b).
+#[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Order {
+    /// The path's tiles in path order from the start, then outward breadth-first over the
+    /// 4-neighbour graph: seams fall away from the path.
+    #[default]
+    PathFirst,
+    /// Breadth-first over the 4-neighbour graph of active tiles from the start.
+    BreadthFirst,
+    /// The paper's: along the start tile's row, then up and down every column.
+    Paper,
 }
 
 #[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]

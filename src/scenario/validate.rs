@@ -35,6 +35,12 @@ impl ScenarioError {
     }
 }
 
+/// Refinement rounds at most.
+pub const MAX_ROUNDS: u32 = 100;
+
+/// Repair samples per tile and reference at most: beyond it a tile is not short of samples.
+pub const MAX_REPAIR: u32 = 10_000_000;
+
 fn bad(field: impl Into<String>, value: impl std::fmt::Debug, rule: &str) -> ScenarioError {
     ScenarioError::Invalid {
         field: field.into(),
@@ -243,7 +249,23 @@ impl Scenario {
                 &format!("must not exceed sampling.pool ({})", s.pool),
             ));
         }
-        point_in_area("smoothing.start", m.start, a)?;
+        if let Start::Point(p) = m.start {
+            point_in_area("smoothing.start", p, a)?;
+        }
+        if m.repair > MAX_REPAIR {
+            return Err(bad(
+                "smoothing.repair",
+                m.repair,
+                &format!("at most {MAX_REPAIR} samples per tile and reference"),
+            ));
+        }
+        if self.refinement.rounds > MAX_ROUNDS {
+            return Err(bad(
+                "refinement.rounds",
+                self.refinement.rounds,
+                &format!("at most {MAX_ROUNDS} rounds (the paper's second gave little)"),
+            ));
+        }
         if self.refinement.rounds > 0 && self.refinement.per_tile == 0 {
             return Err(bad(
                 "refinement.per_tile",
@@ -260,14 +282,12 @@ impl Scenario {
                 "leaves no active tile (every tile is outside the region or overlaps an obstacle)",
             ));
         }
-        match grid.tile_of(m.start[0], m.start[1]) {
-            Some(t) if grid.active[t] => {}
-            _ => {
-                return Err(bad(
-                    "smoothing.start",
-                    m.start,
-                    "must lie in an active tile",
-                ));
+        if let Start::Point(p) = m.start {
+            match grid.tile_of(p[0], p[1]) {
+                Some(t) if grid.active[t] => {}
+                _ => {
+                    return Err(bad("smoothing.start", p, "must lie in an active tile"));
+                }
             }
         }
         Ok(())

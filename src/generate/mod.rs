@@ -1,0 +1,188 @@
+//! The generation pipeline: sample into pools ([`fill`]), smooth with repair and refine
+//! ([`refine`]), select the rows and say what every tile got ([`select`]) (SPEC sections 3-7).
+
+mod fill;
+mod refine;
+mod select;
+
+pub use fill::{ROUND, round_size};
+pub use select::{Row, Shortfall, TileReport, TileState};
+
+use crate::sampling::gpu::AdapterSummary;
+use crate::sampling::{Backend, SamplingError};
+use crate::scenario::{Grid, Scenario};
+use crate::smoothing::{Crossing, Seam, Smoothed, StartChoice};
+use std::time::Instant;
+
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct StageSeconds {
+    pub sampling: f64,
+    pub smoothing: f64,
+    pub refinement: f64,
+    pub selection: f64,
+}
+
+#[derive(Clone, Debug)]
+pub struct Generated {
+    pub grid: Grid,
+    pub rows: Vec<Row>,
+    pub tiles: Vec<TileReport>,
+    /// Generation samples drawn.
+    pub generation_samples: u64,
+    pub refinement_samples: u64,
+    /// Drawn inside short tiles' boxes during the smoothing passes.
+    pub repair_samples: u64,
+    /// Seconds inside the sampler (generation, refinement and repair).
+    pub sampling_seconds: f64,
+    pub feasible_fraction: f64,
+    /// % of pooled samples that survived the first smoothing.
+    pub survival_pct: f64,
+    /// % of pooled and refinement samples that survived the final smoothing.
+    pub final_survival_pct: f64,
+    pub budget_spent: bool,
+    pub stages: StageSeconds,
+    pub seed: u64,
+    pub backend: String,
+    /// The GPU adapter that sampled, if one did.
+    pub adapter: Option<AdapterSummary>,
+    /// The start tile, and how it was chosen under `start = "auto"`.
+    pub start: usize,
+    pub start_choice: Option<StartChoice>,
+    /// The final smoothing: survivors by origin, references, what the pass did per tile.
+    pub smoothed: Smoothed,
+    pub seams: Vec<Seam>,
+    /// Seams and unfilled tiles along the path, in path order.
+    pub crossings: Vec<Crossing>,
+}
+
+impl Generated {
+    pub fn raw_samples(&self) -> u64 {
+        self.generation_samples + self.refinement_samples + self.repair_samples
+    }
+
+    pub fn samples_per_second(&self) -> f64 {
+        self.raw_samples() as f64 / self.sampling_seconds.max(1e-9)
+    }
+
+    pub fn short_tiles(&self) -> Vec<&TileReport> {
+        self.tiles
+            .iter()
+            .filter(|t| t.shortfall.is_some())
+            .collect()
+    }
+
+    /// % of the tiles where any feasible sample landed that hold `keep` rows.
+    pub fn coverage_pct(&self) -> f64 {
+        let reached = self.tiles.iter().filter(|t| t.reached()).count();
+        let full = self
+            .tiles
+            .iter()
+            .filter(|t| t.reached() && t.shortfall.is_none())
+            .count();
+        100.0 * full as f64 / reached.max(1) as f64
+    }
+
+    pub fn components(&self) -> usize {
+        self.smoothed.components()
+    }
+
+    pub fn path_crosses_seam(&self) -> bool {
+        !self.crossings.is_empty()
+    }
+
+    /// One sentence per crossing, naming the path segment and the tiles, for warnings.
+    pub fn crossing_lines(&self, path: &[[f64; 2]]) -> Vec<String> {
+        let tile = |t: usize| {
+            let (c, r) = self.grid.col_row(t);
+            format!("({c}, {r})")
+        };
+        let segment = |i: usize| {
+            let (a, b) = (path[i], path[(i + 1).min(path.len() - 1)]);
+            format!(
+                "segment {} ({}, {}) -> ({}, {})",
+                i + 1,
+                a[0],
+                a[1],
+                b[0],
+                b[1]
+            )
+        };
+        self.crossings
+            .iter()
+            .map(|c| match *c {
+                Crossing::Seam { segment: i, a, b } => format!(
+                    "the path crosses a seam on {}: tiles {} and {} hold incompatible poses, so the network is unreliable there",
+                    segment(i),
+                    tile(a),
+                    tile(b)
+                ),
+                Crossing::Unfilled { segment: i, tile: t } => format!(
+                    "the path passes through tile {} on {}, which holds fewer than keep rows ({})",
+                    tile(t),
+                    segment(i),
+                    self.tiles[t].state.as_str()
+                ),
+            })
+            .collect()
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum GenerateError {
+    #[error(transparent)]
+    Sampling(#[from] SamplingError),
+    #[error(
+        "the start tile (col {col}, row {row}) received no feasible sample in {samples} samples; raise sampling.budget or move smoothing.start"
+    )]
+    EmptyStart {
+        col: usize,
+        row: usize,
+        samples: u64,
+    },
+    #[error(
+        "no feasible sample landed in any active tile in {samples} samples; check the arm's reach and the obstacles, or raise sampling.budget"
+    )]
+    NothingFeasible { samples: u64 },
+}
+
+pub fn generate(
+    s: &Scenario,
+    backend: &mut Backend,
+    quiet: bool,
+) -> Result<Generated, GenerateError> {
+    let grid = Grid::new(s);
+    let t0 = Instant::now();
+    let filled = fill::fill(s, &grid, backend, quiet)?;
+    let sampling = t0.elapsed().as_secs_f64();
+    let refined = refine::smooth_and_refine(s, &grid, backend, &filled, quiet)?;
+    let t3 = Instant::now();
+    let selected = select::select(s, &grid, &filled, &refined);
+    let stages = StageSeconds {
+        sampling,
+        smoothing: refined.smoothing_seconds,
+        refinement: refined.refinement_seconds,
+        selection: t3.elapsed().as_secs_f64(),
+    };
+    Ok(Generated {
+        rows: selected.rows,
+        tiles: selected.tiles,
+        generation_samples: filled.drawn,
+        refinement_samples: refined.refinement_samples,
+        repair_samples: refined.repair_samples,
+        sampling_seconds: filled.sampling_seconds + refined.sampling_seconds,
+        feasible_fraction: filled.feasible_total() as f64 / filled.drawn.max(1) as f64,
+        survival_pct: refined.survival_pct,
+        final_survival_pct: refined.final_survival_pct,
+        budget_spent: filled.budget_spent,
+        stages,
+        seed: s.sampling.seed,
+        backend: backend.describe(),
+        adapter: backend.adapter().cloned(),
+        start: refined.smoothed.start,
+        start_choice: refined.start_choice,
+        seams: selected.seams,
+        crossings: selected.crossings,
+        smoothed: refined.smoothed,
+        grid,
+    })
+}

@@ -1,0 +1,305 @@
+//! Smoothing (SPEC sections 6 and 6b) and the allowed boxes of refinement (SPEC section 7).
+//!
+//! Neighbouring tiles must get similar poses for the data to be a learnable function: a
+//! sample survives only if it is compatible (every angle within delta) with the best
+//! survivor of the tile the pass came from. The paper walks the start tile's row and then
+//! every column ([`paper`]); that order compares poses across obstacles and gaps, so for
+//! scenarios of any shape the pass grows over the 4-neighbour graph of active tiles instead
+//! ([`graph`]), repairs a short tile by sampling inside its allowed box before moving on,
+//! and starts a new component where no neighbour can fill a tile. [`start`] chooses the
+//! start tile, [`seams`] finds where adjacent tiles disagree and whether the path crosses.
+
+mod graph;
+mod paper;
+pub mod seams;
+pub mod start;
+
+use crate::sampling::JointBox;
+use crate::scenario::{Grid, MAX_LINKS, Order};
+use crate::tiles::Sample;
+
+pub use seams::{Crossing, Seam, path_crossings, path_tiles, seams};
+pub use start::{Score, StartChoice, choose_start};
+
+pub type Angles = [f32; MAX_LINKS];
+
+/// Per joint [lo, hi]: the range a tile's samples were filtered with (SPEC 7's allowed
+/// range), so refinement and repair sample exactly where survivors may lie.
+pub type Bounds = [[f32; 2]; MAX_LINKS];
+
+/// What the pass did with a tile.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TilePass {
+    Inactive,
+    /// Never given a reference, or reached with nothing to filter and nothing repaired.
+    Empty,
+    /// Every sample deleted as incompatible with the reference.
+    Emptied,
+    Kept,
+}
+
+/// The knobs of one pass, fixed for the whole generation.
+#[derive(Clone, Copy, Debug)]
+pub struct Rules<'a> {
+    pub grid: &'a Grid,
+    pub n: usize,
+    pub delta: f64,
+    /// Rows per tile wanted: a tile with fewer survivors is short and repaired.
+    pub keep: usize,
+    /// Joint limits, radians.
+    pub limits: &'a [f32],
+    pub order: Order,
+    /// Active tiles the path passes through, in path order.
+    pub path: &'a [usize],
+    /// Repair samples per tile and reference at most (0: none).
+    pub repair: u32,
+}
+
+/// Samples more candidates for a short tile: feasible samples drawn inside `bounds` whose end
+/// point lands in `tile`, near the poses `from` (the reference first, then the other rows of
+/// its tile). The pass calls it; the generation stage owns the sampler.
+pub trait Repair {
+    type Error;
+    /// At most `budget` samples drawn, stopping once `need` have landed; returns the landed
+    /// feasible samples and how many were drawn.
+    fn repair(
+        &mut self,
+        tile: usize,
+        bounds: &Bounds,
+        from: &[Angles],
+        need: usize,
+        budget: u32,
+    ) -> Result<(Vec<Sample>, u64), Self::Error>;
+}
+
+/// A repairer that finds nothing: the passes that only evaluate a start.
+pub struct NoRepair;
+
+impl Repair for NoRepair {
+    type Error = std::convert::Infallible;
+    fn repair(
+        &mut self,
+        _: usize,
+        _: &Bounds,
+        _: &[Angles],
+        _: usize,
+        _: u32,
+    ) -> Result<(Vec<Sample>, u64), Self::Error> {
+        Ok((Vec::new(), 0))
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Smoothed {
+    /// Survivors per tile, best first.
+    pub tiles: Vec<Vec<Sample>>,
+    /// The allowed range each tile was filtered with (None: never reached).
+    pub bounds: Vec<Option<Bounds>>,
+    /// The tile whose best survivor was the reference (a component's seed: itself).
+    pub parent: Vec<Option<usize>>,
+    /// Which component a tile with survivors belongs to; 0 grows from the start tile.
+    pub component: Vec<Option<u32>>,
+    pub pass: Vec<TilePass>,
+    /// Repair samples drawn for each tile.
+    pub repair_drawn: Vec<u64>,
+    pub start: usize,
+}
+
+impl Smoothed {
+    fn new(grid: &Grid, tiles: Vec<Vec<Sample>>, start: usize) -> Self {
+        let len = grid.len();
+        Self {
+            tiles,
+            bounds: vec![None; len],
+            parent: vec![None; len],
+            component: vec![None; len],
+            pass: grid
+                .active
+                .iter()
+                .map(|&a| {
+                    if a {
+                        TilePass::Empty
+                    } else {
+                        TilePass::Inactive
+                    }
+                })
+                .collect(),
+            repair_drawn: vec![0; len],
+            start,
+        }
+    }
+
+    pub fn survivors(&self) -> usize {
+        self.tiles.iter().map(Vec::len).sum()
+    }
+
+    /// Survivors that were in the pools the pass was given (not drawn by its repair).
+    pub fn pooled_survivors(&self) -> usize {
+        self.tiles
+            .iter()
+            .flatten()
+            .filter(|s| s.origin() != crate::tiles::Origin::Repaired)
+            .count()
+    }
+
+    pub fn emptied(&self) -> Vec<usize> {
+        (0..self.pass.len())
+            .filter(|&t| self.pass[t] == TilePass::Emptied)
+            .collect()
+    }
+
+    /// Components with at least one tile.
+    pub fn components(&self) -> usize {
+        self.component
+            .iter()
+            .flatten()
+            .max()
+            .map_or(0, |&k| k as usize + 1)
+    }
+
+    pub fn repair_samples(&self) -> u64 {
+        self.repair_drawn.iter().sum()
+    }
+}
+
+/// Every angle within delta (compared in f64, as the independent checks do).
+pub fn compatible(a: &[f32], b: &[f32], delta: f64) -> bool {
+    a.iter()
+        .zip(b)
+        .all(|(x, y)| (*x as f64 - *y as f64).abs() <= delta)
+}
+
+/// Compatible with every reference.
+fn compatible_all(s: &Sample, refs: &[Angles], n: usize, delta: f64) -> bool {
+    refs.iter()
+        .all(|r| compatible(&s.beta[..n], &r[..n], delta))
+}
+
+/// The range compatible with every reference: each angle within delta of each, clipped to
+/// the joint limits. None where it is empty. With one reference it is SPEC 7's box.
+pub fn bounds_of(refs: &[Angles], limits: &[f32], delta: f64) -> Option<Bounds> {
+    let mut b = [[0.0f32; 2]; MAX_LINKS];
+    for (i, &limit) in limits.iter().enumerate() {
+        let lo = refs
+            .iter()
+            .map(|r| r[i] as f64 - delta)
+            .fold(-limit as f64, f64::max) as f32;
+        let hi = refs
+            .iter()
+            .map(|r| r[i] as f64 + delta)
+            .fold(limit as f64, f64::min) as f32;
+        if lo > hi {
+            return None;
+        }
+        b[i] = [lo, hi];
+    }
+    Some(b)
+}
+
+/// The kernel's box of a tile: (center, half, lo, hi) per joint.
+pub fn joint_boxes(bounds: &Bounds, n: usize) -> impl Iterator<Item = JointBox> + '_ {
+    bounds[..n]
+        .iter()
+        .map(|&[lo, hi]| [(lo + hi) / 2.0, (hi - lo) / 2.0, lo, hi])
+}
+
+/// A box F6 rejects everything in (lo > hi).
+pub const EMPTY_BOX: JointBox = [0.0, 0.0, 1.0, -1.0];
+
+/// The allowed box of every tile, n per tile; tiles never reached get an empty box, so F6
+/// rejects everything that lands there.
+pub fn allowed_boxes(bounds: &[Option<Bounds>], n: usize) -> Vec<JointBox> {
+    let mut boxes = Vec::with_capacity(bounds.len() * n);
+    for b in bounds {
+        match b {
+            Some(b) => boxes.extend(joint_boxes(b, n)),
+            None => boxes.extend(std::iter::repeat_n(EMPTY_BOX, n)),
+        }
+    }
+    boxes
+}
+
+/// Where a pass starts: a tile, and the pose its samples must be compatible with (None: the
+/// tile's own best, as in the paper).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StartPose {
+    pub tile: usize,
+    pub pose: Option<Angles>,
+}
+
+impl StartPose {
+    fn reference(&self, pools: &[Vec<Sample>]) -> Angles {
+        self.pose.unwrap_or(pools[self.tile][0].beta)
+    }
+}
+
+/// Smooths `pools` (per tile, best first) from `start` in the order the rules name. `None`
+/// if the start tile holds no sample.
+pub fn smooth<R: Repair>(
+    rules: &Rules,
+    pools: Vec<Vec<Sample>>,
+    start: StartPose,
+    repair: &mut R,
+) -> Result<Option<Smoothed>, R::Error> {
+    if pools[start.tile].is_empty() {
+        return Ok(None);
+    }
+    match rules.order {
+        Order::Paper => paper::smooth(rules, pools, start, repair).map(Some),
+        Order::PathFirst | Order::BreadthFirst => {
+            graph::smooth(rules, pools, start, repair).map(Some)
+        }
+    }
+}
+
+/// Keeps the samples compatible with every reference, best first; tops a short tile up
+/// by repair inside the references' common range, near `seeds`. Returns the survivors and
+/// that range.
+fn filter_and_repair<R: Repair>(
+    rules: &Rules,
+    candidates: &mut Vec<Sample>,
+    t: usize,
+    refs: &[Angles],
+    seeds: &[Angles],
+    repair: &mut R,
+    drawn: &mut u64,
+) -> Result<(Vec<Sample>, Option<Bounds>), R::Error> {
+    let (n, delta) = (rules.n, rules.delta);
+    let keep = |c: &[Sample]| -> Vec<Sample> {
+        c.iter()
+            .filter(|s| compatible_all(s, refs, n, delta))
+            .copied()
+            .collect()
+    };
+    let bounds = bounds_of(refs, rules.limits, delta);
+    let mut survivors = keep(candidates);
+    if survivors.len() < rules.keep
+        && rules.repair > 0
+        && let Some(b) = &bounds
+    {
+        let (new, d) = repair.repair(t, b, seeds, rules.keep - survivors.len(), rules.repair)?;
+        *drawn += d;
+        if !new.is_empty() {
+            candidates.extend(new);
+            candidates.sort_unstable_by(Sample::rank);
+            survivors = keep(candidates);
+        }
+    }
+    Ok((survivors, bounds))
+}
+
+/// The angles of the first `keep` samples: where repair aims from.
+fn seeds(samples: &[Sample], keep: usize) -> Vec<Angles> {
+    samples.iter().take(keep).map(|s| s.beta).collect()
+}
+
+/// Active 4-neighbours of a tile.
+fn neighbours(grid: &Grid, t: usize) -> impl Iterator<Item = usize> + '_ {
+    let (c, r) = grid.col_row(t);
+    let (c, r) = (c as isize, r as isize);
+    [(c - 1, r), (c + 1, r), (c, r - 1), (c, r + 1)]
+        .into_iter()
+        .filter(|&(c, r)| c >= 0 && r >= 0 && (c as usize) < grid.cols && (r as usize) < grid.rows)
+        .map(|(c, r)| grid.index(c as usize, r as usize))
+        .filter(|&u| grid.active[u])
+}
