@@ -16,7 +16,12 @@ fn module() -> naga::Module {
 
 #[test]
 fn every_shader_parses_and_validates() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    // The source tree's shaders/: CARGO_MANIFEST_DIR where cargo runs the test, else the
+    // current directory (a prebuilt test binary run from the repository root, as
+    // bench/device.sh does on a machine without the build tree).
+    let dir = std::env::var_os("CARGO_MANIFEST_DIR")
+        .map_or_else(|| ".".into(), std::path::PathBuf::from)
+        .join("shaders");
     let mut checked = 0;
     for entry in std::fs::read_dir(&dir).expect("shaders/ exists") {
         let path = entry.expect("a directory entry").path();
