@@ -242,6 +242,8 @@ pub fn run(s: &Scenario, backend: &mut Backend, o: &RunOptions) -> Result<Outcom
         .with_context(|| format!("writing {}", report.display()))?;
     let mut outcome = outcome;
     outcome.files.push(report);
+    // Last, from the files just written: the same loader as `preselect view`.
+    outcome.files.push(crate::viewer::write(out, None)?);
     Ok(outcome)
 }
 

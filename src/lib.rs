@@ -3,7 +3,8 @@
 //!
 //! Pipeline, one module per stage: [`scenario`] -> [`sampling`] (cpu | gpu) -> [`tiles`]
 //! (pools) -> [`smoothing`] (smoothing, refinement) -> [`dataset`] -> [`nn`] (training)
-//! -> [`eval`] with [`check`] and [`readjust`] -> [`render`] (figures).
+//! -> [`eval`] with [`check`] and [`readjust`] -> [`render`] (figures) and [`viewer`] (the
+//! interactive page).
 
 pub mod arm;
 pub mod bench;
@@ -20,3 +21,4 @@ pub mod sampling;
 pub mod scenario;
 pub mod smoothing;
 pub mod tiles;
+pub mod viewer;

@@ -39,6 +39,9 @@ enum Command {
     /// Raw samples per second of the GPU and the CPU measured in the same run, and the whole
     /// generate of the scenario on each; prints a table.
     Bench(BenchArgs),
+    /// Write viewer.html, the interactive page of a run folder (the network following the
+    /// pointer, the path played as in the paper's Fig. 12, the tiles' kept rows as in Fig. 10).
+    View(ViewArgs),
     /// List the built-in scenarios.
     Scenarios,
     /// Inspect a scenario.
@@ -205,6 +208,27 @@ fn run_bench(a: &BenchArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+#[derive(clap::Args)]
+struct ViewArgs {
+    /// A folder written by `preselect run` (or `generate`: then without networks).
+    run_dir: PathBuf,
+    /// Where to write the page (default: RUN_DIR/viewer.html).
+    #[arg(long, short)]
+    out: Option<PathBuf>,
+}
+
+fn run_view(a: &ViewArgs) -> Result<ExitCode> {
+    let file = preselect::viewer::write(&a.run_dir, a.out.as_deref()).map_err(|e| {
+        if e.is_bad_input() {
+            anyhow::Error::new(BadInput(e.to_string()))
+        } else {
+            e.into()
+        }
+    })?;
+    println!("wrote {}", file.display());
+    Ok(ExitCode::SUCCESS)
+}
+
 /// Bad input (exit code 2), as opposed to a failure while working (exit code 1).
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
@@ -319,6 +343,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Train(a) => run_train(&a).map(|()| ExitCode::SUCCESS),
         Command::Eval(a) => run_eval(&a).map(|()| ExitCode::SUCCESS),
         Command::Bench(a) => run_bench(&a),
+        Command::View(a) => run_view(&a),
         Command::Scenarios => {
             for name in BUILTIN_NAMES {
                 let s = builtin(name).expect("listed built-in");

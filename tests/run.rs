@@ -80,6 +80,7 @@ fn run_writes_every_output_and_a_readable_report() {
         "summary.json",
         "tiles.png",
         "training.csv",
+        "viewer.html",
     ];
     assert_eq!(names, want, "exactly these files, no temporaries");
     let report = std::fs::read_to_string(out_dir.join("report.md")).unwrap();

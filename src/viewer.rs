@@ -1,0 +1,667 @@
+//! `viewer.html`: the paper's two interactive tools (the generator interface of Fig. 10 and
+//! the visualiser of Fig. 12) in one self-contained page that any browser opens offline.
+//!
+//! The page is built from a run folder's FILES only (`summary.json`, `pools.csv`,
+//! `seams.csv` if present, `dataset.csv`, `best-*.json`), through the one [`load`] that both
+//! `run` and `view` call: so the page follows the files as they gain columns, and a folder
+//! written by an older or newer `run` still opens. CSV files are read by column name and
+//! unknown columns are carried along for the page's tile panel.
+//!
+//! The page itself is real HTML, CSS and JavaScript in `src/viewer/`, where it can be read
+//! and linted; this module only gathers the data and inlines the three files. The page's
+//! script evaluates the networks and the rules of `check.rs` itself (its self-test,
+//! `viewer.html#selftest`, is held to the Rust by `tests/viewer.rs`).
+
+use crate::check::{Checker, Rule};
+use crate::experiment::DENSE_STEP;
+use crate::nn::json::{self, NetworkFile};
+use crate::readjust;
+use crate::scenario::{Grid, Scenario};
+use serde::Serialize;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+
+const TEMPLATE: &str = include_str!("viewer/viewer.html");
+const SCRIPT: &str = include_str!("viewer/viewer.js");
+const STYLE: &str = include_str!("viewer/viewer.css");
+/// The tags of the template that name the three parts, each replaced by its content (the
+/// page's Content-Security-Policy then allows nothing but inline code: no request leaves it).
+const STYLE_TAG: &str = r#"<link rel="stylesheet" href="viewer.css">"#;
+const SCRIPT_TAG: &str = r#"<script src="viewer.js"></script>"#;
+const DATA_TAG: &str = r#"<script type="application/json" id="viewer-data">null</script>"#;
+
+/// The networks the page offers, in the order of its selector (each file optional: the
+/// methods option of `run` may have left it out).
+pub const NETWORKS: [&str; 3] = ["br", "lm", "scg"];
+
+/// The page's file name in a run folder.
+pub const FILE_NAME: &str = "viewer.html";
+
+#[derive(Debug, thiserror::Error)]
+pub enum ViewerError {
+    #[error("{dir} is not a run folder: {reason}")]
+    NotARunFolder { dir: String, reason: String },
+    #[error("cannot read {file}: {reason}")]
+    Read { file: String, reason: String },
+    #[error("{file}: {reason}")]
+    Format { file: String, reason: String },
+    #[error("cannot write {file}: {reason}")]
+    Write { file: String, reason: String },
+}
+
+impl ViewerError {
+    /// Everything but a failed write is a problem of the run folder given (exit code 2).
+    pub fn is_bad_input(&self) -> bool {
+        !matches!(self, ViewerError::Write { .. })
+    }
+}
+
+/// Everything the page embeds, as JSON.
+#[derive(Serialize, Clone, Debug)]
+pub struct ViewerData {
+    /// The run folder's name, for the page's title.
+    pub folder: String,
+    pub scenario: Scenario,
+    pub geometry: Geometry,
+    pub tiles: Vec<TileView>,
+    /// `pools.csv` as read, every column: the tile panel lists them all.
+    pub pools: RawTable,
+    pub seams: Vec<[[usize; 2]; 2]>,
+    pub rows: Vec<DataRow>,
+    pub nets: Vec<NetView>,
+}
+
+/// What the page would otherwise have to derive from the scenario a second time.
+#[derive(Serialize, Clone, Debug)]
+pub struct Geometry {
+    /// Obstacles as counter-clockwise convex polygons ([`Scenario::polygons`]).
+    pub polygons: Vec<Vec<[f64; 2]>>,
+    pub limits_rad: Vec<f64>,
+    pub x_min: f64,
+    pub y_min: f64,
+    pub side: f64,
+    pub cols: usize,
+    pub rows: usize,
+    pub dense_step: f64,
+    pub trained_range: [f64; 2],
+}
+
+#[derive(Serialize, Clone, Debug)]
+pub struct TileView {
+    pub col: usize,
+    pub row: usize,
+    pub active: bool,
+    /// `kept`, `short`, `inactive` (derived), or the `state` column where pools.csv has one
+    /// (`repaired`, `unreachable`, `component` ...).
+    pub state: String,
+    pub component: Option<u32>,
+    pub kept: usize,
+    pub reference: Option<Reference>,
+}
+
+/// The pose smoothing compared a tile's samples with, drawn over its kept rows.
+#[derive(Serialize, Clone, Debug)]
+pub struct Reference {
+    pub beta: Vec<f64>,
+    /// Where it came from, shown on the page: the file's own columns or a stand-in.
+    pub source: String,
+}
+
+#[derive(Serialize, Clone, Debug)]
+pub struct RawTable {
+    pub columns: Vec<String>,
+    pub rows: Vec<Vec<String>>,
+}
+
+/// One row of `dataset.csv`, short keys: 1680 of them.
+#[derive(Serialize, Clone, Debug)]
+pub struct DataRow {
+    /// (tile_col, tile_row)
+    pub t: [usize; 2],
+    /// End point (x, y).
+    pub p: [f64; 2],
+    /// Angles, radians.
+    pub b: Vec<f64>,
+    /// Fitness.
+    pub f: f64,
+}
+
+#[derive(Serialize, Clone, Debug)]
+pub struct NetView {
+    /// `br`, `lm` or `scg`.
+    pub name: String,
+    pub file: String,
+    pub network: NetworkFile,
+    /// The exact readjustment (paper 5.2) of the network's pose at each path point.
+    pub readjusted: Vec<ReadjustView>,
+}
+
+#[derive(Serialize, Clone, Debug)]
+pub struct ReadjustView {
+    pub target: [f64; 2],
+    pub method: String,
+    pub beta: Vec<f64>,
+    pub max_change_deg: f64,
+    pub error: f64,
+    /// [`rule_key`] of every rule the corrected pose breaks.
+    pub violations: Vec<String>,
+}
+
+/// A rule as one short key, the same string the page's checker writes, so that the two can
+/// be compared flag by flag.
+pub fn rule_key(r: &Rule) -> String {
+    match r {
+        Rule::JointLimit { joint, .. } => format!("joint_limit:{joint}"),
+        Rule::SelfCrossing { links } => format!("self_crossing:{}-{}", links.0, links.1),
+        Rule::Obstacle { link, obstacle } => format!("obstacle:{link}:{obstacle}"),
+        Rule::Approach { obstacle } => format!("approach:{obstacle}"),
+    }
+}
+
+/// Reads a run folder into what the page embeds.
+pub fn load(dir: &Path) -> Result<ViewerData, ViewerError> {
+    if !dir.is_dir() {
+        return Err(ViewerError::NotARunFolder {
+            dir: dir.display().to_string(),
+            reason: "no such folder".into(),
+        });
+    }
+    let summary = dir.join("summary.json");
+    if !summary.is_file() {
+        return Err(ViewerError::NotARunFolder {
+            dir: dir.display().to_string(),
+            reason: "no summary.json (`preselect run` or `generate` writes one)".into(),
+        });
+    }
+    let scenario = load_scenario(&summary)?;
+    let grid = Grid::new(&scenario);
+    let rows = load_rows(&dir.join("dataset.csv"), scenario.n_links())?;
+    let pools = Table::read(&dir.join("pools.csv"))?;
+    let tiles = tiles(&pools, &grid, &rows, &scenario)?;
+    let seams_file = dir.join("seams.csv");
+    let seams = if seams_file.exists() {
+        seams(&Table::read(&seams_file)?)?
+    } else {
+        Vec::new()
+    };
+    let mut nets = Vec::new();
+    for name in NETWORKS {
+        let file = dir.join(format!("best-{name}.json"));
+        if file.exists() {
+            nets.push(load_net(&file, name, &scenario)?);
+        }
+    }
+    let geometry = Geometry {
+        polygons: scenario.polygons(),
+        limits_rad: scenario.limits_rad(),
+        x_min: grid.x_min,
+        y_min: grid.y_min,
+        side: grid.side,
+        cols: grid.cols,
+        rows: grid.rows,
+        dense_step: DENSE_STEP,
+        trained_range: crate::eval::TRAINED_RANGE,
+    };
+    Ok(ViewerData {
+        folder: folder_name(dir),
+        scenario,
+        geometry,
+        tiles,
+        pools: pools.raw(),
+        seams,
+        rows,
+        nets,
+    })
+}
+
+fn folder_name(dir: &Path) -> String {
+    std::fs::canonicalize(dir)
+        .ok()
+        .and_then(|d| d.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .unwrap_or_else(|| dir.display().to_string())
+}
+
+/// The page: the template with the style, the script and the data inlined.
+pub fn html(data: &ViewerData) -> String {
+    // No `<` anywhere in the data (JSON allows the escape in strings, the only place it can
+    // occur), so nothing in it can close the script element.
+    let json = serde_json::to_string(data)
+        .expect("finite data serialises")
+        .replace('<', "\\u003c");
+    TEMPLATE
+        .replace(STYLE_TAG, &format!("<style>\n{STYLE}</style>"))
+        .replace(
+            DATA_TAG,
+            &format!(r#"<script type="application/json" id="viewer-data">{json}</script>"#),
+        )
+        .replace(SCRIPT_TAG, &format!("<script>\n{SCRIPT}</script>"))
+}
+
+/// Loads `dir` and writes its page to `out` (default `dir/viewer.html`); returns the path.
+pub fn write(dir: &Path, out: Option<&Path>) -> Result<PathBuf, ViewerError> {
+    let page = html(&load(dir)?);
+    let file = out.map_or_else(|| dir.join(FILE_NAME), Path::to_path_buf);
+    crate::dataset::write_atomic(&file, page.as_bytes()).map_err(|e| ViewerError::Write {
+        file: file.display().to_string(),
+        reason: e.to_string(),
+    })?;
+    Ok(file)
+}
+
+/// The resolved scenario `run` recorded in `summary.json`.
+fn load_scenario(path: &Path) -> Result<Scenario, ViewerError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| ViewerError::Read {
+        file: file.clone(),
+        reason: e.to_string(),
+    })?;
+    let format = |reason: String| ViewerError::Format {
+        file: file.clone(),
+        reason,
+    };
+    let summary: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| format(format!("not JSON: {e}")))?;
+    let value = summary
+        .get("scenario")
+        .ok_or_else(|| format("no \"scenario\" field".into()))?;
+    let s: Scenario = serde_json::from_value(value.clone())
+        .map_err(|e| format(format!("the \"scenario\" field is not a scenario: {e}")))?;
+    s.validate()
+        .map_err(|e| format(format!("the \"scenario\" field: {e}")))?;
+    Ok(s)
+}
+
+fn load_rows(path: &Path, n: usize) -> Result<Vec<DataRow>, ViewerError> {
+    let t = Table::read(path)?;
+    let (c, r, x, y) = (
+        t.need("tile_col")?,
+        t.need("tile_row")?,
+        t.need("x")?,
+        t.need("y")?,
+    );
+    let betas = (1..=n)
+        .map(|i| t.need(&format!("beta_{i}")))
+        .collect::<Result<Vec<_>, _>>()?;
+    let fitness = t.need("fitness")?;
+    t.records
+        .iter()
+        .map(|rec| {
+            Ok(DataRow {
+                t: [t.parse(rec, c)?, t.parse(rec, r)?],
+                p: [t.number(rec, x)?, t.number(rec, y)?],
+                b: betas
+                    .iter()
+                    .map(|&i| t.number(rec, i))
+                    .collect::<Result<_, _>>()?,
+                f: t.number(rec, fitness)?,
+            })
+        })
+        .collect()
+}
+
+/// Every tile of pools.csv with its state: the `state` / `component` columns where the file
+/// has them, else derived from `active`, `kept` and `shortfall`.
+fn tiles(
+    t: &Table,
+    grid: &Grid,
+    rows: &[DataRow],
+    s: &Scenario,
+) -> Result<Vec<TileView>, ViewerError> {
+    let (c, r, active, kept) = (
+        t.need("tile_col")?,
+        t.need("tile_row")?,
+        t.need("active")?,
+        t.need("kept")?,
+    );
+    let (shortfall, state, component) = (t.col("shortfall"), t.col("state"), t.col("component"));
+    let mut best_row: HashMap<[usize; 2], usize> = HashMap::new();
+    for (i, row) in rows.iter().enumerate() {
+        best_row.entry(row.t).or_insert(i);
+    }
+    let mut out = Vec::with_capacity(t.records.len());
+    for rec in &t.records {
+        let (col, row): (usize, usize) = (t.parse(rec, c)?, t.parse(rec, r)?);
+        if col >= grid.cols || row >= grid.rows {
+            return Err(t.error(
+                rec,
+                format!(
+                    "tile ({col}, {row}) lies outside the {} x {} grid of scenario `{}`",
+                    grid.cols, grid.rows, s.name
+                ),
+            ));
+        }
+        let active = t.parse::<u8>(rec, active)? != 0;
+        let kept: usize = t.parse(rec, kept)?;
+        let cell = |i: Option<usize>| i.map_or("", |i| rec[i].trim());
+        let (state, mut comp) = tile_state(cell(state), active, kept, cell(shortfall), s);
+        if let Some(i) = component.filter(|&i| !rec[i].trim().is_empty()) {
+            comp = Some(t.parse(rec, i)?);
+        }
+        out.push(TileView {
+            col,
+            row,
+            active,
+            state,
+            component: comp,
+            kept,
+            reference: reference(t, rec, best_row.get(&[col, row]).map(|&i| &rows[i]), s)?,
+        });
+    }
+    Ok(out)
+}
+
+/// A `state` cell as given (`component 2` split into its name and index), else today's
+/// three states.
+fn tile_state(
+    given: &str,
+    active: bool,
+    kept: usize,
+    shortfall: &str,
+    s: &Scenario,
+) -> (String, Option<u32>) {
+    if !given.is_empty() {
+        let lower = given.to_lowercase();
+        let split = lower.split_once([' ', '_', ':']);
+        if let Some((name, k)) = split.filter(|(n, _)| *n == "component")
+            && let Ok(k) = k.trim().parse()
+        {
+            return (name.to_string(), Some(k));
+        }
+        return (lower, None);
+    }
+    let state = if !active {
+        "inactive"
+    } else if !shortfall.is_empty() || kept < s.smoothing.keep {
+        "short"
+    } else {
+        "kept"
+    };
+    (state.to_string(), None)
+}
+
+/// THE place that decides a tile's reference pose: `ref_beta_1..n` of pools.csv where the
+/// file has them, else the tile's best kept row as a stand-in (the reference of smoothing
+/// is the best survivor of the tile before, which the files do not record yet).
+fn reference(
+    t: &Table,
+    rec: &csv::StringRecord,
+    best: Option<&DataRow>,
+    s: &Scenario,
+) -> Result<Option<Reference>, ViewerError> {
+    let cols: Option<Vec<usize>> = (1..=s.n_links())
+        .map(|i| t.col(&format!("ref_beta_{i}")))
+        .collect();
+    if let Some(cols) = cols
+        && cols.iter().all(|&i| !rec[i].trim().is_empty())
+    {
+        let beta = cols
+            .iter()
+            .map(|&i| t.number(rec, i))
+            .collect::<Result<_, _>>()?;
+        return Ok(Some(Reference {
+            beta,
+            source: "pools.csv ref_beta columns".into(),
+        }));
+    }
+    Ok(best.map(|row| Reference {
+        beta: row.b.clone(),
+        source: "stand-in: the tile's best kept row".into(),
+    }))
+}
+
+fn seams(t: &Table) -> Result<Vec<[[usize; 2]; 2]>, ViewerError> {
+    let cols = [
+        t.need("tile_col_a")?,
+        t.need("tile_row_a")?,
+        t.need("tile_col_b")?,
+        t.need("tile_row_b")?,
+    ];
+    t.records
+        .iter()
+        .map(|rec| {
+            let v = cols
+                .iter()
+                .map(|&i| t.parse(rec, i))
+                .collect::<Result<Vec<usize>, _>>()?;
+            Ok([[v[0], v[1]], [v[2], v[3]]])
+        })
+        .collect()
+}
+
+fn load_net(path: &Path, name: &str, s: &Scenario) -> Result<NetView, ViewerError> {
+    let file = path.display().to_string();
+    let (net, training) = json::load(path).map_err(|e| ViewerError::Format {
+        file: file.clone(),
+        reason: e.to_string(),
+    })?;
+    if net.outputs() != s.n_links() {
+        return Err(ViewerError::Format {
+            file,
+            reason: format!(
+                "the network has {} outputs but scenario `{}` has {} links",
+                net.outputs(),
+                s.name,
+                s.n_links()
+            ),
+        });
+    }
+    let checker = Checker::new(s);
+    let limits = s.limits_rad();
+    let readjusted = s
+        .path
+        .iter()
+        .map(|&target| {
+            let r = readjust::readjust(
+                &s.arm.links,
+                &limits,
+                &checker,
+                &net.predict(target),
+                target,
+            );
+            ReadjustView {
+                target,
+                method: r.method.to_string(),
+                beta: r.beta,
+                max_change_deg: r.max_change_deg,
+                error: r.error,
+                violations: r.violations.iter().map(rule_key).collect(),
+            }
+        })
+        .collect();
+    Ok(NetView {
+        name: name.into(),
+        file: path
+            .file_name()
+            .map_or(file.clone(), |n| n.to_string_lossy().into_owned()),
+        network: NetworkFile::new(&net, training),
+        readjusted,
+    })
+}
+
+/// A CSV file read by column name, so that columns added later do not break the page.
+struct Table {
+    file: String,
+    header: Vec<String>,
+    records: Vec<csv::StringRecord>,
+}
+
+impl Table {
+    fn read(path: &Path) -> Result<Self, ViewerError> {
+        let file = path.display().to_string();
+        let text = std::fs::read(path).map_err(|e| ViewerError::Read {
+            file: file.clone(),
+            reason: e.to_string(),
+        })?;
+        let format = |e: csv::Error| ViewerError::Format {
+            file: file.clone(),
+            reason: e.to_string(),
+        };
+        let mut reader = csv::Reader::from_reader(text.as_slice());
+        let header = reader
+            .headers()
+            .map_err(format)?
+            .iter()
+            .map(|h| h.trim().to_string())
+            .collect();
+        let records = reader.records().collect::<Result<_, _>>().map_err(format)?;
+        Ok(Self {
+            file,
+            header,
+            records,
+        })
+    }
+
+    fn col(&self, name: &str) -> Option<usize> {
+        self.header.iter().position(|h| h == name)
+    }
+
+    fn need(&self, name: &str) -> Result<usize, ViewerError> {
+        self.col(name).ok_or_else(|| ViewerError::Format {
+            file: self.file.clone(),
+            reason: format!("no column `{name}` in its header"),
+        })
+    }
+
+    fn error(&self, rec: &csv::StringRecord, reason: String) -> ViewerError {
+        let line = rec.position().map_or(0, |p| p.line());
+        ViewerError::Format {
+            file: self.file.clone(),
+            reason: format!("line {line}: {reason}"),
+        }
+    }
+
+    fn parse<T: FromStr>(&self, rec: &csv::StringRecord, i: usize) -> Result<T, ViewerError> {
+        let v = rec[i].trim();
+        v.parse().map_err(|_| {
+            self.error(
+                rec,
+                format!("column `{}` holds `{v}`, not a count", self.header[i]),
+            )
+        })
+    }
+
+    fn number(&self, rec: &csv::StringRecord, i: usize) -> Result<f64, ViewerError> {
+        let v = rec[i].trim();
+        match v.parse::<f64>() {
+            Ok(x) if x.is_finite() => Ok(x),
+            _ => Err(self.error(
+                rec,
+                format!("column `{}` holds `{v}`, not a number", self.header[i]),
+            )),
+        }
+    }
+
+    fn raw(&self) -> RawTable {
+        RawTable {
+            columns: self.header.clone(),
+            rows: self
+                .records
+                .iter()
+                .map(|r| r.iter().map(|c| c.trim().to_string()).collect())
+                .collect(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::builtin;
+
+    #[test]
+    fn the_template_takes_the_three_files_and_nothing_closes_a_script_early() {
+        for tag in [STYLE_TAG, SCRIPT_TAG, DATA_TAG] {
+            assert_eq!(TEMPLATE.matches(tag).count(), 1, "{tag}");
+        }
+        assert!(!SCRIPT.to_lowercase().contains("</script"));
+        assert!(!STYLE.to_lowercase().contains("</style"));
+    }
+
+    /// A run folder as the coverage work will write it: extra columns, a state and a
+    /// component column, reference angles, a seams file; and no networks.
+    fn future_folder(dir: &Path) {
+        let s = builtin("obstacle").unwrap();
+        let summary = serde_json::json!({"rows": 2, "scenario": s});
+        std::fs::write(dir.join("summary.json"), summary.to_string()).unwrap();
+        let refs = (1..=7)
+            .map(|i| format!(",ref_beta_{i}"))
+            .collect::<String>();
+        let mut pools = format!(
+            "tile_col,tile_row,active,landed,kept,shortfall,state,component,repaired,\
+             new_column{refs}\n"
+        );
+        pools.push_str("4,5,1,10,10,,component 2,2,0,x,0.1,0.2,0.3,0.4,0.5,0.6,0.7\n");
+        pools.push_str("5,5,1,10,3,too few compatible samples,repaired,,3,y,,,,,,,\n");
+        pools.push_str("0,0,0,0,0,,,,0,z,,,,,,,\n");
+        std::fs::write(dir.join("pools.csv"), pools).unwrap();
+        let mut data = crate::dataset::dataset_header(7);
+        data.push_str("5,5,5.5,70.5,1,0,0,0,0,0,0,3.5\n5,5,5.7,70.1,1,0,0,0,0,0,0.1,3.0\n");
+        std::fs::write(dir.join("dataset.csv"), data).unwrap();
+        std::fs::write(
+            dir.join("seams.csv"),
+            "tile_col_a,tile_row_a,tile_col_b,tile_row_b\n4,5,5,5\n",
+        )
+        .unwrap();
+    }
+
+    #[test]
+    fn columns_of_the_coverage_work_are_read_by_name() {
+        let dir = tempfile::tempdir().unwrap();
+        future_folder(dir.path());
+        let d = load(dir.path()).unwrap();
+        let t = &d.tiles;
+        assert_eq!(
+            (t[0].state.as_str(), t[0].component),
+            ("component", Some(2))
+        );
+        let r0 = t[0].reference.as_ref().unwrap();
+        assert_eq!(r0.beta, [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]);
+        assert!(r0.source.contains("ref_beta"));
+        assert_eq!(t[1].state, "repaired");
+        // No reference columns filled: the tile's best row stands in.
+        let r1 = t[1].reference.as_ref().unwrap();
+        assert_eq!(r1.beta[0], 1.0);
+        assert!(r1.source.contains("stand-in"));
+        assert_eq!(t[2].state, "inactive");
+        assert!(t[2].reference.is_none());
+        assert_eq!(d.seams, [[[4, 5], [5, 5]]]);
+        assert!(d.pools.columns.contains(&"new_column".to_string()));
+        assert!(d.nets.is_empty());
+        let page = html(&d);
+        assert!(page.contains("\"new_column\"") && !page.contains(SCRIPT_TAG));
+    }
+
+    #[test]
+    fn todays_state_is_derived_from_kept_and_shortfall() {
+        let s = builtin("obstacle").unwrap();
+        let keep = s.smoothing.keep;
+        assert_eq!(tile_state("", true, keep, "", &s).0, "kept");
+        assert_eq!(tile_state("", true, keep - 1, "", &s).0, "short");
+        assert_eq!(tile_state("", true, keep, "budget spent", &s).0, "short");
+        assert_eq!(tile_state("", false, 0, "", &s).0, "inactive");
+    }
+
+    #[test]
+    fn a_broken_folder_names_the_file_and_the_problem() {
+        let dir = tempfile::tempdir().unwrap();
+        let e = load(&dir.path().join("nothing")).unwrap_err();
+        assert!(e.to_string().contains("no such folder") && e.is_bad_input());
+        future_folder(dir.path());
+        std::fs::remove_file(dir.path().join("pools.csv")).unwrap();
+        let e = load(dir.path()).unwrap_err().to_string();
+        assert!(e.contains("pools.csv"), "{e}");
+        future_folder(dir.path());
+        let pools = std::fs::read_to_string(dir.path().join("pools.csv")).unwrap();
+        std::fs::write(
+            dir.path().join("pools.csv"),
+            pools.replace("4,5,1", "99,5,1"),
+        )
+        .unwrap();
+        let e = load(dir.path()).unwrap_err().to_string();
+        assert!(
+            e.contains("pools.csv: line 2: tile (99, 5) lies outside"),
+            "{e}"
+        );
+    }
+}
