@@ -92,8 +92,8 @@ pub struct TileView {
     pub col: usize,
     pub row: usize,
     pub active: bool,
-    /// `kept`, `short`, `inactive` (derived), or the `state` column where pools.csv has one
-    /// (`repaired`, `unreachable`, `component` ...).
+    /// pools.csv's `state` (`inactive`, `unreachable`, `kept`, `repaired`, `short`); for a
+    /// file without it, derived from `active`, `kept` and `shortfall`.
     pub state: String,
     pub component: Option<u32>,
     pub kept: usize,
@@ -104,7 +104,7 @@ pub struct TileView {
 #[derive(Serialize, Clone, Debug)]
 pub struct Reference {
     pub beta: Vec<f64>,
-    /// Where it came from, shown on the page: the file's own columns or a stand-in.
+    /// Where it came from, shown on the page: the reference tile, or a stand-in.
     pub source: String,
 }
 
@@ -315,6 +315,7 @@ fn tiles(
         t.need("kept")?,
     );
     let (shortfall, state, component) = (t.col("shortfall"), t.col("state"), t.col("component"));
+    let reference_tile = t.col("ref_col").zip(t.col("ref_row"));
     let mut best_row: HashMap<[usize; 2], usize> = HashMap::new();
     for (i, row) in rows.iter().enumerate() {
         best_row.entry(row.t).or_insert(i);
@@ -334,41 +335,33 @@ fn tiles(
         let active = t.parse::<u8>(rec, active)? != 0;
         let kept: usize = t.parse(rec, kept)?;
         let cell = |i: Option<usize>| i.map_or("", |i| rec[i].trim());
-        let (state, mut comp) = tile_state(cell(state), active, kept, cell(shortfall), s);
-        if let Some(i) = component.filter(|&i| !rec[i].trim().is_empty()) {
-            comp = Some(t.parse(rec, i)?);
-        }
+        let state = tile_state(cell(state), active, kept, cell(shortfall), s);
+        let component = match component.filter(|&i| !rec[i].trim().is_empty()) {
+            Some(i) => Some(t.parse(rec, i)?),
+            None => None,
+        };
+        let named = match reference_tile.filter(|&(a, _)| !rec[a].trim().is_empty()) {
+            Some((a, b)) => Some([t.parse(rec, a)?, t.parse(rec, b)?]),
+            None => None,
+        };
+        let best = |tile: [usize; 2]| best_row.get(&tile).map(|&i| &rows[i]);
         out.push(TileView {
             col,
             row,
             active,
             state,
-            component: comp,
+            component,
             kept,
-            reference: reference(t, rec, best_row.get(&[col, row]).map(|&i| &rows[i]), s)?,
+            reference: reference(named, best(named.unwrap_or([col, row])), best([col, row])),
         });
     }
     Ok(out)
 }
 
-/// A `state` cell as given (`component 2` split into its name and index), else today's
-/// three states.
-fn tile_state(
-    given: &str,
-    active: bool,
-    kept: usize,
-    shortfall: &str,
-    s: &Scenario,
-) -> (String, Option<u32>) {
+/// The `state` cell where the file has one, else derived (files from before it existed).
+fn tile_state(given: &str, active: bool, kept: usize, shortfall: &str, s: &Scenario) -> String {
     if !given.is_empty() {
-        let lower = given.to_lowercase();
-        let split = lower.split_once([' ', '_', ':']);
-        if let Some((name, k)) = split.filter(|(n, _)| *n == "component")
-            && let Ok(k) = k.trim().parse()
-        {
-            return (name.to_string(), Some(k));
-        }
-        return (lower, None);
+        return given.to_lowercase();
     }
     let state = if !active {
         "inactive"
@@ -377,37 +370,27 @@ fn tile_state(
     } else {
         "kept"
     };
-    (state.to_string(), None)
+    state.to_string()
 }
 
-/// THE place that decides a tile's reference pose: `ref_beta_1..n` of pools.csv where the
-/// file has them, else the tile's best kept row as a stand-in (the reference of smoothing
-/// is the best survivor of the tile before, which the files do not record yet).
+/// The pose smoothing compared a tile with: the best row of the tile pools.csv names as its
+/// reference (`ref_col`, `ref_row`; a component's first tile names itself), else, for files
+/// without those columns, the tile's own best row as a stand-in.
 fn reference(
-    t: &Table,
-    rec: &csv::StringRecord,
-    best: Option<&DataRow>,
-    s: &Scenario,
-) -> Result<Option<Reference>, ViewerError> {
-    let cols: Option<Vec<usize>> = (1..=s.n_links())
-        .map(|i| t.col(&format!("ref_beta_{i}")))
-        .collect();
-    if let Some(cols) = cols
-        && cols.iter().all(|&i| !rec[i].trim().is_empty())
-    {
-        let beta = cols
-            .iter()
-            .map(|&i| t.number(rec, i))
-            .collect::<Result<_, _>>()?;
-        return Ok(Some(Reference {
-            beta,
-            source: "pools.csv ref_beta columns".into(),
-        }));
+    named: Option<[usize; 2]>,
+    named_best: Option<&DataRow>,
+    own_best: Option<&DataRow>,
+) -> Option<Reference> {
+    match (named, named_best) {
+        (Some(t), Some(row)) => Some(Reference {
+            beta: row.b.clone(),
+            source: format!("the best row of tile ({}, {})", t[0], t[1]),
+        }),
+        _ => own_best.map(|row| Reference {
+            beta: row.b.clone(),
+            source: "stand-in: the tile's best kept row".into(),
+        }),
     }
-    Ok(best.map(|row| Reference {
-        beta: row.b.clone(),
-        source: "stand-in: the tile's best kept row".into(),
-    }))
 }
 
 fn seams(t: &Table) -> Result<Vec<[[usize; 2]; 2]>, ViewerError> {
@@ -578,22 +561,19 @@ mod tests {
         assert!(!STYLE.to_lowercase().contains("</style"));
     }
 
-    /// A run folder as the coverage work will write it: extra columns, a state and a
-    /// component column, reference angles, a seams file; and no networks.
-    fn future_folder(dir: &Path) {
+    /// A small run folder: extra columns, the state, component and reference columns, a
+    /// seams file; and no networks.
+    fn folder(dir: &Path) {
         let s = builtin("obstacle").unwrap();
         let summary = serde_json::json!({"rows": 2, "scenario": s});
         std::fs::write(dir.join("summary.json"), summary.to_string()).unwrap();
-        let refs = (1..=7)
-            .map(|i| format!(",ref_beta_{i}"))
-            .collect::<String>();
-        let mut pools = format!(
-            "tile_col,tile_row,active,landed,kept,shortfall,state,component,repaired,\
-             new_column{refs}\n"
+        let mut pools = String::from(
+            "tile_col,tile_row,active,landed,kept,shortfall,state,component,ref_col,ref_row,\
+             repaired,new_column\n",
         );
-        pools.push_str("4,5,1,10,10,,component 2,2,0,x,0.1,0.2,0.3,0.4,0.5,0.6,0.7\n");
-        pools.push_str("5,5,1,10,3,too few compatible samples,repaired,,3,y,,,,,,,\n");
-        pools.push_str("0,0,0,0,0,,,,0,z,,,,,,,\n");
+        pools.push_str("4,5,1,10,10,,kept,2,5,5,0,x\n");
+        pools.push_str("5,5,1,10,3,too few compatible samples,repaired,2,5,5,3,y\n");
+        pools.push_str("0,0,0,0,0,,inactive,,,,0,z\n");
         std::fs::write(dir.join("pools.csv"), pools).unwrap();
         let mut data = crate::dataset::dataset_header(7);
         data.push_str("5,5,5.5,70.5,1,0,0,0,0,0,0,3.5\n5,5,5.7,70.1,1,0,0,0,0,0,0.1,3.0\n");
@@ -606,23 +586,17 @@ mod tests {
     }
 
     #[test]
-    fn columns_of_the_coverage_work_are_read_by_name() {
+    fn coverage_columns_are_read_by_name() {
         let dir = tempfile::tempdir().unwrap();
-        future_folder(dir.path());
+        folder(dir.path());
         let d = load(dir.path()).unwrap();
         let t = &d.tiles;
-        assert_eq!(
-            (t[0].state.as_str(), t[0].component),
-            ("component", Some(2))
-        );
+        assert_eq!((t[0].state.as_str(), t[0].component), ("kept", Some(2)));
+        // Tile (4, 5) names (5, 5) as its reference: that tile's best row.
         let r0 = t[0].reference.as_ref().unwrap();
-        assert_eq!(r0.beta, [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7]);
-        assert!(r0.source.contains("ref_beta"));
+        assert_eq!(r0.beta, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        assert!(r0.source.contains("tile (5, 5)"), "{}", r0.source);
         assert_eq!(t[1].state, "repaired");
-        // No reference columns filled: the tile's best row stands in.
-        let r1 = t[1].reference.as_ref().unwrap();
-        assert_eq!(r1.beta[0], 1.0);
-        assert!(r1.source.contains("stand-in"));
         assert_eq!(t[2].state, "inactive");
         assert!(t[2].reference.is_none());
         assert_eq!(d.seams, [[[4, 5], [5, 5]]]);
@@ -633,13 +607,14 @@ mod tests {
     }
 
     #[test]
-    fn todays_state_is_derived_from_kept_and_shortfall() {
+    fn an_older_file_without_state_is_derived_from_kept_and_shortfall() {
         let s = builtin("obstacle").unwrap();
         let keep = s.smoothing.keep;
-        assert_eq!(tile_state("", true, keep, "", &s).0, "kept");
-        assert_eq!(tile_state("", true, keep - 1, "", &s).0, "short");
-        assert_eq!(tile_state("", true, keep, "budget spent", &s).0, "short");
-        assert_eq!(tile_state("", false, 0, "", &s).0, "inactive");
+        assert_eq!(tile_state("", true, keep, "", &s), "kept");
+        assert_eq!(tile_state("", true, keep - 1, "", &s), "short");
+        assert_eq!(tile_state("", true, keep, "budget spent", &s), "short");
+        assert_eq!(tile_state("", false, 0, "", &s), "inactive");
+        assert_eq!(tile_state("Unreachable", true, 0, "", &s), "unreachable");
     }
 
     #[test]
@@ -647,11 +622,11 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let e = load(&dir.path().join("nothing")).unwrap_err();
         assert!(e.to_string().contains("no such folder") && e.is_bad_input());
-        future_folder(dir.path());
+        folder(dir.path());
         std::fs::remove_file(dir.path().join("pools.csv")).unwrap();
         let e = load(dir.path()).unwrap_err().to_string();
         assert!(e.contains("pools.csv"), "{e}");
-        future_folder(dir.path());
+        folder(dir.path());
         let pools = std::fs::read_to_string(dir.path().join("pools.csv")).unwrap();
         std::fs::write(
             dir.path().join("pools.csv"),

@@ -100,7 +100,17 @@ fn run_writes_one_self_contained_page() {
         .iter()
         .map(|t| t["state"].as_str().unwrap())
         .collect();
-    assert!(states.contains(&"short") && states.contains(&"inactive"));
+    // The page shows each tile in the state pools.csv gives it.
+    let header: Vec<&str> = pools.lines().next().unwrap().split(',').collect();
+    let col = header.iter().position(|h| *h == "state").unwrap();
+    let want: Vec<&str> = pools
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(col).unwrap())
+        .collect();
+    assert_eq!(states, want);
+    assert!(states.contains(&"inactive"));
+    assert!(states.contains(&"repaired") || states.contains(&"short"));
 }
 
 fn embedded(page: &str) -> Value {

@@ -309,12 +309,12 @@ fn legend_tile_map(plot: &mut Plot, m: &TileMap) {
         .iter()
         .any(|s| matches!(s, TileShade::Component(k) if *k > 0))
     {
-        plot.legend(LegendKey::Patch(ACTIVE), "component 1 (from the start)");
+        plot.legend(LegendKey::Patch(ACTIVE), "component 0 (from the start)");
     }
     for s in seen {
         if let Some(c) = shade_colour(s) {
             let label = match s {
-                TileShade::Component(k) => format!("component {}", k + 1),
+                TileShade::Component(k) => format!("component {k}"),
                 TileShade::Short => "short of rows".into(),
                 _ => "unreachable".into(),
             };

@@ -207,22 +207,17 @@
     seam: "#a020c0",
     selected: "#000000",
   };
-  /** Tile states: the derived ones of today and those the coverage work writes. */
+  /** Tile states, as pools.csv's `state` column names them. */
   const STATES = {
     kept: ["#d5e6cf", "kept: full training rows"],
-    component: ["#d5e6cf", "kept (smoothing component k)"],
-    repaired: ["#a9cbf0", "repaired during smoothing"],
+    repaired: ["#a9cbf0", "kept, with rows repaired during smoothing"],
     short: ["#f5b971", "short of rows"],
     unreachable: ["#f2a7b8", "unreachable"],
     inactive: ["#ffffff", "inactive (outside the grey area)"],
   };
   const OTHER_STATE = "#cfcfcf";
-  const COMPONENT_FILLS = ["#d5e6cf", "#e9dcf5", "#fbe7c6", "#d2eef0", "#f0d9d9", "#e8efc4"];
 
   function tileFill(t) {
-    if (t.state === "component" && t.component != null) {
-      return COMPONENT_FILLS[t.component % COMPONENT_FILLS.length];
-    }
     return (STATES[t.state] || [OTHER_STATE])[0];
   }
 
@@ -255,7 +250,7 @@
     for (const t of DATA.tiles) present.set(t.state, (present.get(t.state) || 0) + 1);
     for (const [state, count] of present) {
       const label = (STATES[state] || [null, state])[1];
-      add(tileFill({ state, component: 0 }), "patch", `tile ${label} (${count})`);
+      add(tileFill({ state }), "patch", `tile ${label} (${count})`);
     }
     return e;
   }
@@ -650,7 +645,7 @@
     const rows = [
       ["tile", `column ${t.col}, row ${t.row}`],
       ["x, y", `[${r[0]}, ${r[2]}), [${r[1]}, ${r[3]})`],
-      ["state", t.state + (t.component != null ? ` ${t.component}` : "")],
+      ["state", t.state + (t.component != null ? `, component ${t.component}` : "")],
     ];
     const raw = DATA.pools.rows[TILE_INDEX.get(`${t.col},${t.row}`)];
     DATA.pools.columns.forEach((c, i) => {
