@@ -69,12 +69,13 @@ pub(super) fn fill(
 ) -> Result<Filled, GenerateError> {
     let params = Params::new(s, grid, s.sampling.seed);
     let active: Vec<u32> = grid.active.iter().map(|&a| a as u32).collect();
-    let mut pools = Pools::new(&grid.active, s.sampling.pool);
+    // Tiles beyond the arm's reach are unreachable before sampling starts: no pool waits.
+    let mut pools = Pools::new(&grid.within_reach(s.reach()), s.sampling.pool);
     let mut sampling_seconds = 0.0;
     let budget = s.sampling.budget;
     let pb = bar(quiet, budget, "sampling");
     let mut drawn = 0u64;
-    let active_tiles = grid.active_count();
+    let active_tiles = pools.active.iter().filter(|&&a| a).count();
     // Rounds are submitted ahead of the one being filed, so a GPU computes while the host
     // files; a round past the stop is discarded unfiled, so every executor files the same
     // rounds. Thresholds only rise, so a round submitted early returns a superset of its

@@ -181,6 +181,7 @@ pub(super) fn smooth_and_refine(
     params.flags |= kernel::FLAG_F6;
     let limits: Vec<f32> = (0..n).map(|i| params.limit(i)).collect();
     let path = path_tiles(grid, &s.path);
+    let reachable = grid.within_reach(s.reach());
     let rules = Rules {
         grid,
         n,
@@ -190,6 +191,7 @@ pub(super) fn smooth_and_refine(
         order: s.smoothing.order,
         path: &path,
         repair: s.smoothing.repair,
+        reachable: &reachable,
     };
     let sorted = filled.sorted();
     let pooled_total: usize = filled.pooled().iter().sum();

@@ -80,6 +80,21 @@ impl Grid {
         tile_rect(self.x_min, self.y_min, self.side, c, r)
     }
 
+    /// Distance from the base (the origin) to the nearest point of a tile.
+    pub fn distance_from_base(&self, index: usize) -> f64 {
+        let [x0, y0, x1, y1] = self.rect(index);
+        let dx = 0.0f64.clamp(x0, x1);
+        let dy = 0.0f64.clamp(y0, y1);
+        (dx * dx + dy * dy).sqrt()
+    }
+
+    /// Active tiles some pose of an arm of total length `reach` can end in.
+    pub fn within_reach(&self, reach: f64) -> Vec<bool> {
+        (0..self.len())
+            .map(|t| self.active[t] && self.distance_from_base(t) <= reach)
+            .collect()
+    }
+
     pub fn active_count(&self) -> usize {
         self.active.iter().filter(|&&a| a).count()
     }

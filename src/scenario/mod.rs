@@ -252,6 +252,17 @@ impl Default for Refinement {
     }
 }
 
+/// Scenario files at most this large (a scenario is a few hundred bytes).
+pub const MAX_FILE_BYTES: u64 = 1 << 20;
+
+/// The first `max` characters of `s`, with an ellipsis if it was longer.
+fn excerpt(s: &str, max: usize) -> String {
+    match s.char_indices().nth(max) {
+        Some((i, _)) => format!("{}...", &s[..i]),
+        None => s.to_string(),
+    }
+}
+
 impl Scenario {
     /// Parses TOML text and validates it.
     pub fn from_toml_str(text: &str) -> Result<Self, ScenarioError> {
@@ -263,7 +274,7 @@ impl Scenario {
                 let line_start = before.rfind('\n').map_or(0, |i| i + 1);
                 let col = before.len() - line_start + 1;
                 let src = text[line_start..].lines().next().unwrap_or("").trim();
-                format!("line {line}, column {col} (`{src}`): ")
+                format!("line {line}, column {col} (`{}`): ", excerpt(src, 80))
             });
             ScenarioError::Toml(format!("{}{}", at.unwrap_or_default(), e.message().trim()))
         })?;
@@ -272,8 +283,16 @@ impl Scenario {
     }
 
     pub fn from_file(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ScenarioError::Io(format!("cannot read {}: {e}", path.display())))?;
+        let cannot =
+            |e: std::io::Error| ScenarioError::Io(format!("cannot read {}: {e}", path.display()));
+        let size = std::fs::metadata(path).map_err(cannot)?.len();
+        if size > MAX_FILE_BYTES {
+            return Err(ScenarioError::Io(format!(
+                "{}: {size} bytes; a scenario file is at most {MAX_FILE_BYTES} bytes",
+                path.display()
+            )));
+        }
+        let text = std::fs::read_to_string(path).map_err(cannot)?;
         Self::from_toml_str(&text).map_err(|e| e.in_file(path))
     }
 

@@ -37,6 +37,10 @@ impl ScenarioError {
 
 /// Refinement rounds at most.
 pub const MAX_ROUNDS: u32 = 100;
+/// Refinement samples per tile and round at most.
+pub const MAX_PER_TILE: u32 = 10_000_000;
+/// Pool size per tile at most (samples held in memory per tile).
+pub const MAX_POOL: usize = 1_000_000;
 
 /// Repair samples per tile and reference at most: beyond it a tile is not short of samples.
 pub const MAX_REPAIR: u32 = 10_000_000;
@@ -92,8 +96,38 @@ fn point_in_area(field: &str, p: [f64; 2], a: &Area) -> Result<(), ScenarioError
     Ok(())
 }
 
+/// Lengths and coordinates at most this large: beyond it f32 kinematics lose the tile.
+pub const MAX_MAGNITUDE: f64 = 1e6;
+
+/// A finite number of sane size.
+fn magnitude(field: &str, v: f64) -> Result<(), ScenarioError> {
+    finite(field, v)?;
+    if v.abs() > MAX_MAGNITUDE {
+        return Err(bad(
+            field,
+            v,
+            &format!("must be at most {MAX_MAGNITUDE:e} in magnitude"),
+        ));
+    }
+    Ok(())
+}
+
 impl Scenario {
     pub fn validate(&self) -> Result<(), ScenarioError> {
+        check_name(&self.name)?;
+        let limits = self.check_arm()?;
+        self.check_area()?;
+        self.check_obstacles()?;
+        self.check_path()?;
+        self.check_feasibility(&limits)?;
+        self.check_fitness()?;
+        self.check_sampling_and_smoothing()?;
+        self.check_refinement()?;
+        self.check_grid()
+    }
+
+    /// Links and joint limits; returns the limits with their field names.
+    fn check_arm(&self) -> Result<Vec<(String, f64)>, ScenarioError> {
         let n = self.arm.links.len();
         if n < 2 {
             return Err(bad("arm.links", &self.arm.links, "needs at least 2 links"));
@@ -107,6 +141,7 @@ impl Scenario {
         }
         for (i, &l) in self.arm.links.iter().enumerate() {
             positive(&format!("arm.links[{i}]"), l)?;
+            magnitude(&format!("arm.links[{i}]"), l)?;
         }
         let limits: Vec<(String, f64)> = match &self.arm.joint_limits_deg {
             JointLimits::All(v) => vec![("arm.joint_limits_deg".into(), *v)],
@@ -134,10 +169,17 @@ impl Scenario {
                 ));
             }
         }
+        Ok(limits)
+    }
 
+    fn check_area(&self) -> Result<(), ScenarioError> {
         let a = &self.area;
         range("area.x", a.x)?;
         range("area.y", a.y)?;
+        for (i, v) in a.x.iter().chain(&a.y).enumerate() {
+            let field = if i < 2 { "area.x" } else { "area.y" };
+            magnitude(&format!("{field}[{}]", i % 2), *v)?;
+        }
         positive("area.tile", a.tile)?;
         let tiles = ((a.x[1] - a.x[0]) / a.tile).ceil() * ((a.y[1] - a.y[0]) / a.tile).ceil();
         if tiles > 1_000_000.0 {
@@ -148,8 +190,22 @@ impl Scenario {
             range("active.y", r.y)?;
             point_in_area("active (lower corner)", [r.x[0], r.y[0]], a)?;
             point_in_area("active (upper corner)", [r.x[1], r.y[1]], a)?;
+            if r.x[1] - r.x[0] < a.tile || r.y[1] - r.y[0] < a.tile {
+                return Err(bad(
+                    "active",
+                    format!("x = {:?}, y = {:?}", r.x, r.y),
+                    &format!(
+                        "is narrower than one tile (area.tile = {}): no tile lies inside it",
+                        a.tile
+                    ),
+                ));
+            }
         }
+        Ok(())
+    }
 
+    fn check_obstacles(&self) -> Result<(), ScenarioError> {
+        let a = &self.area;
         let mut vertices = 0;
         for (k, o) in self.obstacles.iter().enumerate() {
             let field = format!("obstacles[{k}]");
@@ -183,14 +239,20 @@ impl Scenario {
                 &format!("at most {MAX_VERTICES} polygon vertices in all are supported"),
             ));
         }
+        Ok(())
+    }
 
+    fn check_path(&self) -> Result<(), ScenarioError> {
         if self.path.is_empty() {
             return Err(bad("path", "[]", "needs at least one point"));
         }
         for (i, p) in self.path.iter().enumerate() {
-            point_in_area(&format!("path[{i}]"), *p, a)?;
+            point_in_area(&format!("path[{i}]"), *p, &self.area)?;
         }
+        Ok(())
+    }
 
+    fn check_feasibility(&self, limits: &[(String, f64)]) -> Result<(), ScenarioError> {
         let f = &self.feasibility;
         finite(
             "feasibility.readjustment_margin_deg",
@@ -206,14 +268,17 @@ impl Scenario {
                 "must lie in [0, the smallest joint limit)",
             ));
         }
+        Ok(())
+    }
 
+    fn check_fitness(&self) -> Result<(), ScenarioError> {
         let w = self.fitness();
         for (field, v) in [
             ("fitness.clearance_sum", w.clearance_sum),
             ("fitness.clearance_min", w.clearance_min),
             ("fitness.least_bending", w.least_bending),
         ] {
-            finite(field, v)?;
+            magnitude(field, v)?;
         }
         if w.clearance_sum == 0.0 && w.clearance_min == 0.0 && w.least_bending == 0.0 {
             return Err(bad(
@@ -229,10 +294,20 @@ impl Scenario {
                 "clearance needs an obstacle; use fitness.least_bending in a free scenario",
             ));
         }
+        Ok(())
+    }
 
+    fn check_sampling_and_smoothing(&self) -> Result<(), ScenarioError> {
         let s = &self.sampling;
         if s.pool == 0 {
             return Err(bad("sampling.pool", s.pool, "must be at least 1"));
+        }
+        if s.pool > MAX_POOL {
+            return Err(bad(
+                "sampling.pool",
+                s.pool,
+                &format!("at most {MAX_POOL} samples per tile"),
+            ));
         }
         if s.budget == 0 {
             return Err(bad("sampling.budget", s.budget, "must be at least 1"));
@@ -250,7 +325,7 @@ impl Scenario {
             ));
         }
         if let Start::Point(p) = m.start {
-            point_in_area("smoothing.start", p, a)?;
+            point_in_area("smoothing.start", p, &self.area)?;
         }
         if m.repair > MAX_REPAIR {
             return Err(bad(
@@ -259,30 +334,62 @@ impl Scenario {
                 &format!("at most {MAX_REPAIR} samples per tile and reference"),
             ));
         }
-        if self.refinement.rounds > MAX_ROUNDS {
+        Ok(())
+    }
+
+    fn check_refinement(&self) -> Result<(), ScenarioError> {
+        let r = &self.refinement;
+        if r.rounds > MAX_ROUNDS {
             return Err(bad(
                 "refinement.rounds",
-                self.refinement.rounds,
+                r.rounds,
                 &format!("at most {MAX_ROUNDS} rounds (the paper's second gave little)"),
             ));
         }
-        if self.refinement.rounds > 0 && self.refinement.per_tile == 0 {
+        if r.rounds > 0 && r.per_tile == 0 {
             return Err(bad(
                 "refinement.per_tile",
                 0,
                 "must be at least 1 when rounds > 0",
             ));
         }
+        if r.per_tile > MAX_PER_TILE {
+            return Err(bad(
+                "refinement.per_tile",
+                r.per_tile,
+                &format!("at most {MAX_PER_TILE} samples per tile and round"),
+            ));
+        }
+        Ok(())
+    }
 
+    /// Rules of the tile grid: some active tile, one the arm can reach, the start in one.
+    fn check_grid(&self) -> Result<(), ScenarioError> {
         let grid = Grid::new(self);
         if grid.active_count() == 0 {
             return Err(bad(
                 "active",
-                self.active,
+                self.active.map_or("the whole area".into(), |r| {
+                    format!("x = {:?}, y = {:?}", r.x, r.y)
+                }),
                 "leaves no active tile (every tile is outside the region or overlaps an obstacle)",
             ));
         }
-        if let Start::Point(p) = m.start {
+        let reach = self.reach();
+        if !grid.within_reach(reach).iter().any(|&r| r) {
+            let nearest = (0..grid.len())
+                .filter(|&t| grid.active[t])
+                .map(|t| grid.distance_from_base(t))
+                .fold(f64::INFINITY, f64::min);
+            return Err(bad(
+                "active",
+                format!("nearest active tile at {nearest:.1} from the base"),
+                &format!(
+                    "no active tile lies within the arm's reach ({reach}, the sum of arm.links)"
+                ),
+            ));
+        }
+        if let Start::Point(p) = self.smoothing.start {
             match grid.tile_of(p[0], p[1]) {
                 Some(t) if grid.active[t] => {}
                 _ => {
@@ -292,6 +399,21 @@ impl Scenario {
         }
         Ok(())
     }
+}
+
+/// A scenario's name names its output folder: a plain file name, not a path.
+fn check_name(name: &str) -> Result<(), ScenarioError> {
+    let ok_chars = name
+        .chars()
+        .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.');
+    if name.is_empty() || name.chars().count() > 64 || !ok_chars || name.starts_with('.') {
+        return Err(bad(
+            "name",
+            name,
+            "must be 1 to 64 letters, digits, `-`, `_` or `.`, not starting with `.` (it names the output folder)",
+        ));
+    }
+    Ok(())
 }
 
 fn check_polygon(field: &str, p: &[[f64; 2]]) -> Result<(), ScenarioError> {
@@ -313,6 +435,7 @@ fn check_polygon(field: &str, p: &[[f64; 2]]) -> Result<(), ScenarioError> {
     }
     let sign = area.signum();
     let n = p.len();
+    let mut turn = 0.0f64;
     for i in 0..n {
         let (a, b, c) = (p[i], p[(i + 1) % n], p[(i + 2) % n]);
         let cross = (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0]);
@@ -326,6 +449,19 @@ fn check_polygon(field: &str, p: &[[f64; 2]]) -> Result<(), ScenarioError> {
                 ),
             ));
         }
+        let dot = (b[0] - a[0]) * (c[0] - b[0]) + (b[1] - a[1]) * (c[1] - b[1]);
+        turn += cross.atan2(dot).abs();
+    }
+    // Turning one way at every vertex, a self-intersecting star turns two or more times.
+    if (turn - std::f64::consts::TAU).abs() > 1e-6 {
+        return Err(bad(
+            field,
+            p,
+            &format!(
+                "must be convex: its edges turn {:.2} revolutions, not one (the polygon crosses itself)",
+                turn / std::f64::consts::TAU
+            ),
+        ));
     }
     Ok(())
 }

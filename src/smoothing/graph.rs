@@ -266,6 +266,7 @@ mod tests {
                 order: if breadth { Order::BreadthFirst } else { Order::PathFirst },
                 path: &path,
                 repair: 0,
+                reachable: &[],
             };
             let keys = keys(&rules, start);
             let mut filled = vec![false; grid.len()];
@@ -302,6 +303,7 @@ mod tests {
             order: Order::PathFirst,
             path: &path,
             repair: 0,
+            reachable: &[],
         };
         let keys = keys(&rules, 0);
         let mut filled = vec![false; grid.len()];

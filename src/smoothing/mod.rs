@@ -53,6 +53,8 @@ pub struct Rules<'a> {
     pub path: &'a [usize],
     /// Repair samples per tile and reference at most (0: none).
     pub repair: u32,
+    /// Active tiles within the arm's reach: repair is not tried elsewhere.
+    pub reachable: &'a [bool],
 }
 
 /// Samples more candidates for a short tile: feasible samples drawn inside `bounds` whose end
@@ -275,6 +277,7 @@ fn filter_and_repair<R: Repair>(
     let mut survivors = keep(candidates);
     if survivors.len() < rules.keep
         && rules.repair > 0
+        && rules.reachable[t]
         && let Some(b) = &bounds
     {
         let (new, d) = repair.repair(t, b, seeds, rules.keep - survivors.len(), rules.repair)?;
