@@ -165,3 +165,16 @@ fn item_9_a_star_is_not_convex() {
         &["obstacles[0].polygon", "revolutions", "crosses itself"],
     );
 }
+
+/// 6: refinement rounds are bounded, and refinement counts against the sample budget.
+#[test]
+fn item_6_refinement_is_bounded_by_rounds_and_the_budget() {
+    assert_refused(
+        &with("rounds = 0", "rounds = 1000000000"),
+        &["refinement.rounds", "at most 100"],
+    );
+    assert_refused(
+        &with("rounds = 0", "rounds = 100").replacen("per_tile = 20000", "per_tile = 1000000", 1),
+        &["refinement.per_tile", "exceeds sampling.budget"],
+    );
+}

@@ -43,6 +43,9 @@ struct BackendRepair<'a> {
     links: Vec<f64>,
     next_stream: u32,
     drawn: u64,
+    /// Repair samples in all at most (the scenario's sampling budget): past it, short tiles
+    /// stay short and say so.
+    limit: u64,
     feasible: Vec<u64>,
     drawn_per_tile: Vec<u64>,
     seconds: f64,
@@ -147,6 +150,7 @@ impl Repair for BackendRepair<'_> {
         budget: u32,
     ) -> Result<(Vec<Sample>, u64), SamplingError> {
         let t = Instant::now();
+        let budget = budget.min(self.limit.saturating_sub(self.drawn).min(u32::MAX as u64) as u32);
         let aim = self.aim(tile, bounds, from);
         let (mut found, mut drawn, mut chunk) = (Vec::new(), 0u32, REPAIR_CHUNK);
         let mut k = 0;
@@ -204,6 +208,7 @@ pub(super) fn smooth_and_refine(
         links: s.arm.links.clone(),
         next_stream: REPAIR_STREAM,
         drawn: 0,
+        limit: s.sampling.budget,
         feasible: vec![0; grid.len()],
         drawn_per_tile: vec![0; grid.len()],
         seconds: 0.0,
@@ -329,6 +334,7 @@ mod tests {
             links: s.arm.links.clone(),
             next_stream: REPAIR_STREAM,
             drawn: 0,
+            limit: u64::MAX,
             feasible: vec![0; grid.len()],
             drawn_per_tile: vec![0; grid.len()],
             seconds: 0.0,

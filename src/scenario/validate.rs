@@ -389,6 +389,20 @@ impl Scenario {
                 ),
             ));
         }
+        let refinement = self.refinement.rounds as f64
+            * self.refinement.per_tile as f64
+            * grid.active_count() as f64;
+        if refinement > self.sampling.budget as f64 {
+            return Err(bad(
+                "refinement.per_tile",
+                self.refinement.per_tile,
+                &format!(
+                    "rounds x per_tile x {} active tiles = {refinement:e} samples exceeds sampling.budget ({}); refinement counts against it",
+                    grid.active_count(),
+                    self.sampling.budget
+                ),
+            ));
+        }
         if let Start::Point(p) = self.smoothing.start {
             match grid.tile_of(p[0], p[1]) {
                 Some(t) if grid.active[t] => {}
