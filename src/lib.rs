@@ -14,6 +14,7 @@ pub mod eval;
 pub mod experiment;
 pub mod generate;
 pub mod geometry;
+pub mod io;
 pub mod nn;
 pub mod readjust;
 pub mod render;
