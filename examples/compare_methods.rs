@@ -44,6 +44,7 @@ fn main() {
                     epochs: 1000,
                     validation: false,
                     seed: run,
+                    position: None,
                 };
                 let r = train(&mut net, &d, &opts, &mut |_| {}).unwrap();
                 let errors: Vec<f64> = held_out

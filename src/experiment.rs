@@ -7,7 +7,9 @@ use crate::dataset;
 use crate::eval::{self, PathError, Summary};
 use crate::generate::{self, Generated};
 use crate::nn::cli::History;
-use crate::nn::{self, Dataset, Method, Mlp, TrainOptions, TrainReport, TrainingInfo, json};
+use crate::nn::{
+    self, Dataset, Method, Mlp, PositionTerm, TrainOptions, TrainReport, TrainingInfo, json,
+};
 use crate::readjust::{self, Readjusted};
 use crate::render::{self, NetPoints};
 use crate::sampling::Backend;
@@ -30,6 +32,12 @@ pub const PAPER_TABLE_I: [([f64; 2], [f64; 2], f64); 5] = [
 /// Spacing of the dense path check (paper Fig. 8).
 pub const DENSE_STEP: f64 = 2.0;
 
+/// `run`'s weight of the end-point term (issue 11). Measured on obstacle-refined (training
+/// seeds 1-3 and 4-6) and free: from 10 up the best BR network's path error meets 0.2 % max
+/// and 0.1 % mean; 20 is the smallest with margin on both scenarios (max 0.07 to 0.15 %),
+/// costs the angles 4 % of their mse, and is where LM also stays within 0.2 % on free.
+pub const DEFAULT_POSITION_WEIGHT: f64 = 20.0;
+
 #[derive(Clone, Debug)]
 pub struct RunOptions {
     pub out: PathBuf,
@@ -39,6 +47,10 @@ pub struct RunOptions {
     pub epochs: usize,
     /// Seed of the first run's initial weights; run r uses seed + r - 1.
     pub train_seed: u64,
+    /// Weight of the end-point term of the training objective ([`nn::position`]).
+    pub position_weight: f64,
+    /// Epochs of training on both residual kinds after the angles alone.
+    pub position_epochs: usize,
     pub quiet: bool,
 }
 
@@ -134,6 +146,11 @@ pub fn run(s: &Scenario, backend: &mut Backend, o: &RunOptions) -> Result<Outcom
                 epochs: o.epochs,
                 validation: false,
                 seed,
+                position: Some(PositionTerm {
+                    weight: o.position_weight,
+                    links: s.arm.links.clone(),
+                    epochs: o.position_epochs,
+                }),
             };
             let report = nn::train(&mut net, &data, &opts, &mut |r| {
                 history.push(method, run, r)
@@ -150,8 +167,12 @@ pub fn run(s: &Scenario, backend: &mut Backend, o: &RunOptions) -> Result<Outcom
             say(
                 o.quiet,
                 &format!(
-                    "      {method} run {run}: {} epochs, mse {:.3e}, max path error {:.2} % ({:.1} s)",
-                    report.epochs, report.performance, summary.max_rel_pct, report.seconds
+                    "      {method} run {run}: {} epochs, mse {:.3e}, end point rms {:.3}, max path error {:.2} % ({:.1} s)",
+                    report.epochs,
+                    report.performance,
+                    report.end_point_rms.unwrap_or(f64::NAN),
+                    summary.max_rel_pct,
+                    report.seconds
                 ),
             );
             files.push(file.clone());
@@ -175,8 +196,8 @@ pub fn run(s: &Scenario, backend: &mut Backend, o: &RunOptions) -> Result<Outcom
             .min_by(|&a, &b| {
                 nets[a]
                     .report
-                    .performance
-                    .total_cmp(&nets[b].report.performance)
+                    .objective
+                    .total_cmp(&nets[b].report.objective)
             })
             .expect("at least one run per method");
         let file = out.join(format!("best-{method}.json"));
@@ -333,6 +354,23 @@ fn draw(
     .collect())
 }
 
+/// What the networks were trained on, in a sentence of report.md.
+fn objective_line(s: &Scenario, w: f64, epochs: usize) -> String {
+    if w == 0.0 {
+        return "Objective: the angles of the rows alone (the paper's); the best run of each \
+                method is the one with the lowest training mse."
+            .into();
+    }
+    let l = s.arm.links.iter().sum::<f64>() / s.n_links() as f64;
+    format!(
+        "Objective: the angles of the rows alone, then {e} more epochs on the angle residuals \
+         (rad) plus the end-point residuals w (FK(net(x, y)) - (x, y)) / L with w = {w}, L = {l} \
+         (the mean link length); the best run of each method is the one with the lowest E_D / \
+         N, the mean squared residual of both kinds.",
+        e = epochs
+    )
+}
+
 fn report_md(s: &Scenario, o: &Outcome, opts: &RunOptions) -> String {
     let g = &o.generated;
     let mut r = String::new();
@@ -412,17 +450,24 @@ fn report_md(s: &Scenario, o: &Outcome, opts: &RunOptions) -> String {
     );
     let _ = writeln!(
         r,
-        "| method | run | epochs | final mse (rad²) | gamma | stop | seconds | max path error % |"
+        "{}\n",
+        objective_line(s, opts.position_weight, opts.position_epochs)
     );
-    let _ = writeln!(r, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        r,
+        "| method | run | epochs | final mse (rad²) | objective E_D/N | end-point rms | gamma | stop | seconds | max path error % |"
+    );
+    let _ = writeln!(r, "|---|---|---|---|---|---|---|---|---|---|");
     for n in &o.nets {
         let _ = writeln!(
             r,
-            "| {} | {} | {} | {:.4e} | {} | {} | {:.2} | {:.2} |",
+            "| {} | {} | {} | {:.4e} | {:.4e} | {:.3} | {} | {} | {:.2} | {:.2} |",
             n.method,
             n.run,
             n.report.epochs,
             n.report.performance,
+            n.report.objective,
+            n.report.end_point_rms.unwrap_or(f64::NAN),
             n.report.gamma.map_or("-".into(), |g| format!("{g:.1}")),
             n.report.stop,
             n.report.seconds,
@@ -434,7 +479,7 @@ fn report_md(s: &Scenario, o: &Outcome, opts: &RunOptions) -> String {
         let n = &o.nets[i];
         let _ = writeln!(
             r,
-            "\n## Path errors, best {} network (run {}, by training performance)\n",
+            "\n## Path errors, best {} network (run {}, by training objective)\n",
             method.name().to_uppercase(),
             n.run
         );

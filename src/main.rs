@@ -116,14 +116,35 @@ struct RunArgs {
     /// Seed of the first run's initial weights; run r uses seed + r - 1.
     #[arg(long, default_value_t = 1)]
     train_seed: u64,
+    /// Weight w of the end-point term of the training objective: each row's residuals are its
+    /// angle errors (rad) plus w (FK(net(x, y)) - (x, y)) / L, L the mean link length of the
+    /// scenario. 0 trains on the angles alone, as the paper.
+    #[arg(
+        long,
+        value_name = "W",
+        allow_negative_numbers = true,
+        default_value_t = experiment::DEFAULT_POSITION_WEIGHT
+    )]
+    position_weight: f64,
+    /// With --position-weight > 0: training first fits the angles alone (--epochs), then
+    /// continues for this many epochs on both residual kinds.
+    #[arg(long, value_name = "N", default_value_t = preselect::nn::position::DEFAULT_EPOCHS)]
+    position_epochs: usize,
 }
 
 fn run_run(a: &RunArgs) -> Result<ExitCode> {
-    if a.runs == 0 || a.hidden == 0 || a.epochs == 0 || a.methods.is_empty() {
-        return Err(
-            BadInput("--runs, --hidden, --epochs and --methods must be at least 1".into()).into(),
-        );
+    if a.runs == 0
+        || a.hidden == 0
+        || a.epochs == 0
+        || a.position_epochs == 0
+        || a.methods.is_empty()
+    {
+        return Err(BadInput(
+            "--runs, --hidden, --epochs, --position-epochs and --methods must be at least 1".into(),
+        )
+        .into());
     }
+    preselect::nn::position::check_weight(a.position_weight)?;
     let (s, out, mut backend) = prepare(&a.sampling, &a.out)?;
     let started = std::time::Instant::now();
     let opts = experiment::RunOptions {
@@ -133,6 +154,8 @@ fn run_run(a: &RunArgs) -> Result<ExitCode> {
         hidden: a.hidden,
         epochs: a.epochs,
         train_seed: a.train_seed,
+        position_weight: a.position_weight,
+        position_epochs: a.position_epochs,
         quiet: a.sampling.quiet,
     };
     let o = experiment::run(&s, &mut backend, &opts)?;

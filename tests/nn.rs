@@ -4,7 +4,8 @@
 use preselect::eval;
 use preselect::nn::json::{self, NetworkFile};
 use preselect::nn::{
-    DataError, Dataset, Method, Mlp, Scaling, TrainOptions, new_network, rows_near_path, train,
+    DataError, Dataset, Method, Mlp, PositionTerm, Scaling, TrainOptions, new_network,
+    rows_near_path, train,
 };
 use preselect::scenario::Scenario;
 use std::path::Path;
@@ -60,6 +61,7 @@ fn options(method: Method, epochs: usize) -> TrainOptions {
         epochs,
         validation: false,
         seed: 1,
+        position: None,
     }
 }
 
@@ -107,6 +109,47 @@ fn jacobian_matches_central_differences_to_1e6_relative() {
                 assert!(
                     (fd - an).abs() <= tol,
                     "output {k}, parameter {i}: fd {fd} vs {an}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn end_point_jacobian_matches_central_differences_to_1e6_relative() {
+    let si = Scaling {
+        min: vec![-3.0, 1.0],
+        max: vec![5.0, 4.0],
+    };
+    let so = Scaling {
+        min: vec![-1.0, 0.0, -2.0],
+        max: vec![2.0, 0.5, 3.0],
+    };
+    let links = [3.0, 2.0, 1.5];
+    let mut net = Mlp::nguyen_widrow(5, si, so, 11);
+    let p0 = net.params();
+    for point in [[0.5, 2.0], [-2.0, 3.5], [4.0, 1.2]] {
+        let jac = net.end_point_jacobian(point, &links);
+        assert_eq!(jac.shape(), (2, p0.len()));
+        for i in 0..p0.len() {
+            let h = 1e-6 * p0[i].abs().max(1.0);
+            let mut p = p0.clone();
+            let mut at = |v: f64| {
+                p[i] = v;
+                net.set_params(&p);
+                preselect::arm::end_point(&links, &net.predict(point))
+            };
+            let (plus, minus) = (at(p0[i] + h), at(p0[i] - h));
+            net.set_params(&p0);
+            for d in 0..2 {
+                let fd = (plus[d] - minus[d]) / (2.0 * h);
+                let an = jac[(d, i)];
+                // As for the angles' Jacobian, but the rounding of the differences grows with
+                // the end point's size (about the reach, 6.5): absolute below 1e-3 reach.
+                let tol = 1e-6 * an.abs().max(1e-3 * 6.5);
+                assert!(
+                    (fd - an).abs() <= tol,
+                    "coordinate {d}, parameter {i}: fd {fd} vs {an}"
                 );
             }
         }
@@ -186,6 +229,109 @@ fn same_seed_gives_identical_weights() {
     assert_ne!(a, b, "another seed, other weights");
 }
 
+/// Weight 0 with links is the angle-only training, bit for bit: the links then only feed
+/// the report's end-point error.
+#[test]
+fn position_weight_zero_trains_exactly_as_without_the_term() {
+    let data = two_link_data();
+    for method in [Method::Lm, Method::Br, Method::Scg] {
+        let run = |position: Option<PositionTerm>| {
+            let mut net = new_network(&data, 6, 42).unwrap();
+            let opts = TrainOptions {
+                position,
+                ..options(method, 40)
+            };
+            let report = train(&mut net, &data, &opts, &mut |_| {}).unwrap();
+            let bits: Vec<u64> = net.params().iter().map(|v| v.to_bits()).collect();
+            (bits, report)
+        };
+        let (legacy, plain) = run(None);
+        let (zero, with_links) = run(Some(PositionTerm {
+            weight: 0.0,
+            links: TWO_LINKS.to_vec(),
+            epochs: 30,
+        }));
+        assert_eq!(legacy, zero, "{method}");
+        assert_eq!(with_links.epochs, plain.epochs, "{method}: no second stage");
+        assert_eq!(with_links.objective, plain.performance, "{method}");
+        assert_eq!(plain.end_point_rms, None);
+        let rms = with_links
+            .end_point_rms
+            .expect("links give the end-point error");
+        assert!(rms > 0.0 && rms < 5.0, "{method}: {rms}");
+    }
+}
+
+/// Redundant data whose neighbouring rows resolve the redundancy unevenly, as preselected
+/// rows do: poses of a 7-link arm with every angle moved by up to ±0.05 rad, end points
+/// recomputed (each row is still an exact pose).
+fn uneven_seven_link(rows: usize, links: &[f64], seed: u64) -> Dataset {
+    use rand::{RngExt, SeedableRng};
+    let mut d = preselect::nn::data::synthetic(rows, links, seed);
+    let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(seed + 100);
+    for r in 0..d.rows() {
+        let beta = &mut d.targets[r * 7..(r + 1) * 7];
+        for b in beta.iter_mut() {
+            *b += rng.random_range(-0.05..=0.05);
+        }
+        d.inputs[r] = preselect::arm::end_point(links, beta);
+    }
+    d
+}
+
+#[test]
+fn the_end_point_term_lowers_the_end_point_error() {
+    let links = vec![25.0; 7];
+    let data = uneven_seven_link(600, &links, 3);
+    let held_out = preselect::nn::data::synthetic(200, &links, 77);
+    let miss = |net: &Mlp| preselect::nn::end_point_rms(net, &held_out, &links);
+    // Measured end-point rms at w = 0 -> w = 10, training rows and held out, and the angles'
+    // mse (rad²): lm 0.571 -> 0.064, 0.592 -> 0.063, 8.3e-4 -> 9.0e-4; br 0.369 -> 0.056,
+    // 0.295 -> 0.055, 8.4e-4 -> 8.7e-4; scg (first order, slow on the stiff end-point
+    // residuals) 2.82 -> 1.57, 2.53 -> 1.44, 9.6e-4 -> 4.8e-3.
+    for (method, factor, angles_within) in [
+        (Method::Lm, 4.0, Some(1.5)),
+        (Method::Br, 4.0, Some(1.5)),
+        (Method::Scg, 1.5, None),
+    ] {
+        let train_with = |weight: f64, records: &mut Vec<usize>| {
+            let mut net = new_network(&data, 12, 1).unwrap();
+            let opts = TrainOptions {
+                position: Some(PositionTerm {
+                    weight,
+                    links: links.clone(),
+                    epochs: 100,
+                }),
+                ..options(method, 150)
+            };
+            let r = train(&mut net, &data, &opts, &mut |r| records.push(r.epoch)).unwrap();
+            (net, r)
+        };
+        let (angles, a) = train_with(0.0, &mut vec![]);
+        let mut epochs = vec![];
+        let (both, b) = train_with(10.0, &mut epochs);
+        assert_eq!(b.position_weight, 10.0);
+        assert_eq!(
+            epochs,
+            (0..=b.epochs).collect::<Vec<_>>(),
+            "one record per epoch"
+        );
+        assert!(b.epochs > a.epochs, "{method}: a second stage ran");
+        let (ra, rb) = (a.end_point_rms.unwrap(), b.end_point_rms.unwrap());
+        assert!(rb < ra / factor, "{method}: training rows {ra} -> {rb}");
+        let (ha, hb) = (miss(&angles), miss(&both));
+        assert!(hb < ha / factor, "{method}: held out {ha} -> {hb}");
+        if let Some(k) = angles_within {
+            assert!(
+                b.performance < k * a.performance,
+                "{method}: the angles still fit: {} -> {}",
+                a.performance,
+                b.performance
+            );
+        }
+    }
+}
+
 #[test]
 fn validation_stops_and_keeps_the_best_network() {
     let data = two_link_data();
@@ -195,6 +341,7 @@ fn validation_stops_and_keeps_the_best_network() {
         epochs: 1000,
         validation: true,
         seed: 9,
+        position: None,
     };
     let report = train(&mut net, &data, &opts, &mut |_| {}).unwrap();
     assert_eq!(report.training_rows, 158, "70 % of 225");
@@ -223,6 +370,8 @@ fn saved_network_loads_back_bit_for_bit() {
         seed: 7,
         epochs: 5,
         final_performance: 0.1,
+        position_weight: 0.0,
+        end_point_rms: None,
         gamma: Some(100.0),
         stop_reason: "maximum epoch reached".into(),
         seconds: 0.5,
@@ -268,6 +417,8 @@ fn network_file_has_exactly_the_documented_fields() {
         seed: 1,
         epochs: 0,
         final_performance: 0.0,
+        position_weight: 0.0,
+        end_point_rms: None,
         gamma: None,
         stop_reason: "x".into(),
         seconds: 0.0,
@@ -311,6 +462,7 @@ fn network_file_has_exactly_the_documented_fields() {
         "seed",
         "epochs",
         "final_performance",
+        "position_weight",
         "gamma",
         "stop_reason",
         "seconds",
@@ -356,6 +508,8 @@ fn malformed_network_files_are_refused() {
         seed: 1,
         epochs: 0,
         final_performance: 0.0,
+        position_weight: 0.0,
+        end_point_rms: None,
         gamma: None,
         stop_reason: "x".into(),
         seconds: 0.0,
@@ -375,6 +529,42 @@ fn malformed_network_files_are_refused() {
     assert!(err.contains("b1 must have 3 numbers"), "{err}");
     std::fs::write(&path, "{}").unwrap();
     assert!(json::load(&path).is_err());
+}
+
+#[test]
+fn files_without_a_position_weight_read_as_weight_zero() {
+    let dir = tempfile::tempdir().unwrap();
+    let net = new_network(&two_link_data(), 3, 1).unwrap();
+    let path = dir.path().join("n.json");
+    let info = json::TrainingInfo {
+        method: "br".into(),
+        run: 1,
+        seed: 1,
+        epochs: 0,
+        final_performance: 0.0,
+        position_weight: 2.5,
+        end_point_rms: Some(0.1),
+        gamma: None,
+        stop_reason: "x".into(),
+        seconds: 0.0,
+        rows: 0,
+        validation_performance: None,
+        test_performance: None,
+        best_epoch: None,
+        finetuned_from: None,
+        near_path: None,
+    };
+    json::save(&path, &net, info.clone()).unwrap();
+    assert_eq!(json::load(&path).unwrap().1, info);
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let training = v["training"].as_object_mut().unwrap();
+    assert!(training.remove("position_weight").is_some());
+    assert!(training.remove("end_point_rms").is_some());
+    std::fs::write(&path, v.to_string()).unwrap();
+    let (loaded, old) = json::load(&path).unwrap();
+    assert_eq!(loaded, net);
+    assert_eq!((old.position_weight, old.end_point_rms), (0.0, None));
 }
 
 fn parse(text: &str) -> Result<Dataset, DataError> {
@@ -631,6 +821,81 @@ fn cli_trains_evaluates_and_fine_tunes() {
     );
     assert!(tuned.rows < data.rows());
     assert!(out.join("training-finetune.csv").exists());
+}
+
+#[test]
+fn cli_trains_with_the_end_point_term_on_the_links_of_a_scenario() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = preselect::nn::data::synthetic(300, &[25.0; 7], 6);
+    let csv = write_dataset(dir.path(), &data);
+    let out = dir.path().join("out");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "train", "--data", &csv, "--method", "br", "--hidden", "6", "--runs", "1", "--epochs",
+            "10", "--out",
+        ];
+        args.push(out.to_str().unwrap());
+        args.extend(extra);
+        preselect(&args)
+    };
+    let o = run(&["--position-weight", "3"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("--position-weight 3") && err.contains("--scenario"),
+        "{err}"
+    );
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    for bad in ["-1", "NaN"] {
+        let o = run(&["--scenario", "free", "--position-weight", bad]);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+        assert!(String::from_utf8_lossy(&o.stderr).contains("--position-weight must be"));
+    }
+
+    let o = run(&[
+        "--scenario",
+        "free",
+        "--position-weight",
+        "3",
+        "--position-epochs",
+        "5",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("end point rms"));
+    let (_, info) = json::load(&out.join("net-br-1.json")).unwrap();
+    assert_eq!(info.position_weight, 3.0);
+    assert!(info.end_point_rms.unwrap() > 0.0);
+    assert!(
+        info.epochs > 10 && info.epochs <= 15,
+        "{} epochs",
+        info.epochs
+    );
+    let history = std::fs::read_to_string(out.join("training.csv")).unwrap();
+    assert_eq!(
+        history.lines().count(),
+        1 + info.epochs + 1,
+        "one line per epoch"
+    );
+
+    // A scenario for another arm.
+    let six = dir.path().join("six.toml");
+    let text = Scenario::resolve("free").unwrap().to_toml().replace(
+        "links = [25.0, 25.0, 25.0, 25.0, 25.0, 25.0, 25.0]",
+        "links = [30.0, 30.0, 30.0, 30.0, 30.0, 30.0]",
+    );
+    std::fs::write(&six, text).unwrap();
+    let o = run(&[
+        "--scenario",
+        six.to_str().unwrap(),
+        "--position-weight",
+        "1",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("6 links") && err.contains("7 angle columns"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -1,6 +1,15 @@
 //! Bayesian regularization (MacKay 1992; Foresee and Hagan 1997), as Matlab's trainbr: the
 //! Levenberg-Marquardt loop of [`super::lm`] on F = beta E_D + alpha E_W, with alpha, beta
-//! and the effective number of parameters gamma re-estimated after every accepted step.
+//! and the effective number of parameters gamma re-estimated after every accepted step:
+//! gamma = P - alpha tr((beta JᵀJ + alpha I)^-1), alpha = gamma / (2 E_W),
+//! beta = (N - gamma) / (2 E_D), E_W = Σ w² and E_D the sum of squared residuals.
+//!
+//! With the end-point term ([`super::position`]) the same formulas hold over both residual
+//! kinds: E_D = Σ e² + Σ rho² (angle errors in rad, end-point residuals w (x - FK) / L),
+//! N = (n + 2) rows counts both in beta's update, and JᵀJ is the Gauss-Newton matrix of all
+//! of them. Its end-point rows couple the output blocks, so the trace comes from the dense
+//! Cholesky factor ([`trace_of_inverse`]) instead of the arrow. That stage starts as trainbr
+//! does (gamma = P, alpha and beta from it) from the weights of the angle-only stage.
 
 use super::Mlp;
 use nalgebra::DMatrix;
@@ -15,6 +24,9 @@ pub struct Bayes {
     residuals: usize,
     hidden: usize,
     outputs: usize,
+    /// Whether JᵀJ couples the output blocks (end-point residuals), so that its arrow
+    /// structure is lost.
+    coupled: bool,
 }
 
 impl Bayes {
@@ -28,9 +40,19 @@ impl Bayes {
             residuals,
             hidden,
             outputs,
+            coupled: false,
         };
         b.set_alpha_beta(sse, ssw);
         b
+    }
+
+    /// For a JᵀJ whose output blocks are coupled (end-point residuals): gamma from the
+    /// dense inverse.
+    pub fn coupled(self) -> Self {
+        Self {
+            coupled: true,
+            ..self
+        }
     }
 
     /// gamma = P - alpha tr((beta JᵀJ + alpha I)^-1), then alpha and beta from the new gamma.
@@ -38,9 +60,12 @@ impl Bayes {
     /// leaves gamma as it was.
     pub fn update(&mut self, jj: &DMatrix<f64>, sse: f64, ssw: f64) {
         let (head, block) = (3 * self.hidden, self.hidden + 1);
-        if let Some(t) =
+        let trace = if self.coupled {
+            trace_of_inverse(jj, self.beta, self.alpha)
+        } else {
             trace_of_inverse_arrow(jj, self.beta, self.alpha, head, block, self.outputs)
-        {
+        };
+        if let Some(t) = trace {
             self.gamma = Mlp::param_count(self.hidden, self.outputs) as f64 - self.alpha * t;
         }
         self.set_alpha_beta(sse, ssw);
@@ -101,6 +126,16 @@ pub fn trace_of_inverse_arrow(
     total += ls.norm_squared();
     total += (&ls * &y).norm_squared();
     Some(total)
+}
+
+/// tr(A^-1) for A = scale J + shift I, symmetric positive definite, from its Cholesky
+/// factor: tr(A^-1) = ||L^-1||_F².
+pub fn trace_of_inverse(j: &DMatrix<f64>, scale: f64, shift: f64) -> Option<f64> {
+    let mut a = j * scale;
+    for i in 0..a.nrows() {
+        a[(i, i)] += shift;
+    }
+    Some(lower_inverse(a.cholesky()?.l_dirty()).norm_squared())
 }
 
 /// L^-1 of a lower-triangular L (entries above its diagonal are ignored), column by column
@@ -165,6 +200,19 @@ mod tests {
         let direct = a.cholesky().unwrap().inverse().trace();
         let t = trace_of_inverse_arrow(&jj, scale, shift, 57, 20, 7).unwrap();
         assert!((t - direct).abs() < 1e-8 * direct, "{t} vs {direct}");
+    }
+
+    #[test]
+    fn dense_trace_matches_the_inverse() {
+        let m = DMatrix::from_fn(9, 9, |i, j| ((i * 5 + j * 3) % 7) as f64 - 3.0);
+        let jj = m.transpose() * &m;
+        let mut a = &jj * 3.0;
+        for i in 0..9 {
+            a[(i, i)] += 0.01;
+        }
+        let direct = a.try_inverse().unwrap().trace();
+        let t = trace_of_inverse(&jj, 3.0, 0.01).unwrap();
+        assert!((t - direct).abs() < 1e-9 * direct, "{t} vs {direct}");
     }
 
     #[test]

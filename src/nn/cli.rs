@@ -3,8 +3,8 @@
 
 use super::json::{self, TrainingInfo};
 use super::{
-    Dataset, EpochRecord, Method, Mlp, NnError, TrainOptions, TrainReport, new_network,
-    rows_near_path, train, write_atomic,
+    Dataset, EpochRecord, Method, Mlp, NnError, PositionTerm, TrainOptions, TrainReport,
+    new_network, rows_near_path, train, write_atomic,
 };
 use crate::eval;
 use crate::scenario::Scenario;
@@ -82,10 +82,24 @@ pub struct TrainArgs {
     #[arg(long, value_name = "K", default_value_t = 1, requires = "finetune")]
     pub near_path: usize,
 
-    /// With --finetune: the scenario (a built-in name or a TOML file) whose path and tile
-    /// grid select the rows. It must be the scenario the dataset was generated for.
-    #[arg(long, value_name = "NAME|FILE", requires = "finetune")]
+    /// The scenario (a built-in name or a TOML file) the dataset was generated for. Its links
+    /// give the end-point term (--position-weight) and the end-point error reported after
+    /// each training; with --finetune, its path and tile grid select the rows.
+    #[arg(long, value_name = "NAME|FILE")]
     pub scenario: Option<String>,
+
+    /// Weight w of the end-point term: each row's residuals are its angle errors (rad) plus
+    /// w (FK(net(x, y)) - (x, y)) / L, L the mean link length of --scenario, which this needs
+    /// (dataset.csv holds no links). Default 0: the angles alone, as in the paper, bit for
+    /// bit; with --finetune, the network's own weight. `preselect run` uses 20.
+    #[arg(long, value_name = "W", allow_negative_numbers = true)]
+    pub position_weight: Option<f64>,
+
+    /// With --position-weight > 0: training first fits the angles alone (--epochs, exactly
+    /// as without the term: that fit picks the branch of the redundancy), then continues for
+    /// this many epochs on both residual kinds.
+    #[arg(long, value_name = "N", default_value_t = super::position::DEFAULT_EPOCHS)]
+    pub position_epochs: usize,
 
     /// No progress on stderr.
     #[arg(long, short)]
@@ -122,38 +136,72 @@ impl TrainArgs {
         if self.epochs == 0 {
             return bad("--epochs must be at least 1");
         }
-        self.options(self.seed).check()
+        if let Some(w) = self.position_weight {
+            super::position::check_weight(w)?;
+            if w > 0.0 && self.scenario.is_none() {
+                return Err(NnError::Options(format!(
+                    "--position-weight {w} needs the arm's link lengths, which dataset.csv does \
+                     not hold: give --scenario NAME|FILE, the scenario the dataset was generated \
+                     for"
+                )));
+            }
+        }
+        if self.position_epochs == 0 {
+            return bad("--position-epochs must be at least 1");
+        }
+        self.options(self.seed, None).check()
     }
 
-    fn options(&self, seed: u64) -> TrainOptions {
+    fn options(&self, seed: u64, position: Option<PositionTerm>) -> TrainOptions {
         TrainOptions {
             method: self.method,
             epochs: self.epochs,
             validation: self.validation,
             seed,
+            position,
         }
+    }
+
+    /// The end-point term of a training: `weight` on the links of `scenario`, if there is
+    /// one.
+    fn position_term(&self, scenario: Option<&Scenario>, weight: f64) -> Option<PositionTerm> {
+        scenario.map(|s| PositionTerm {
+            weight,
+            links: s.arm.links.clone(),
+            epochs: self.position_epochs,
+        })
     }
 }
 
 pub fn run_train(args: &TrainArgs) -> anyhow::Result<()> {
     args.check()?;
+    let scenario = args
+        .scenario
+        .as_deref()
+        .map(Scenario::resolve)
+        .transpose()?;
     let data = Dataset::read(&args.data)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create output directory {}", args.out.display()))?;
     match &args.finetune {
-        None => train_runs(args, &data),
-        Some(net) => finetune(args, &data, net),
+        None => train_runs(args, &data, scenario.as_ref()),
+        Some(net) => {
+            let scenario = scenario.expect("clap requires --scenario with --finetune");
+            finetune(args, &data, net, &scenario)
+        }
     }
 }
 
-fn train_runs(args: &TrainArgs, data: &Dataset) -> anyhow::Result<()> {
+fn train_runs(args: &TrainArgs, data: &Dataset, scenario: Option<&Scenario>) -> anyhow::Result<()> {
     data.check_capacity(args.hidden)?;
     let mut history = History::new();
+    let position = args.position_term(scenario, args.position_weight.unwrap_or(0.0));
     for run in 1..=args.runs {
         let seed = args.seed.wrapping_add(run as u64 - 1);
         let mut net = new_network(data, args.hidden, seed)?;
         let label = format!("{} run {run}/{}", args.method, args.runs);
-        let report = train_one(args, &mut net, data, seed, run, &label, &mut history)?;
+        let opts = args.options(seed, position.clone());
+        let report = train_one(args, &mut net, data, &opts, run, &label, &mut history)?;
         let info = TrainingInfo::from_report(args.method, run, seed, &report);
         let path = args.out.join(format!("net-{}-{run}.json", args.method));
         json::save(&path, &net, info)
@@ -163,15 +211,15 @@ fn train_runs(args: &TrainArgs, data: &Dataset) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn finetune(args: &TrainArgs, data: &Dataset, net_path: &Path) -> anyhow::Result<()> {
+fn finetune(
+    args: &TrainArgs,
+    data: &Dataset,
+    net_path: &Path,
+    scenario: &Scenario,
+) -> anyhow::Result<()> {
     let (mut net, source) = json::load(net_path)?;
-    let name = args
-        .scenario
-        .as_deref()
-        .expect("clap requires --scenario with --finetune");
-    let scenario = Scenario::resolve(name)?;
-    let before = eval::summarize(&eval::path_errors(&net, &scenario)?);
-    let rows = rows_near_path(data, &scenario, args.near_path)?;
+    let before = eval::summarize(&eval::path_errors(&net, scenario)?);
+    let rows = rows_near_path(data, scenario, args.near_path)?;
     let near = data.subset(&rows);
     if near.rows() < net.n_params() {
         return Err(NnError::Options(format!(
@@ -191,16 +239,18 @@ fn finetune(args: &TrainArgs, data: &Dataset, net_path: &Path) -> anyhow::Result
         args.method,
         near.rows()
     );
+    let weight = args.position_weight.unwrap_or(source.position_weight);
+    let opts = args.options(source.seed, args.position_term(Some(scenario), weight));
     let report = train_one(
         args,
         &mut net,
         &near,
-        source.seed,
+        &opts,
         source.run,
         &label,
         &mut history,
     )?;
-    let after = eval::summarize(&eval::path_errors(&net, &scenario)?);
+    let after = eval::summarize(&eval::path_errors(&net, scenario)?);
     if !args.quiet {
         eprintln!(
             "path of `{}`: max rel error {:.2} % -> {:.2} %, mean {:.2} % -> {:.2} %",
@@ -228,7 +278,7 @@ fn train_one(
     args: &TrainArgs,
     net: &mut Mlp,
     data: &Dataset,
-    seed: u64,
+    opts: &TrainOptions,
     run: usize,
     label: &str,
     history: &mut History,
@@ -244,8 +294,7 @@ fn train_one(
             .progress_chars("=> "),
     );
     bar.set_prefix(label.to_string());
-    let opts = args.options(seed);
-    let report = train(net, data, &opts, &mut |r: &EpochRecord| {
+    let report = train(net, data, opts, &mut |r: &EpochRecord| {
         history.push(args.method, run, r);
         bar.set_position(r.epoch as u64);
         if r.epoch.is_multiple_of(10) {
@@ -260,6 +309,9 @@ fn train_one(
         );
         if let Some(g) = report.gamma {
             line += &format!(", gamma {g:.1} of {}", net.n_params());
+        }
+        if let Some(e) = report.end_point_rms {
+            line += &format!(", end point rms {e:.3} (w {})", report.position_weight);
         }
         if let (Some(v), Some(t)) = (report.validation_performance, report.test_performance) {
             line += &format!(", validation {v:.4e}, test {t:.4e}");

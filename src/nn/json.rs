@@ -43,8 +43,16 @@ pub struct TrainingInfo {
     pub seed: u64,
     /// Epochs run.
     pub epochs: usize,
-    /// Mean squared error on the training rows, rad².
+    /// Mean squared error of the angles on the training rows, rad².
     pub final_performance: f64,
+    /// Weight w of the end-point term (0: trained on the angles alone; files from before the
+    /// term have none and read as 0).
+    #[serde(default)]
+    pub position_weight: f64,
+    /// Root mean square end-point miss on the training rows, length units (when the arm's
+    /// links were known).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub end_point_rms: Option<f64>,
     /// Effective number of parameters at the end (br).
     pub gamma: Option<f64>,
     pub stop_reason: String,
@@ -78,6 +86,8 @@ impl TrainingInfo {
             seed,
             epochs: r.epochs,
             final_performance: r.performance,
+            position_weight: r.position_weight,
+            end_point_rms: r.end_point_rms,
             gamma: r.gamma,
             stop_reason: r.stop.to_string(),
             seconds: r.seconds,

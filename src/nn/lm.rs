@@ -66,8 +66,14 @@ pub(crate) fn levenberg_marquardt(
     let mut gn = GaussNewton::new(net, train);
     let mut system = DMatrix::zeros(p, p);
     let mut ssw = w.norm_squared();
-    let mut reg =
-        bayes.then(|| Bayes::new(net.hidden(), net.outputs(), train.residuals(), f.sse, ssw));
+    let mut reg = bayes.then(|| {
+        let b = Bayes::new(net.hidden(), net.outputs(), train.residuals(), f.sse, ssw);
+        if train.has_end_points() {
+            b.coupled()
+        } else {
+            b
+        }
+    });
     let objective = |r: &Option<Bayes>, sse: f64, ssw: f64| {
         let (a, b) = alpha_beta(r);
         b * sse + a * ssw

@@ -11,6 +11,7 @@
 //! arrow: [`GaussNewton`] builds it from two products over the rows instead of forming the
 //! (N n) x P Jacobian.
 
+use super::position::{EndForward, EndGaussNewton, EndPoints, PositionTerm};
 use nalgebra::{DMatrix, DVector, Dyn, MatrixView};
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
@@ -273,6 +274,14 @@ impl Mlp {
         jac
     }
 
+    /// d FK(outputs) / d parameter at end point `p` for an arm of `links` (2 x P): the
+    /// forward-kinematics Jacobian times [`Mlp::jacobian`], the reference for the end-point
+    /// rows of [`super::position`].
+    pub fn end_point_jacobian(&self, p: [f64; 2], links: &[f64]) -> DMatrix<f64> {
+        let fk = crate::arm::end_jacobian(links, &self.predict(p));
+        DMatrix::from_fn(2, fk.len(), |d, i| fk[i][d]) * self.jacobian(p)
+    }
+
     /// The forward pass over a whole batch, kept for the Gauss-Newton products.
     pub fn forward(&self, batch: &Batch) -> Forward {
         let mut f = Forward::new(self, batch);
@@ -309,6 +318,9 @@ impl Mlp {
         }
         let e = f.e.as_slice();
         f.sse = dot(e, e);
+        if let (Some(ep), Some(end)) = (&batch.end, f.end.as_mut()) {
+            f.sse += end.compute(ep, &f.e, f.sse);
+        }
     }
 
     /// g_k w2[k, j]: the output weights as seen by residuals in original units.
@@ -321,9 +333,11 @@ impl Mlp {
     }
 
     /// Jᵀe without forming J: output block k is g_k H̃ᵀ e_k; the hidden block is Ũᵀ(D ∘ Q)
-    /// with Q = E G W2. All dot products and axpys of contiguous columns.
+    /// with Q = E G W2. All dot products and axpys of contiguous columns. With end points,
+    /// E is the residual e + Pᵀ rho of [`super::position`], which gives their terms too.
     pub fn gradient_terms(&self, batch: &Batch, f: &Forward) -> DVector<f64> {
         let (h, n, rows) = (self.hidden(), self.outputs(), batch.rows());
+        let e = f.end.as_ref().map_or(&f.e, |end| &end.eff);
         fn col(m: &DMatrix<f64>, c: usize) -> &[f64] {
             &m.as_slice()[c * m.nrows()..(c + 1) * m.nrows()]
         }
@@ -331,7 +345,7 @@ impl Mlp {
         for k in 0..n {
             let o = 3 * h + k * (h + 1);
             for m in 0..=h {
-                je[o + m] = batch.gain[k] * dot(col(&f.ht, m), col(&f.e, k));
+                je[o + m] = batch.gain[k] * dot(col(&f.ht, m), col(e, k));
             }
         }
         let mut r = vec![0.0; rows];
@@ -339,7 +353,7 @@ impl Mlp {
             r.fill(0.0);
             for k in 0..n {
                 let w = batch.gain[k] * self.w2[(k, j)];
-                for (rv, e) in r.iter_mut().zip(col(&f.e, k)) {
+                for (rv, e) in r.iter_mut().zip(col(e, k)) {
                     *rv += w * e;
                 }
             }
@@ -376,10 +390,12 @@ pub struct GaussNewton {
     w: DMatrix<f64>,
     /// P x P.
     pub jj: DMatrix<f64>,
+    /// The end-point part, for a batch with end points.
+    end: Option<EndGaussNewton>,
 }
 
 /// Column block (0..6) of the weighted copies of D for the product ũ_c ũ_c'.
-fn pair_block(c: usize, c2: usize) -> usize {
+pub(crate) fn pair_block(c: usize, c2: usize) -> usize {
     match (c.min(c2), c.max(c2)) {
         (0, 0) => 0,
         (0, 1) => 1,
@@ -397,12 +413,25 @@ fn pair_block(c: usize, c2: usize) -> usize {
 /// output for views with a row stride (`axcpy_uninit` iterates over the strided slice's
 /// length, not the row count): below a safe margin the operand is copied instead.
 fn cross_columns(m: &DMatrix<f64>, a0: usize, na: usize, b0: usize, nb: usize) -> DMatrix<f64> {
+    cross(m, a0, na, m, b0, nb)
+}
+
+/// (columns a0..a0+na of a)ᵀ (columns b0..b0+nb of b), as [`cross_columns`].
+fn cross(
+    a: &DMatrix<f64>,
+    a0: usize,
+    na: usize,
+    b: &DMatrix<f64>,
+    b0: usize,
+    nb: usize,
+) -> DMatrix<f64> {
     const VIEW_MIN: usize = 16;
-    let r = m.nrows();
+    let r = a.nrows();
+    debug_assert_eq!(r, b.nrows());
     if na.min(nb).min(r) < VIEW_MIN {
-        return m.columns(a0, na).transpose() * m.columns(b0, nb);
+        return a.columns(a0, na).transpose() * b.columns(b0, nb);
     }
-    let data = &m.as_slice()[a0 * r..(a0 + na) * r];
+    let data = &a.as_slice()[a0 * r..(a0 + na) * r];
     let at = MatrixView::<f64, Dyn, Dyn, Dyn, Dyn>::from_slice_with_strides_generic(
         data,
         Dyn(na),
@@ -410,7 +439,7 @@ fn cross_columns(m: &DMatrix<f64>, a0: usize, na: usize, b0: usize, nb: usize) -
         Dyn(r),
         Dyn(1),
     );
-    at * m.columns(b0, nb)
+    at * b.columns(b0, nb)
 }
 
 impl GaussNewton {
@@ -419,6 +448,7 @@ impl GaussNewton {
         Self {
             w: DMatrix::zeros(batch.rows(), 7 * net.hidden() + 1),
             jj: DMatrix::zeros(p, p),
+            end: batch.end.as_ref().map(|_| EndGaussNewton::new(net)),
         }
     }
 
@@ -478,11 +508,14 @@ impl GaussNewton {
                 }
             }
         }
+        if let (Some(g), Some(end)) = (self.end.as_mut(), f.end.as_ref()) {
+            g.add_to(net, batch, f, end, &mut self.jj);
+        }
     }
 }
 
 /// Rows prepared in a network's scaled space: ũ = [x, y, 1] scaled, targets scaled, and
-/// each output's gain back to original units.
+/// each output's gain back to original units; with an end-point term, the end points.
 #[derive(Clone, Debug)]
 pub struct Batch {
     /// rows x 3.
@@ -490,6 +523,7 @@ pub struct Batch {
     /// rows x n, scaled targets.
     pub(crate) t: DMatrix<f64>,
     pub(crate) gain: Vec<f64>,
+    pub(crate) end: Option<EndPoints>,
 }
 
 impl Batch {
@@ -508,15 +542,45 @@ impl Batch {
         });
         let t = DMatrix::from_fn(inputs.len(), n, |s, k| so.scale(k, targets[s * n + k]));
         let gain = (0..n).map(|k| so.gain(k)).collect();
-        Self { u, t, gain }
+        Self {
+            u,
+            t,
+            gain,
+            end: None,
+        }
+    }
+
+    /// A batch whose objective adds the end-point residuals of `term` (weight > 0, one link
+    /// per output) to the angle residuals.
+    pub fn with_position(
+        net: &Mlp,
+        inputs: &[[f64; 2]],
+        targets: &[f64],
+        term: &PositionTerm,
+    ) -> Self {
+        assert_eq!(term.links.len(), net.outputs(), "one link per output");
+        Self {
+            end: Some(EndPoints::new(inputs, targets, term)),
+            ..Self::new(net, inputs, targets)
+        }
     }
 
     pub fn rows(&self) -> usize {
         self.u.nrows()
     }
 
-    /// Number of residuals N (rows times outputs).
+    /// Number of residuals N: rows times outputs, plus two per row with end points.
     pub fn residuals(&self) -> usize {
+        self.t.len() + self.end.as_ref().map_or(0, |_| 2 * self.rows())
+    }
+
+    /// Whether the objective has the end-point residuals.
+    pub fn has_end_points(&self) -> bool {
+        self.end.is_some()
+    }
+
+    /// Number of angle residuals (rows times outputs).
+    pub fn angle_residuals(&self) -> usize {
         self.t.len()
     }
 }
@@ -528,7 +592,10 @@ pub struct Forward {
     pub(crate) ht: DMatrix<f64>,
     /// rows x n: target - output in original units.
     pub(crate) e: DMatrix<f64>,
+    /// The sum of squares of every residual, the E_D of the objective.
     pub sse: f64,
+    /// The end-point residuals, for a batch with end points.
+    pub(crate) end: Option<EndForward>,
 }
 
 impl Forward {
@@ -538,7 +605,16 @@ impl Forward {
             ht: DMatrix::from_element(batch.rows(), net.hidden() + 1, 1.0),
             e: DMatrix::zeros(batch.rows(), net.outputs()),
             sse: 0.0,
+            end: batch
+                .end
+                .as_ref()
+                .map(|_| EndForward::new(batch.rows(), net.outputs())),
         }
+    }
+
+    /// Σ e² of the angle residuals alone.
+    pub fn angle_sse(&self) -> f64 {
+        self.end.as_ref().map_or(self.sse, |end| end.angle_sse)
     }
 }
 

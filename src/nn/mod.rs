@@ -8,11 +8,13 @@ pub mod data;
 pub mod json;
 pub mod lm;
 pub mod mlp;
+pub mod position;
 pub mod scg;
 
 pub use data::{DataError, Dataset};
 pub use json::TrainingInfo;
 pub use mlp::{Batch, Forward, GaussNewton, Mlp, Scaling};
+pub use position::PositionTerm;
 
 use crate::scenario::{Grid, Scenario, ScenarioError};
 use nalgebra::DVector;
@@ -39,6 +41,15 @@ pub enum NnError {
     #[error("the network has {net} outputs but dataset {file} has {data} angle columns")]
     DataMismatch {
         net: usize,
+        data: usize,
+        file: String,
+    },
+    #[error(
+        "the arm has {links} links but dataset {file} has {data} angle columns; the end-point \
+         term needs the arm the dataset was generated for"
+    )]
+    LinksMismatch {
+        links: usize,
         data: usize,
         file: String,
     },
@@ -108,7 +119,8 @@ impl std::fmt::Display for StopReason {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EpochRecord {
     pub epoch: usize,
-    /// Mean squared error on the training rows, target units (rad²).
+    /// Mean squared residual E_D / N of the objective on the training rows: the angles' mse
+    /// (rad²) without an end-point term, every residual of both kinds with one.
     pub performance: f64,
     /// Levenberg-Marquardt damping (none for scg).
     pub mu: Option<f64>,
@@ -116,11 +128,11 @@ pub struct EpochRecord {
     pub gamma: Option<f64>,
     /// Norm of the gradient of the objective the method minimises.
     pub gradient_norm: f64,
-    /// Mean squared error on the validation rows, with `validation`.
+    /// Mean squared residual on the validation rows, with `validation`.
     pub validation: Option<f64>,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct TrainOptions {
     pub method: Method,
     pub epochs: usize,
@@ -129,6 +141,9 @@ pub struct TrainOptions {
     pub validation: bool,
     /// Seeds the division.
     pub seed: u64,
+    /// The end-point term of the objective ([`position`]); its links also give the report's
+    /// end-point error, so they may come with weight 0, which trains on the angles alone.
+    pub position: Option<PositionTerm>,
 }
 
 impl TrainOptions {
@@ -141,7 +156,21 @@ impl TrainOptions {
                     .into(),
             ));
         }
+        if let Some(p) = &self.position {
+            position::check_weight(p.weight)?;
+            if p.links.is_empty() || p.links.iter().any(|a| !(a.is_finite() && *a > 0.0)) {
+                return Err(NnError::Options(format!(
+                    "the end-point term needs positive link lengths, not {:?}",
+                    p.links
+                )));
+            }
+        }
         Ok(())
+    }
+
+    /// The end-point term the objective has: none at weight 0.
+    fn active_position(&self) -> Option<&PositionTerm> {
+        self.position.as_ref().filter(|p| p.weight > 0.0)
     }
 }
 
@@ -150,8 +179,18 @@ pub struct TrainReport {
     /// Epochs run.
     pub epochs: usize,
     pub stop: StopReason,
-    /// Mean squared error on the training rows (all rows without validation).
+    /// Mean squared error of the angles on the training rows (all rows without
+    /// validation), rad².
     pub performance: f64,
+    /// E_D / N of the objective on the training rows: `performance` without an end-point
+    /// term. What a choice among runs compares.
+    pub objective: f64,
+    /// The end-point term's weight (0: angles only).
+    pub position_weight: f64,
+    /// Root mean square distance from FK(net(x, y)) to (x, y) over the training rows, in
+    /// length units; with the links of [`TrainOptions::position`].
+    pub end_point_rms: Option<f64>,
+    /// Mean squared residual of the objective on the validation and test rows.
     pub validation_performance: Option<f64>,
     pub test_performance: Option<f64>,
     pub best_epoch: Option<usize>,
@@ -169,6 +208,16 @@ pub(crate) struct Outcome {
 }
 
 impl Outcome {
+    /// The outcome of this training continued by `next`.
+    fn then(self, next: Outcome) -> Self {
+        Self {
+            epochs: self.epochs + next.epochs,
+            stop: next.stop,
+            gamma: next.gamma,
+            best_epoch: next.best_epoch.map(|e| e + self.epochs),
+        }
+    }
+
     /// Ends a training loop: with validation, back to the best validation network.
     pub(crate) fn finish(
         net: &mut Mlp,
@@ -230,8 +279,27 @@ impl<'a> Watch<'a> {
     }
 }
 
+/// E_D / N of the objective over `batch`.
 fn mse(net: &Mlp, batch: &Batch) -> f64 {
     net.forward(batch).sse / batch.residuals() as f64
+}
+
+/// The angles' mean squared error over `batch`, whatever its objective.
+fn angle_mse(net: &Mlp, batch: &Batch) -> f64 {
+    net.forward(batch).angle_sse() / batch.angle_residuals() as f64
+}
+
+/// Root mean square end-point miss of `net` on the rows of `data` for an arm of `links`.
+pub fn end_point_rms(net: &Mlp, data: &Dataset, links: &[f64]) -> f64 {
+    let sum: f64 = data
+        .inputs
+        .iter()
+        .map(|&p| {
+            let e = crate::arm::end_point(links, &net.predict(p));
+            (e[0] - p[0]).powi(2) + (e[1] - p[1]).powi(2)
+        })
+        .sum();
+    (sum / data.rows().max(1) as f64).sqrt()
 }
 
 /// A fresh 2-`hidden`-n network for `data`: mapminmax fitted on all rows (as Matlab, before
@@ -277,45 +345,113 @@ pub fn train(
         });
     }
     opts.check()?;
+    if let Some(p) = &opts.position
+        && p.links.len() != data.outputs
+    {
+        return Err(NnError::LinksMismatch {
+            links: p.links.len(),
+            data: data.outputs,
+            file: data.file.clone(),
+        });
+    }
     let start = Instant::now();
     let (train_rows, val_rows, test_rows) = if opts.validation {
         divide(data.rows(), opts.seed)
     } else {
         ((0..data.rows()).collect(), vec![], vec![])
     };
-    let batch_of = |rows: &[usize]| {
-        let d = data.subset(rows);
-        Batch::new(net, &d.inputs, &d.targets)
+    let rows = [train_rows, val_rows, test_rows];
+    let plain = Batches::new(net, data, &rows, None);
+    let mut outcome = run_method(net, &plain, opts.method, opts.epochs, on_epoch);
+    let position = opts.active_position();
+    let batches = match position {
+        None => plain,
+        Some(p) => {
+            // Angles first: their fit picks the branch of the redundancy (the preselected
+            // poses), which the end-point term alone cannot see; then both, for p.epochs.
+            let both = Batches::new(net, data, &rows, Some(p));
+            let offset = outcome.epochs;
+            let second = run_method(net, &both, opts.method, p.epochs, &mut |r| {
+                if r.epoch > 0 {
+                    on_epoch(&EpochRecord {
+                        epoch: r.epoch + offset,
+                        ..*r
+                    })
+                }
+            });
+            outcome = outcome.then(second);
+            both
+        }
     };
-    let train_batch = batch_of(&train_rows);
-    let val_batch = (!val_rows.is_empty()).then(|| batch_of(&val_rows));
-    let test_batch = (!test_rows.is_empty()).then(|| batch_of(&test_rows));
-    let (val, epochs) = (val_batch.as_ref(), opts.epochs);
-    let outcome = match opts.method {
-        Method::Lm => {
-            let settings = lm::LmSettings::trainlm(epochs);
-            lm::levenberg_marquardt(net, &train_batch, val, &settings, false, on_epoch)
-        }
-        Method::Br => {
-            let settings = lm::LmSettings::trainbr(epochs);
-            lm::levenberg_marquardt(net, &train_batch, None, &settings, true, on_epoch)
-        }
-        Method::Scg => {
-            let settings = scg::ScgSettings::trainscg(epochs);
-            scg::scaled_conjugate_gradient(net, &train_batch, val, &settings, on_epoch)
-        }
-    };
+    let seconds = start.elapsed().as_secs_f64();
+    let train_data = data.subset(&rows[0]);
     Ok(TrainReport {
         epochs: outcome.epochs,
         stop: outcome.stop,
-        performance: mse(net, &train_batch),
-        validation_performance: val_batch.as_ref().map(|b| mse(net, b)),
-        test_performance: test_batch.as_ref().map(|b| mse(net, b)),
+        performance: angle_mse(net, &batches.train),
+        objective: mse(net, &batches.train),
+        position_weight: position.map_or(0.0, |p| p.weight),
+        end_point_rms: opts
+            .position
+            .as_ref()
+            .map(|p| end_point_rms(net, &train_data, &p.links)),
+        validation_performance: batches.val.as_ref().map(|b| mse(net, b)),
+        test_performance: batches.test.as_ref().map(|b| mse(net, b)),
         best_epoch: outcome.best_epoch,
         gamma: outcome.gamma,
-        seconds: start.elapsed().as_secs_f64(),
-        training_rows: train_rows.len(),
+        seconds,
+        training_rows: rows[0].len(),
     })
+}
+
+/// The training, validation and test rows as batches of one objective.
+struct Batches {
+    train: Batch,
+    val: Option<Batch>,
+    test: Option<Batch>,
+}
+
+impl Batches {
+    fn new(net: &Mlp, data: &Dataset, rows: &[Vec<usize>; 3], p: Option<&PositionTerm>) -> Self {
+        let batch_of = |rows: &[usize]| {
+            let d = data.subset(rows);
+            match p {
+                Some(p) => Batch::with_position(net, &d.inputs, &d.targets, p),
+                None => Batch::new(net, &d.inputs, &d.targets),
+            }
+        };
+        let nonempty = |rows: &Vec<usize>| (!rows.is_empty()).then(|| batch_of(rows));
+        Self {
+            train: batch_of(&rows[0]),
+            val: nonempty(&rows[1]),
+            test: nonempty(&rows[2]),
+        }
+    }
+}
+
+/// One training loop of `method` on `b`.
+fn run_method(
+    net: &mut Mlp,
+    b: &Batches,
+    method: Method,
+    epochs: usize,
+    on_epoch: &mut dyn FnMut(&EpochRecord),
+) -> Outcome {
+    let val = b.val.as_ref();
+    match method {
+        Method::Lm => {
+            let settings = lm::LmSettings::trainlm(epochs);
+            lm::levenberg_marquardt(net, &b.train, val, &settings, false, on_epoch)
+        }
+        Method::Br => {
+            let settings = lm::LmSettings::trainbr(epochs);
+            lm::levenberg_marquardt(net, &b.train, None, &settings, true, on_epoch)
+        }
+        Method::Scg => {
+            let settings = scg::ScgSettings::trainscg(epochs);
+            scg::scaled_conjugate_gradient(net, &b.train, val, &settings, on_epoch)
+        }
+    }
 }
 
 /// Matlab's dividerand 70/15/15: a seeded permutation, cut in three.
