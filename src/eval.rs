@@ -48,11 +48,12 @@ pub fn path_errors(net: &Mlp, scenario: &Scenario) -> Result<Vec<PathError>, NnE
             scenario: scenario.name.clone(),
         });
     }
+    let limits = scenario.limits_rad();
     Ok(scenario
         .path
         .iter()
         .map(|&target| {
-            let beta = net.predict(target);
+            let beta = net.pose(target, &limits);
             PathError::new(target, end_point(&scenario.arm.links, &beta), beta)
         })
         .collect())

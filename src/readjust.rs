@@ -97,8 +97,19 @@ pub fn damped_least_squares(
     arm::reach_within(links, &lo, limits, beta, target, DLS_LAMBDA, TOLERANCE, 500)
 }
 
-/// Two-link where it reaches and leaves a feasible pose, else damped least squares where that
-/// reaches a feasible one, else the two-link pose; feasibility re-checked.
+/// Largest change of any angle, degrees.
+fn max_change_deg(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+        .to_degrees()
+}
+
+/// Of the two-link pose and the damped least-squares pose, the feasible one that reaches the
+/// target with the smaller largest change (near-straight last links make two-link turn far
+/// for a small miss); if neither is both, the two-link pose where it exists; feasibility
+/// re-checked.
 pub fn readjust(
     links: &[f64],
     limits: &[f64],
@@ -107,23 +118,19 @@ pub fn readjust(
     target: [f64; 2],
 ) -> Readjusted {
     let two = two_link(links, limits, beta, target);
+    let d = damped_least_squares(links, limits, beta, target);
+    let dls_ok = distance(arm::end_point(links, &d), target) < TOLERANCE
+        && checker.violations(&d).is_empty();
+    let two_ok = two
+        .as_ref()
+        .is_some_and(|b| checker.violations(b).is_empty());
     let (method, b) = match two {
-        Some(b) if checker.violations(&b).is_empty() => (Method::TwoLink, b),
-        two => {
-            let d = damped_least_squares(links, limits, beta, target);
-            let reached = distance(arm::end_point(links, &d), target) < TOLERANCE;
-            match two {
-                Some(b) if !(reached && checker.violations(&d).is_empty()) => (Method::TwoLink, b),
-                _ => (Method::DampedLeastSquares, d),
-            }
+        Some(t) if !dls_ok || (two_ok && max_change_deg(&t, beta) <= max_change_deg(&d, beta)) => {
+            (Method::TwoLink, t)
         }
+        _ => (Method::DampedLeastSquares, d),
     };
-    let max_change_deg = b
-        .iter()
-        .zip(beta)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
-        .to_degrees();
+    let max_change_deg = max_change_deg(&b, beta);
     let error = distance(arm::end_point(links, &b), target);
     let violations = checker.violations(&b);
     Readjusted {
@@ -174,9 +181,9 @@ mod tests {
         assert!(r.max_change_deg < 15.0, "kept close: {}", r.max_change_deg);
     }
 
-    /// Over many start poses and nearby targets: the two-link pose is kept only when it is
-    /// feasible or least squares reaches no feasible pose, and least squares replaces a
-    /// reaching two-link pose only when that pose violates a rule and its own is feasible.
+    /// Over many start poses and nearby targets: the two-link pose is kept only when least
+    /// squares reaches no feasible pose, or when it is feasible itself and changes no angle
+    /// more; least squares is chosen only when its pose is feasible and reaches.
     #[test]
     fn a_feasible_result_is_preferred() {
         let (links, limits, c) = setup();
@@ -200,15 +207,19 @@ mod tests {
             let dls = damped_least_squares(&links, &limits, &beta, target);
             let dls_ok = distance(arm::end_point(&links, &dls), target) < TOLERANCE
                 && c.violations(&dls).is_empty();
+            let change = |b: &[f64]| max_change_deg(b, &beta);
             match (&two, r.method) {
                 (Some(t), Method::TwoLink) => {
                     assert_eq!(&r.beta, t);
-                    assert!(r.violations.is_empty() || !dls_ok);
+                    assert!(
+                        !dls_ok || (r.violations.is_empty() && change(t) <= change(&dls)),
+                        "two-link kept over a feasible, smaller least-squares change"
+                    );
                     kept += 1;
                 }
                 (Some(t), Method::DampedLeastSquares) => {
-                    assert!(!c.violations(t).is_empty() && dls_ok);
-                    assert!(r.violations.is_empty());
+                    assert!(dls_ok && r.violations.is_empty());
+                    assert!(!c.violations(t).is_empty() || change(&dls) < change(t));
                     replaced += 1;
                 }
                 (None, m) => assert_eq!(m, Method::DampedLeastSquares),

@@ -439,7 +439,7 @@ fn load_net(path: &Path, name: &str, s: &Scenario) -> Result<NetView, ViewerErro
                 &s.arm.links,
                 &limits,
                 &checker,
-                &net.predict(target),
+                &net.pose(target, &limits),
                 target,
             );
             ReadjustView {

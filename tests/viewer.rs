@@ -262,6 +262,8 @@ fn strings(v: &Value) -> Vec<String> {
 /// The largest difference seen, and the number of flag lists compared.
 #[derive(Default)]
 struct Tally {
+    /// The arm's joint limits: the page, like `Mlp::pose`, holds the angles to them.
+    limits: Vec<f64>,
     worst: f64,
     flags: usize,
     flagged: usize,
@@ -287,7 +289,7 @@ impl Tally {
     /// A network's pose at a target, as the page computed it, against the Rust's.
     fn pose(&mut self, what: &str, s: &Value, net: &Mlp, checker: &Checker, links: &[f64]) {
         let target = numbers(&s["target"]);
-        let beta = net.predict([target[0], target[1]]);
+        let beta = net.pose([target[0], target[1]], &self.limits);
         self.close(&format!("{what} angles"), &numbers(&s["beta"]), &beta);
         let reached = preselect::arm::end_point(links, &beta);
         self.close(
@@ -377,7 +379,10 @@ fn the_pages_numbers_and_flags_are_the_rusts() {
 
     let s = Scenario::from_file(&f.scenario).unwrap();
     let (links, checker) = (&s.arm.links, Checker::new(&s));
-    let mut t = Tally::default();
+    let mut t = Tally {
+        limits: s.limits_rad(),
+        ..Tally::default()
+    };
     let dense = dense_path(&s.path, DENSE_STEP);
     let page_dense = r["dense"]["points"].as_array().unwrap();
     assert_eq!(page_dense.len(), dense.len());

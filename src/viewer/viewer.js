@@ -31,8 +31,9 @@
     return ((v + 1.0) * (s.max[c] - s.min[c])) / 2.0 + s.min[c];
   }
 
-  /** Mlp::predict: tanh hidden layer, linear output, sums in the Rust's order. The Rust's
-   * tansig is tanh to a few ulp, so the angles agree to about 1e-15. */
+  /** Mlp::pose: tanh hidden layer, linear output, sums in the Rust's order, each angle held
+   * to its joint limit. The Rust's tansig is tanh to a few ulp, so the angles agree to
+   * about 1e-15. */
   function predict(net, p) {
     const u0 = scale(net.input_scaling, 0, p[0]);
     const u1 = scale(net.input_scaling, 1, p[1]);
@@ -40,7 +41,9 @@
     return net.w2.map((w, k) => {
       let acc = net.b2[k];
       for (let j = 0; j < h.length; j++) acc += w[j] * h[j];
-      return unscale(net.output_scaling, k, acc);
+      const b = unscale(net.output_scaling, k, acc);
+      const l = GEO.limits_rad[k];
+      return Math.min(Math.max(b, -l), l);
     });
   }
 
