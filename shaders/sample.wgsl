@@ -423,7 +423,7 @@ fn segments_intersect(a: vec2<f32>, b: vec2<f32>, c: vec2<f32>, d: vec2<f32>, ep
 }
 
 // F3 against polygon k: point_in_convex_polygon(p_i) for i = 0..n and
-// segment_hits_polygon(p_i, p_i+1) for i = 0..n-1 of the Rust, edge by edge for all joints
+// segment_meets_polygon(p_i, p_i+1) for i = 0..n-1 of the Rust, edge by edge for all joints
 // at once (loops over joints innermost). Bit i of `out` is set when p_i lies strictly outside
 // the edge's line: p_i is inside when no edge sets it, and link i is apart from the polygon
 // when one edge sets bits i and i + 1 (the Rust's first separating test, the same

@@ -5,7 +5,7 @@
 
 use crate::arm;
 use crate::geometry::{
-    Edge, P2, point_in_convex_polygon, segment_hits_polygon, segments_intersect,
+    AboveBox, Edge, P2, point_in_convex_polygon, segment_meets_polygon, segments_intersect,
 };
 use crate::scenario::Scenario;
 
@@ -56,23 +56,15 @@ pub struct Checker {
     links: Vec<f64>,
     limits: Vec<f64>,
     obstacles: Vec<Vec<Edge>>,
-    /// (x_lo, x_hi, top) per obstacle, for F4.
-    above: Vec<[f64; 3]>,
+    /// Per obstacle, for F4.
+    above: Vec<AboveBox>,
     approach: bool,
 }
 
 impl Checker {
     pub fn new(s: &Scenario) -> Self {
         let polygons = s.polygons();
-        let above = polygons
-            .iter()
-            .map(|p| {
-                let lo = p.iter().map(|v| v[0]).fold(f64::INFINITY, f64::min);
-                let hi = p.iter().map(|v| v[0]).fold(f64::NEG_INFINITY, f64::max);
-                let top = p.iter().map(|v| v[1]).fold(f64::NEG_INFINITY, f64::max);
-                [lo, hi, top]
-            })
-            .collect();
+        let above = polygons.iter().map(|p| AboveBox::of(p)).collect();
         Self {
             links: s.arm.links.clone(),
             limits: s.limits_rad(),
@@ -108,7 +100,7 @@ impl Checker {
         }
         for (k, edges) in self.obstacles.iter().enumerate() {
             for i in 0..n {
-                if segment_hits_polygon(p[i], p[i + 1], edges)
+                if segment_meets_polygon(p[i], p[i + 1], edges)
                     || point_in_convex_polygon(p[i + 1], edges)
                 {
                     out.push(Rule::Obstacle {
@@ -117,9 +109,10 @@ impl Checker {
                     });
                 }
             }
-            let [lo, hi, top] = self.above[k];
+            let AboveBox { x_lo, x_hi, top } = self.above[k];
             let e = p64[n];
-            if self.approach && e[0] >= lo && e[0] <= hi && e[1] > top && p64[n - 1][1] <= e[1] {
+            if self.approach && e[0] >= x_lo && e[0] <= x_hi && e[1] > top && p64[n - 1][1] <= e[1]
+            {
                 out.push(Rule::Approach { obstacle: k });
             }
         }

@@ -1,7 +1,7 @@
 //! Segment and polygon predicates in f32, the sampler's (twins of the functions of the same
 //! names in `shaders/sample.wgsl`). Every multiply-add is an explicit fma so a GPU compiler
 //! cannot contract it differently; the property tests in `tests/geometry.rs` hold them to an
-//! exact reference.
+//! exact reference. And [`AboveBox`], F4's region, for the sampler and the checker alike.
 
 pub type P2 = [f32; 2];
 
@@ -84,13 +84,13 @@ pub fn point_in_convex_polygon(p: P2, edges: &[Edge]) -> bool {
     edges.iter().all(|e| orient(e.a, e.b, p) >= 0.0)
 }
 
-/// Closed segment ab meets the counter-clockwise convex polygon (twin of the F3 loops of
-/// `feasibility` in the shader). By separating axes: they are apart exactly when both ends lie
+/// Closed segment ab meets the counter-clockwise convex polygon (the shader tests it for
+/// every link at once in `hits_polygon`). By separating axes: they are apart exactly when both ends lie
 /// strictly outside one edge's line, or every vertex strictly on one side of ab's line.
 /// Touching counts as meeting. Far cheaper than testing ab against every edge, and the
 /// orientations of the first test are those of [`point_in_convex_polygon`] on the ends.
 #[inline(always)]
-pub fn segment_hits_polygon(a: P2, b: P2, edges: &[Edge]) -> bool {
+pub fn segment_meets_polygon(a: P2, b: P2, edges: &[Edge]) -> bool {
     if edges
         .iter()
         .any(|e| orient(e.a, e.b, a) < 0.0 && orient(e.a, e.b, b) < 0.0)
@@ -132,4 +132,30 @@ pub fn distance_to_polygon(p: P2, edges: &[Edge]) -> f32 {
     edges
         .iter()
         .fold(f32::INFINITY, |m, e| m.min(distance_to_segment(p, e)))
+}
+
+/// F4's region over an obstacle: an end point with x in [x_lo, x_hi] higher than the
+/// obstacle's top must be approached from above (the last joint higher than the end point).
+/// One definition for the sampler (`Params::above`, rounded to f32) and for the checker of
+/// given poses (`check.rs`, in f64), so that both mean the same region.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AboveBox {
+    pub x_lo: f64,
+    pub x_hi: f64,
+    pub top: f64,
+}
+
+impl AboveBox {
+    /// The region over a polygon given by its vertices.
+    pub fn of(polygon: &[[f64; 2]]) -> Self {
+        let xs = polygon.iter().map(|v| v[0]);
+        Self {
+            x_lo: xs.clone().fold(f64::INFINITY, f64::min),
+            x_hi: xs.fold(f64::NEG_INFINITY, f64::max),
+            top: polygon
+                .iter()
+                .map(|v| v[1])
+                .fold(f64::NEG_INFINITY, f64::max),
+        }
+    }
 }

@@ -2,7 +2,7 @@
 //! (exact in f32 and in i64) for the boolean predicates, f64 for distances.
 
 use preselect::geometry::{
-    Edge, distance_to_polygon, orient, point_in_convex_polygon, segment_hits_polygon,
+    Edge, distance_to_polygon, orient, point_in_convex_polygon, segment_meets_polygon,
     segments_intersect,
 };
 use proptest::prelude::*;
@@ -139,10 +139,10 @@ proptest! {
     }
 
     #[test]
-    fn segment_hits_polygon_matches_exact(v in convex_polygon(), a in pt(), b in pt()) {
+    fn segment_meets_polygon_matches_exact(v in convex_polygon(), a in pt(), b in pt()) {
         let n = v.len();
         let exact = inside_exact(a, &v) || inside_exact(b, &v) || (0..n).any(|i| intersect_exact(a, b, v[i], v[(i + 1) % n]));
-        prop_assert_eq!(segment_hits_polygon(f(a), f(b), &edges(&v)), exact);
+        prop_assert_eq!(segment_meets_polygon(f(a), f(b), &edges(&v)), exact);
     }
 
     #[test]

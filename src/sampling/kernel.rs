@@ -5,7 +5,7 @@
 
 use crate::arm;
 use crate::geometry::{
-    Edge, P2, distance2_to_segment, point_in_convex_polygon, segment_hits_polygon,
+    AboveBox, Edge, P2, distance2_to_segment, point_in_convex_polygon, segment_meets_polygon,
     segments_intersect,
 };
 use crate::scenario::{Grid, MAX_LINKS, MAX_VERTICES, Scenario};
@@ -84,7 +84,7 @@ pub struct Params {
     pub poly_edges: u32,
     pub links: [[f32; 4]; MAX_LINKS / 4],
     pub limits: [[f32; 4]; MAX_LINKS / 4],
-    /// (x_lo, x_hi, top, 0) per polygon, for F4.
+    /// (x_lo, x_hi, top, 0) per polygon, for F4: its [`AboveBox`].
     pub above: [[f32; 4]; MAX_POLYGONS],
     pub edges: [Edge; MAX_EDGES],
 }
@@ -132,13 +132,8 @@ impl Params {
             let mut edges = Edge::polygon(poly);
             edges.resize(per, *edges.last().expect("validated: at least 3 vertices"));
             let first = k * per;
-            let xs = poly.iter().map(|v| v[0]);
-            let (lo, hi) = (
-                xs.clone().fold(f64::INFINITY, f64::min),
-                xs.fold(f64::NEG_INFINITY, f64::max),
-            );
-            let top = poly.iter().map(|v| v[1]).fold(f64::NEG_INFINITY, f64::max);
-            p.above[k] = [lo as f32, hi as f32, top as f32, 0.0];
+            let a = AboveBox::of(poly);
+            p.above[k] = [a.x_lo as f32, a.x_hi as f32, a.top as f32, 0.0];
             p.edges[first..first + per].copy_from_slice(&edges);
         }
         p.n_polygons = s.obstacles.len() as u32;
@@ -288,7 +283,7 @@ pub fn feasibility_but_self_crossing(
             }
         }
         for i in 0..n {
-            if segment_hits_polygon(joint(pose, i), joint(pose, i + 1), edges) {
+            if segment_meets_polygon(joint(pose, i), joint(pose, i + 1), edges) {
                 return Verdict::Obstacle;
             }
         }
@@ -452,7 +447,7 @@ mod tests {
             let pt = |i: usize| joint(&o.pose, i);
             let obstacle = own.iter().any(|e| {
                 (0..=n).any(|i| point_in_convex_polygon(pt(i), e))
-                    || (0..n).any(|i| segment_hits_polygon(pt(i), pt(i + 1), e))
+                    || (0..n).any(|i| segment_meets_polygon(pt(i), pt(i + 1), e))
             });
             assert_eq!(o.verdict == Verdict::Obstacle, obstacle, "sample {i}");
             if o.verdict == Verdict::Feasible {
