@@ -6,7 +6,7 @@
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use preselect::generate::generate;
 use preselect::sampling::cpu::CpuSampler;
-use preselect::sampling::{Backend, Batch, Draw, Params, Tables};
+use preselect::sampling::{Backend, Draw, Params, SampleBatch, Tables};
 use preselect::scenario::{Grid, builtin};
 use std::hint::black_box;
 use std::time::Duration;
@@ -36,7 +36,7 @@ fn sampler(c: &mut Criterion) {
             b.iter(|| {
                 let r = cpu.run(
                     &tables,
-                    &Batch {
+                    &SampleBatch {
                         stream: 0,
                         draw: Draw::Range {
                             first,

@@ -424,11 +424,12 @@ fn segments_intersect(a: vec2<f32>, b: vec2<f32>, c: vec2<f32>, d: vec2<f32>, ep
 
 // F3 against polygon k: point_in_convex_polygon(p_i) for i = 0..n and
 // segment_meets_polygon(p_i, p_i+1) for i = 0..n-1 of the Rust, edge by edge for all joints
-// at once (loops over joints innermost). Bit i of `out` is set when p_i lies strictly outside
+// at once (loops over joints innermost); kernel.rs has its scalar twin, tested against those
+// predicates. Bit i of `out` is set when p_i lies strictly outside
 // the edge's line: p_i is inside when no edge sets it, and link i is apart from the polygon
 // when one edge sets bits i and i + 1 (the Rust's first separating test, the same
 // orientations), or when every vertex lies strictly on one side of the link's line.
-fn hits_polygon(k: u32) -> bool {
+fn arm_meets_polygon(k: u32) -> bool {
     var outside = 0u;
     var apart = 0u;
     for (var e = 0u; e < POLY_EDGES; e++) {
@@ -528,7 +529,7 @@ fn feasibility_but_self_crossing(tile: i32) -> u32 {
     // F3: a joint inside, or a link meeting the polygon.
     var hit = false;
     for (var k = 0u; k < N_POLYGONS; k++) {
-        hit = hit | hits_polygon(k);
+        hit = hit | arm_meets_polygon(k);
     }
     if hit {
         return OBSTACLE;

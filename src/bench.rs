@@ -2,7 +2,9 @@
 //! same run, and the whole generate of a scenario on each; a table on stdout.
 
 use crate::generate::{self, Generated};
-use crate::sampling::{Backend, BackendChoice, Batch, Draw, Params, SamplingError, Tables, kernel};
+use crate::sampling::{
+    Backend, BackendChoice, Draw, Params, SampleBatch, SamplingError, Tables, kernel,
+};
 use crate::scenario::{Grid, Scenario};
 use std::time::Instant;
 
@@ -61,7 +63,7 @@ fn rates(
 ) -> Result<Vec<(f64, f64)>, SamplingError> {
     let mut first = 0u64;
     let mut run = |backend: &mut Backend, count: u64| -> Result<f64, SamplingError> {
-        let batch = Batch {
+        let batch = SampleBatch {
             stream: 0,
             draw: Draw::Range { first, count },
         };

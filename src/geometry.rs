@@ -85,7 +85,7 @@ pub fn point_in_convex_polygon(p: P2, edges: &[Edge]) -> bool {
 }
 
 /// Closed segment ab meets the counter-clockwise convex polygon (the shader tests it for
-/// every link at once in `hits_polygon`). By separating axes: they are apart exactly when both ends lie
+/// every link at once in `arm_meets_polygon`). By separating axes: they are apart exactly when both ends lie
 /// strictly outside one edge's line, or every vertex strictly on one side of ab's line.
 /// Touching counts as meeting. Far cheaper than testing ab against every edge, and the
 /// orientations of the first test are those of [`point_in_convex_polygon`] on the ends.

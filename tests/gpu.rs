@@ -6,12 +6,17 @@
 use preselect::generate;
 use preselect::sampling::gpu::{self, GpuSampler, ProbeOut};
 use preselect::sampling::kernel::{self, FLAG_F5, FLAG_F6, Source, Verdict};
+use preselect::sampling::passes::{sample_key, source};
 use preselect::sampling::{
-    Backend, BackendChoice, Batch, BatchResult, Draw, GpuBackend, JointBox, Params, Tables,
+    Backend, BackendChoice, BatchResult, Draw, GpuBackend, JointBox, Params, SampleBatch, Tables,
 };
-use preselect::scenario::{Grid, Obstacle, Scenario, builtin};
+use preselect::scenario::{Grid, MAX_LINKS, Obstacle, Scenario, builtin};
 use rayon::prelude::*;
 use std::sync::{Mutex, MutexGuard, OnceLock};
+
+#[path = "gpu/boundary.rs"]
+mod boundary;
+use boundary::boundary_distance;
 
 /// One GPU backend for the whole test binary: lavapipe with two cores is no place for
 /// several devices at once. Err: why there is none.
@@ -109,15 +114,9 @@ fn fine() -> Scenario {
 }
 
 /// The key index and angle source of sample `v` of a batch (as the kernel derives them).
-fn key_of<'a>(batch: &Batch, boxes: &'a [JointBox], n: usize, v: u64) -> (u64, Source<'a>) {
-    match batch.draw {
-        Draw::Range { first, .. } => (first.wrapping_add(v), Source::Limits),
-        Draw::Boxes { sources, per_tile } => {
-            let tile = sources[(v / per_tile as u64) as usize] as usize;
-            let index = tile as u64 * per_tile as u64 + v % per_tile as u64;
-            (index, Source::Box(&boxes[tile * n..tile * n + n]))
-        }
-    }
+fn key_of<'a>(batch: &SampleBatch, boxes: &'a [JointBox], n: usize, v: u64) -> (u64, Source<'a>) {
+    let (index, tile) = sample_key(&batch.draw, v);
+    (index, source(tile, boxes, n))
 }
 
 #[test]
@@ -130,9 +129,9 @@ fn stream_angles_are_bit_identical_past_2_32() {
     let n = setup.params.n();
     let sources = [719u32, 3, 400];
     let per_tile = 6_000_000u32; // 719 * 6e6 > 2^32
-    let cases: Vec<(Batch, u64, u64)> = vec![
+    let cases: Vec<(SampleBatch, u64, u64)> = vec![
         (
-            Batch {
+            SampleBatch {
                 stream: 0,
                 draw: Draw::Range {
                     first: 0,
@@ -143,7 +142,7 @@ fn stream_angles_are_bit_identical_past_2_32() {
             1 << 16,
         ),
         (
-            Batch {
+            SampleBatch {
                 stream: 0,
                 draw: Draw::Range {
                     first: (1 << 32) - (1 << 15),
@@ -154,7 +153,7 @@ fn stream_angles_are_bit_identical_past_2_32() {
             1 << 16,
         ),
         (
-            Batch {
+            SampleBatch {
                 stream: 7,
                 draw: Draw::Range {
                     first: u64::MAX - (1 << 16) + 1,
@@ -165,7 +164,7 @@ fn stream_angles_are_bit_identical_past_2_32() {
             1 << 16,
         ),
         (
-            Batch {
+            SampleBatch {
                 stream: 2,
                 draw: Draw::Boxes {
                     sources: &sources,
@@ -181,8 +180,8 @@ fn stream_angles_are_bit_identical_past_2_32() {
         g.probe(&setup.tables(), &batch, skip, count, |first, out| {
             for (k, o) in out.iter().enumerate() {
                 let (index, source) = key_of(&batch, &setup.boxes, n, first + k as u64);
-                let mut beta = [0.0f32; 16];
-                let (mut center, mut half) = ([0.0f32; 16], [0.0f32; 16]);
+                let mut beta = [0.0f32; MAX_LINKS];
+                let (mut center, mut half) = ([0.0f32; MAX_LINKS], [0.0f32; MAX_LINKS]);
                 for i in 0..n {
                     (center[i], half[i]) = match source {
                         Source::Limits => (0.0, setup.params.limit(i)),
@@ -213,121 +212,6 @@ fn stream_angles_are_bit_identical_past_2_32() {
     }
 }
 
-/// How far (position units; radians for F5, F6) a pose is from flipping the predicate of
-/// `stage`, measured on the CPU's f32 pose in f64.
-fn boundary_distance(p: &Params, pose: &kernel::Pose, stage: Verdict, boxes: &[JointBox]) -> f64 {
-    let n = p.n();
-    let pt = |i: usize| -> [f64; 2] {
-        if i == 0 {
-            [0.0, 0.0]
-        } else {
-            [pose.px[i - 1] as f64, pose.py[i - 1] as f64]
-        }
-    };
-    let seg_dist = |q: [f64; 2], a: [f64; 2], b: [f64; 2]| -> f64 {
-        let d = [b[0] - a[0], b[1] - a[1]];
-        let l2 = d[0] * d[0] + d[1] * d[1];
-        let t = if l2 > 0.0 {
-            (((q[0] - a[0]) * d[0] + (q[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        ((q[0] - a[0] - t * d[0]).powi(2) + (q[1] - a[1] - t * d[1]).powi(2)).sqrt()
-    };
-    // Two segments change from touching to apart only through an end lying on the other.
-    let segs = |a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]| -> f64 {
-        seg_dist(a, c, d)
-            .min(seg_dist(b, c, d))
-            .min(seg_dist(c, a, b))
-            .min(seg_dist(d, a, b))
-    };
-    let edges = |k: usize| {
-        p.polygon(k)
-            .iter()
-            .map(|e| {
-                (
-                    [e.a[0] as f64, e.a[1] as f64],
-                    [e.b[0] as f64, e.b[1] as f64],
-                )
-            })
-            .collect::<Vec<_>>()
-    };
-    let end = pt(n);
-    let mut m = f64::INFINITY;
-    match stage {
-        Verdict::Area => {
-            let side = 1.0 / p.inv_tile as f64;
-            for (v, lo) in [(end[0], p.x_min as f64), (end[1], p.y_min as f64)] {
-                let u = (v - lo) / side;
-                m = m.min((u - u.round()).abs() * side);
-            }
-        }
-        Verdict::Readjust => {
-            m = m
-                .min((pose.beta[n - 1].abs() - p.f5_min_last).abs() as f64)
-                .min((pose.beta[n - 2].abs() - p.f5_max_prev).abs() as f64);
-        }
-        Verdict::Refine => {
-            let tile = kernel::tile_of(p, pose.px[n - 1], pose.py[n - 1]) as usize;
-            for i in 0..n {
-                let b = boxes[tile * n + i];
-                m = m
-                    .min((pose.beta[i] - b[2]).abs() as f64)
-                    .min((pose.beta[i] - b[3]).abs() as f64);
-            }
-        }
-        Verdict::Approach => {
-            for k in 0..p.n_polygons as usize {
-                let [lo, hi, top, _] = p.above[k].map(|v| v as f64);
-                m = m
-                    .min((end[0] - lo).abs())
-                    .min((end[0] - hi).abs())
-                    .min((end[1] - top).abs())
-                    .min((pt(n - 1)[1] - end[1]).abs());
-            }
-        }
-        Verdict::Obstacle => {
-            for k in 0..p.n_polygons as usize {
-                let es = edges(k);
-                for i in 0..=n {
-                    for &(a, b) in &es {
-                        m = m.min(seg_dist(pt(i), a, b));
-                    }
-                }
-                for i in 0..n {
-                    for &(a, b) in &es {
-                        m = m.min(segs(pt(i), pt(i + 1), a, b));
-                    }
-                }
-            }
-        }
-        Verdict::SelfCrossing | Verdict::Feasible => {
-            for i in 0..n {
-                for j in i + 2..n {
-                    m = m.min(segs(pt(i), pt(i + 1), pt(j), pt(j + 1)));
-                }
-            }
-        }
-    }
-    m
-}
-
-/// The order in which the kernel tests its predicates.
-fn stage(v: Verdict) -> usize {
-    [
-        Verdict::Area,
-        Verdict::Readjust,
-        Verdict::Refine,
-        Verdict::Approach,
-        Verdict::Obstacle,
-        Verdict::SelfCrossing,
-        Verdict::Feasible,
-    ]
-    .iter()
-    .position(|&s| s == v)
-    .expect("a verdict")
-}
-
 #[derive(Default, Debug)]
 struct Parity {
     samples: u64,
@@ -339,7 +223,7 @@ struct Parity {
 }
 
 /// Runs `count` samples of `batch` through the probe and the scalar kernel and compares.
-fn parity(g: &mut GpuSampler, setup: &Setup, batch: &Batch, count: u64) -> Parity {
+fn parity(g: &mut GpuSampler, setup: &Setup, batch: &SampleBatch, count: u64) -> Parity {
     let p = &setup.params;
     let n = p.n();
     let reach: f64 = (0..n).map(|i| p.link(i) as f64).sum();
@@ -374,13 +258,14 @@ fn parity(g: &mut GpuSampler, setup: &Setup, batch: &Batch, count: u64) -> Parit
                                     a.worst_pos_rel.max((gv - cv).abs() as f64 / reach);
                             }
                         }
-                        let gv = Verdict::from_code(o.verdict);
+                        let gv = Verdict::from_code(o.verdict)
+                            .expect("the probe returned a known verdict code");
                         if gv != cpu.verdict || o.tile != cpu.tile {
                             a.disagree += 1;
                             let s = if o.tile != cpu.tile {
                                 Verdict::Area
                             } else {
-                                [gv, cpu.verdict][(stage(cpu.verdict) < stage(gv)) as usize]
+                                [gv, cpu.verdict][(cpu.verdict.stage() < gv.stage()) as usize]
                             };
                             let d = boundary_distance(p, &cpu.pose, s, &setup.boxes);
                             a.worst_boundary = a.worst_boundary.max(d);
@@ -451,7 +336,7 @@ fn verdicts_tiles_positions_and_fitness_agree_on_1e7_samples() {
     let g = sampler(&mut b);
     let setup = Setup::new(&fine());
     let count = 10_000_000;
-    let batch = Batch {
+    let batch = SampleBatch {
         stream: 0,
         draw: Draw::Range { first: 0, count },
     };
@@ -469,7 +354,7 @@ fn refinement_and_readjustment_agree() {
     let sources: Vec<u32> = (0..setup.active.len() as u32)
         .filter(|&t| setup.active[t as usize] != 0)
         .collect();
-    let batch = Batch {
+    let batch = SampleBatch {
         stream: 1,
         draw: Draw::Boxes {
             sources: &sources,
@@ -484,7 +369,7 @@ fn refinement_and_readjustment_agree() {
     s.feasibility.readjustment = true;
     let setup = Setup::new(&s);
     assert!(setup.params.flags & FLAG_F5 != 0);
-    let batch = Batch {
+    let batch = SampleBatch {
         stream: 0,
         draw: Draw::Range {
             first: 1 << 40,
@@ -494,7 +379,7 @@ fn refinement_and_readjustment_agree() {
     check("F5", &parity(g, &setup, &batch, 2_000_000));
     let free = builtin("free").expect("built-in");
     let setup = Setup::new(&free);
-    let batch = Batch {
+    let batch = SampleBatch {
         stream: 0,
         draw: Draw::Range {
             first: 0,
@@ -535,7 +420,7 @@ fn polygons_of_different_sizes_agree() {
     s.validate().expect("a valid scenario");
     let setup = Setup::new(&s);
     assert_eq!(setup.params.poly_edges, 5);
-    let batch = Batch {
+    let batch = SampleBatch {
         stream: 0,
         draw: Draw::Range {
             first: 0,
@@ -558,7 +443,7 @@ fn candidates_and_counts_match_the_cpu_executor() {
     let mut setup = Setup::new(&fine());
     let mut cpu = Backend::choose(BackendChoice::Cpu, 0, true).expect("cpu");
     // Thresholds from a first pass: about the median feasible fitness of every other tile.
-    let first = Batch {
+    let first = SampleBatch {
         stream: 0,
         draw: Draw::Range {
             first: 0,
@@ -576,7 +461,7 @@ fn candidates_and_counts_match_the_cpu_executor() {
             setup.thresholds[t] = f[f.len() / 2];
         }
     }
-    let batch = Batch {
+    let batch = SampleBatch {
         stream: 0,
         draw: Draw::Range {
             first: (1 << 32) - (1 << 20),

@@ -2,7 +2,7 @@
 //! every active tile's pool is full or the budget is spent.
 
 use super::GenerateError;
-use crate::sampling::{Backend, Batch, Draw, Params, Tables, Ticket};
+use crate::sampling::{Backend, Draw, Params, SampleBatch, Tables, Ticket};
 use crate::scenario::{Grid, Scenario};
 use crate::tiles::{Pool, Pools, Sample};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -93,7 +93,7 @@ pub(super) fn fill(
                 boxes: &[],
                 thresholds: &thresholds,
             };
-            let batch = Batch {
+            let batch = SampleBatch {
                 stream: 0,
                 draw: Draw::Range { first: next, count },
             };

@@ -5,7 +5,7 @@
 use super::GenerateError;
 use super::fill::{Filled, bar};
 use crate::arm;
-use crate::sampling::{Backend, Batch, Draw, Params, SamplingError, Tables, kernel};
+use crate::sampling::{Backend, Draw, Params, SampleBatch, SamplingError, Tables, kernel};
 use crate::scenario::{Grid, MAX_LINKS, Scenario, Start};
 use crate::smoothing::{
     self, Angles, Bounds, EMPTY_BOX, Repair, Rules, Smoothed, StartChoice, StartPose, joint_boxes,
@@ -118,7 +118,7 @@ impl BackendRepair<'_> {
             boxes: &boxes,
             thresholds: &thresholds,
         };
-        let batch = Batch {
+        let batch = SampleBatch {
             stream: self.next_stream,
             draw: Draw::Boxes {
                 sources: &[tile as u32],
@@ -236,7 +236,7 @@ pub(super) fn smooth_and_refine(
             boxes: &boxes,
             thresholds: &thresholds,
         };
-        let batch = Batch {
+        let batch = SampleBatch {
             stream: round + 1,
             draw: Draw::Boxes {
                 sources: &sources,

@@ -3,9 +3,10 @@
 //! few lanes that land in an active tile. Work is split over a rayon pool; results do not
 //! depend on the thread count because pools keep a total order.
 
-use super::kernel::{self, JointBox, Pose, Verdict};
+use super::kernel::{self, JointBox, Params, Pose, Verdict};
+use super::passes::{TileBox, active_box};
 use super::stream::{THREEFRY_PARITY, THREEFRY_ROT, stream_key};
-use super::{Batch, BatchResult, Candidate, Draw, Tables};
+use super::{BatchResult, Candidate, Draw, SampleBatch, Tables};
 use crate::arm::{C1, C2, C3, PIO2_HI, PIO2_LO, PIO2_MID, S1, S2, S3, TWO_OVER_PI};
 use crate::scenario::MAX_LINKS;
 use rayon::prelude::*;
@@ -65,7 +66,13 @@ impl CpuSampler {
         self.lanes
     }
 
-    pub fn run(&self, t: &Tables, batch: &Batch) -> BatchResult {
+    /// The thread pool, for other work of the sampling layer (re-evaluating the GPU's
+    /// candidates).
+    pub fn pool(&self) -> &rayon::ThreadPool {
+        &self.pool
+    }
+
+    pub fn run(&self, t: &Tables, batch: &SampleBatch) -> BatchResult {
         let n = t.params.n();
         let tiles = t.active.len();
         // Work items: (first key index, count, source box or None for the joint limits).
@@ -87,7 +94,9 @@ impl CpuSampler {
                 })
                 .collect(),
         };
-        let active_box = active_box(t);
+        // The SIMD lanes pre-test F2 against it, so only lanes that may be active reach
+        // the scalar kernel.
+        let active_box = active_box(t.active, t.params.cols);
         let limits: Vec<JointBox> = (0..n).map(|i| [0.0, t.params.limit(i), 0.0, 0.0]).collect();
         // Collect per-chunk results and concatenate once: a rayon reduce would copy the
         // candidate vectors at every level of its tree.
@@ -113,22 +122,6 @@ impl CpuSampler {
         });
         BatchResult::concat(parts, tiles)
     }
-}
-
-/// [c_lo, c_hi, r_lo, r_hi] of the active tiles, in tile units (None: no active tile): the
-/// SIMD lanes pre-test F2 against it, so only lanes that may be active reach the scalar
-/// kernel.
-fn active_box(t: &Tables) -> Option<[u32; 4]> {
-    let cols = t.params.cols;
-    let mut b: Option<[u32; 4]> = None;
-    for (i, _) in t.active.iter().enumerate().filter(|(_, a)| **a != 0) {
-        let (c, r) = (i as u32 % cols, i as u32 / cols);
-        b = Some(match b {
-            None => [c, c, r, r],
-            Some([c0, c1, r0, r1]) => [c0.min(c), c1.max(c), r0.min(r), r1.max(r)],
-        });
-    }
-    b
 }
 
 /// Files one sample whose kinematics are known: counts, feasibility, fitness, threshold.
@@ -266,9 +259,114 @@ macro_rules! lanes {
                 (s ^ sin_sign, c ^ cos_sign)
             }
 
+            /// What every trip of [`run`] reads, splat over the lanes: the stream key, and
+            /// per joint the angles' centre and half range and the link's length.
+            struct Arm {
+                n: usize,
+                key: [u32; 4],
+                center: [F; MAX_LINKS],
+                half: [F; MAX_LINKS],
+                links: [F; MAX_LINKS],
+            }
+
+            /// W lanes' poses: the angles, and the points p_1..p_n.
+            struct Poses {
+                beta: [F; MAX_LINKS],
+                px: [F; MAX_LINKS],
+                py: [F; MAX_LINKS],
+            }
+
+            impl Arm {
+                fn new(p: &Params, src: &[JointBox]) -> Self {
+                    let n = p.n();
+                    let splat = |f: &dyn Fn(usize) -> f32| -> [F; MAX_LINKS] {
+                        std::array::from_fn(|i| F::splat(if i < n { f(i) } else { 0.0 }))
+                    };
+                    Self {
+                        n,
+                        key: stream_key(p.key()),
+                        center: splat(&|i| src[i][0]),
+                        half: splat(&|i| src[i][1]),
+                        links: splat(&|i| p.link(i)),
+                    }
+                }
+
+                /// W lanes of `draw_angles` then `fk`, for the key indices (lo, hi) of
+                /// `stream`, into `out`; returns the end points.
+                #[inline(always)]
+                fn draw(&self, lo: U, hi: U, stream: u32, out: &mut Poses) -> (F, F) {
+                    let n = self.n;
+                    for b in 0..n.div_ceil(4) {
+                        let r = threefry([lo, hi, U::splat(stream), U::splat(b as u32)], self.key);
+                        for l in 0..4 {
+                            let i = b * 4 + l;
+                            if i < n {
+                                out.beta[i] = angle(r[l], self.center[i], self.half[i]);
+                            }
+                        }
+                    }
+                    let zero = F::splat(0.0);
+                    let (mut x, mut y, mut alpha) = (zero, zero, zero);
+                    for i in 0..n {
+                        alpha += out.beta[i];
+                        let (s, c) = sin_cos(alpha);
+                        x = self.links[i].mul_add(c, x);
+                        y = self.links[i].mul_add(s, y);
+                        out.px[i] = x;
+                        out.py[i] = y;
+                    }
+                    (x, y)
+                }
+            }
+
+            /// The (low, high) words of key indices base .. base + W.
+            #[inline(always)]
+            fn indices(base: u64, lane: U) -> (U, U) {
+                if (base as u32).checked_add(W as u32 - 1).is_some() {
+                    (U::splat(base as u32) + lane, U::splat((base >> 32) as u32))
+                } else {
+                    let idx: [u64; W] = std::array::from_fn(|l| base + l as u64);
+                    (
+                        U::new(idx.map(|i| i as u32)),
+                        U::new(idx.map(|i| (i >> 32) as u32)),
+                    )
+                }
+            }
+
+            /// Files the lanes set in `mask`, one by one, with the scalar kernel.
+            #[inline(always)]
+            fn file_lanes(
+                t: &Tables,
+                stream: u32,
+                base: u64,
+                mask: u32,
+                tile: [i32; W],
+                poses: &Poses,
+                acc: &mut BatchResult,
+            ) {
+                let (ba, xa, ya) = (
+                    poses.beta.map(|v| v.to_array()),
+                    poses.px.map(|v| v.to_array()),
+                    poses.py.map(|v| v.to_array()),
+                );
+                let mut m = mask;
+                while m != 0 {
+                    let l = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    let pose = Pose {
+                        beta: std::array::from_fn(|i| ba[i][l]),
+                        px: std::array::from_fn(|i| xa[i][l]),
+                        py: std::array::from_fn(|i| ya[i][l]),
+                    };
+                    file(t, stream, base + l as u64, tile[l], &pose, acc);
+                }
+            }
+
+            /// Samples `first .. first + count` of `stream`, W at a time: kinematics and
+            /// the box test in lanes, the rest for the few lanes inside the box.
             pub fn run(
                 t: &Tables,
-                active_box: Option<[u32; 4]>,
+                active_box: Option<TileBox>,
                 stream: u32,
                 first: u64,
                 count: u64,
@@ -276,59 +374,29 @@ macro_rules! lanes {
                 acc: &mut BatchResult,
             ) {
                 let p = t.params;
-                let n = p.n();
-                let key = stream_key(p.key());
-                let center: [F; MAX_LINKS] =
-                    std::array::from_fn(|i| F::splat(if i < n { src[i][0] } else { 0.0 }));
-                let half: [F; MAX_LINKS] =
-                    std::array::from_fn(|i| F::splat(if i < n { src[i][1] } else { 0.0 }));
-                let links: [F; MAX_LINKS] =
-                    std::array::from_fn(|i| F::splat(if i < n { p.link(i) } else { 0.0 }));
-                let (x_min, y_min, inv) =
-                    (F::splat(p.x_min), F::splat(p.y_min), F::splat(p.inv_tile));
-                let Some([c_lo, c_hi, r_lo, r_hi]) = active_box else {
+                let Some(b) = active_box else {
                     acc.samples += count;
                     return;
                 };
+                let arm = Arm::new(p, src);
+                let (x_min, y_min, inv) =
+                    (F::splat(p.x_min), F::splat(p.y_min), F::splat(p.inv_tile));
                 let cols = F::splat(p.cols as f32);
-                let (c_lo, c_hi) = (F::splat(c_lo as f32), F::splat(c_hi as f32));
-                let (r_lo, r_hi) = (F::splat(r_lo as f32), F::splat(r_hi as f32));
-                let zero = F::splat(0.0);
+                let (c_lo, c_hi) = (F::splat(b.col_lo as f32), F::splat(b.col_hi as f32));
+                let (r_lo, r_hi) = (F::splat(b.row_lo as f32), F::splat(b.row_hi as f32));
                 let lane = U::new(std::array::from_fn(|l| l as u32));
-                let blocks = n.div_ceil(4);
-                let mut beta = [F::splat(0.0); MAX_LINKS];
-                let (mut px, mut py) = ([F::splat(0.0); MAX_LINKS], [F::splat(0.0); MAX_LINKS]);
+                let zeros = [F::splat(0.0); MAX_LINKS];
+                let mut poses = Poses {
+                    beta: zeros,
+                    px: zeros,
+                    py: zeros,
+                };
                 let mut base = first;
                 let end = first + count;
                 while base < end {
                     let live = (end - base).min(W as u64) as usize;
-                    let (lo, hi) = if (base as u32).checked_add(W as u32 - 1).is_some() {
-                        (U::splat(base as u32) + lane, U::splat((base >> 32) as u32))
-                    } else {
-                        let idx: [u64; W] = std::array::from_fn(|l| base + l as u64);
-                        (
-                            U::new(idx.map(|i| i as u32)),
-                            U::new(idx.map(|i| (i >> 32) as u32)),
-                        )
-                    };
-                    for b in 0..blocks {
-                        let r = threefry([lo, hi, U::splat(stream), U::splat(b as u32)], key);
-                        for l in 0..4 {
-                            let i = b * 4 + l;
-                            if i < n {
-                                beta[i] = angle(r[l], center[i], half[i]);
-                            }
-                        }
-                    }
-                    let (mut x, mut y, mut alpha) = (zero, zero, zero);
-                    for i in 0..n {
-                        alpha += beta[i];
-                        let (s, c) = sin_cos(alpha);
-                        x = links[i].mul_add(c, x);
-                        y = links[i].mul_add(s, y);
-                        px[i] = x;
-                        py[i] = y;
-                    }
+                    let (lo, hi) = indices(base, lane);
+                    let (x, y) = arm.draw(lo, hi, stream, &mut poses);
                     let cf = ((x - x_min) * inv).floor();
                     let rf = ((y - y_min) * inv).floor();
                     let inside =
@@ -337,22 +405,7 @@ macro_rules! lanes {
                     acc.samples += live as u64;
                     if mask != 0 {
                         let tile = (rf * cols + cf).round_int().to_array();
-                        let (ba, xa, ya) = (
-                            beta.map(|v| v.to_array()),
-                            px.map(|v| v.to_array()),
-                            py.map(|v| v.to_array()),
-                        );
-                        let mut m = mask;
-                        while m != 0 {
-                            let l = m.trailing_zeros() as usize;
-                            m &= m - 1;
-                            let pose = Pose {
-                                beta: std::array::from_fn(|i| ba[i][l]),
-                                px: std::array::from_fn(|i| xa[i][l]),
-                                py: std::array::from_fn(|i| ya[i][l]),
-                            };
-                            file(t, stream, base + l as u64, tile[l], &pose, acc);
-                        }
+                        file_lanes(t, stream, base, mask, tile, &poses, acc);
                     }
                     base += W as u64;
                 }
@@ -438,7 +491,7 @@ mod tests {
             };
             let first = (1u64 << 32) - 50_000;
             let count = 200_003;
-            let batch = Batch {
+            let batch = SampleBatch {
                 stream: 0,
                 draw: Draw::Range { first, count },
             };

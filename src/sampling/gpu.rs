@@ -14,7 +14,8 @@
 //! (the GPU runs one while the host reads the other back).
 
 use super::kernel::{self, JointBox, Params, Source, Verdict};
-use super::{Batch, BatchResult, Candidate, Draw, SamplingError, Tables};
+use super::passes::active_box;
+use super::{BatchResult, Candidate, Draw, SampleBatch, SamplingError, Tables};
 use crate::scenario::MAX_LINKS;
 use rayon::prelude::*;
 use std::collections::{HashMap, VecDeque};
@@ -228,7 +229,7 @@ pub enum OwnedDraw {
 }
 
 impl OwnedBatch {
-    pub fn of(b: &Batch) -> Self {
+    pub fn of(b: &SampleBatch) -> Self {
         Self {
             stream: b.stream,
             draw: match b.draw {
@@ -241,8 +242,8 @@ impl OwnedBatch {
         }
     }
 
-    pub fn as_batch(&self) -> Batch<'_> {
-        Batch {
+    pub fn as_batch(&self) -> SampleBatch<'_> {
+        SampleBatch {
             stream: self.stream,
             draw: match &self.draw {
                 OwnedDraw::Range { first, count } => Draw::Range {
@@ -315,7 +316,7 @@ struct Piece {
 
 impl Piece {
     /// All of batch `b` as one (possibly oversized) piece.
-    fn of(ticket: u64, batch: usize, b: &Batch) -> Piece {
+    fn of(ticket: u64, batch: usize, b: &SampleBatch) -> Piece {
         let mut job = Job {
             stream: b.stream,
             ..Job::default()
@@ -784,14 +785,9 @@ impl GpuSampler {
                 sources.to_vec()
             };
             tb.written = Some((*t.params, t.active.to_vec(), t.boxes.to_vec(), kept_sources));
-            let cols = t.params.cols as usize;
-            let mut bx = [u32::MAX, 0, u32::MAX, 0];
-            for (i, _) in t.active.iter().enumerate().filter(|(_, a)| **a != 0) {
-                let (c, r) = ((i % cols) as u32, (i / cols) as u32);
-                bx = [bx[0].min(c), bx[1].max(c), bx[2].min(r), bx[3].max(r)];
-            }
-            // No active tile: an empty box (lo > hi) keeps nothing.
-            tb.tile_box = if bx[0] == u32::MAX { [1, 0, 1, 0] } else { bx };
+            // No active tile: an empty box (lo > hi) that keeps nothing.
+            tb.tile_box = active_box(t.active, t.params.cols)
+                .map_or([1, 0, 1, 0], |b| [b.col_lo, b.col_hi, b.row_lo, b.row_hi]);
         }
         // Thresholds only ever rise, and a looser one only returns more: always safe to
         // overwrite under work in flight.
@@ -841,7 +837,7 @@ impl GpuSampler {
     }
 
     /// Queues a ticket's batches; starts as much as the free slots take.
-    pub fn submit(&mut self, t: &Tables, batches: &[Batch]) -> Result<u64, SamplingError> {
+    pub fn submit(&mut self, t: &Tables, batches: &[SampleBatch]) -> Result<u64, SamplingError> {
         self.check_errors()?;
         // One sources table at a time: a Boxes ticket carries its own.
         let mut sources: &[u32] = &[];
@@ -1235,7 +1231,7 @@ impl GpuSampler {
     pub fn probe(
         &mut self,
         t: &Tables,
-        batch: &Batch,
+        batch: &SampleBatch,
         skip: u64,
         count: u64,
         mut each: impl FnMut(u64, &[ProbeOut]),

@@ -1,12 +1,13 @@
 //! One sample, start to end: the CPU twin of `shaders/sample.wgsl`, function for function
-//! (`draw_angles`, `fk`, `tile_of`, `feasibility`, `fitness`), same order of operations,
-//! same f32 arithmetic. The SIMD sampler in `cpu.rs` and the GPU kernel are both checked
-//! against this scalar reference.
+//! (`fk`, `tile_of`, `feasibility`, `fitness`; `draw_angles` is `stream.rs`'s), same order
+//! of operations, same f32 arithmetic. [`evaluate`] is the scalar reference: the SIMD
+//! sampler in `cpu.rs` and the GPU kernel are both checked against it, and so is
+//! [`arm_meets_polygon`], the shader's restructured F3, here on any machine.
 
 use crate::arm;
 use crate::geometry::{
-    AboveBox, Edge, P2, distance2_to_segment, point_in_convex_polygon, segment_meets_polygon,
-    segments_intersect,
+    AboveBox, Edge, P2, distance2_to_segment, orient, point_in_convex_polygon,
+    segment_meets_polygon, segments_intersect,
 };
 use crate::scenario::{Grid, MAX_LINKS, MAX_VERTICES, Scenario};
 
@@ -22,11 +23,12 @@ pub const FLAG_F4: u32 = 1;
 pub const FLAG_F5: u32 = 2;
 pub const FLAG_F6: u32 = 4;
 
-/// Feasibility verdicts, in the order they are tested (cheapest rejection first).
+/// Feasibility verdicts, in the order they are tested (cheapest rejection first), then the
+/// verdict of a sample that passes them all. The codes are what the shader returns (its
+/// constants are generated from these).
 #[repr(u32)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Verdict {
-    Feasible = 0,
     /// F2: end point outside the active tiles.
     Area = 2,
     /// F5: the last two joints could not readjust the position.
@@ -39,19 +41,48 @@ pub enum Verdict {
     Obstacle = 3,
     /// F1: two non-adjacent links intersect.
     SelfCrossing = 1,
+    Feasible = 0,
 }
 
 impl Verdict {
-    pub fn from_code(c: u32) -> Self {
-        match c {
-            0 => Self::Feasible,
-            2 => Self::Area,
-            5 => Self::Readjust,
-            6 => Self::Refine,
-            4 => Self::Approach,
-            3 => Self::Obstacle,
-            _ => Self::SelfCrossing,
+    /// Every verdict in the order [`feasibility`] reaches it: a sample gets the first test
+    /// it fails, `Feasible` if none.
+    pub const ORDER: [Verdict; 7] = [
+        Verdict::Area,
+        Verdict::Readjust,
+        Verdict::Refine,
+        Verdict::Approach,
+        Verdict::Obstacle,
+        Verdict::SelfCrossing,
+        Verdict::Feasible,
+    ];
+
+    /// The verdict's place in [`Verdict::ORDER`]: of two executors' verdicts on a sample,
+    /// the earlier one names the test they disagree on.
+    pub fn stage(self) -> usize {
+        Self::ORDER
+            .iter()
+            .position(|&v| v == self)
+            .expect("every verdict is in ORDER")
+    }
+
+    /// The verdict of a code the shader returned; None for a code no verdict has (a
+    /// corrupted readback, or a shader out of step with this enum).
+    pub fn from_code(c: u32) -> Option<Self> {
+        Self::ORDER.into_iter().find(|&v| v as u32 == c)
+    }
+
+    /// The name of the verdict's constant in the shader: `SELF_CROSSING` for
+    /// `SelfCrossing`.
+    pub fn constant_name(self) -> String {
+        let mut name = String::new();
+        for (i, ch) in format!("{self:?}").chars().enumerate() {
+            if ch.is_ascii_uppercase() && i > 0 {
+                name.push('_');
+            }
+            name.push(ch.to_ascii_uppercase());
         }
+        name
     }
 }
 
@@ -291,6 +322,41 @@ pub fn feasibility_but_self_crossing(
     Verdict::Feasible
 }
 
+/// F3 against polygon k for the whole arm, as the shader computes it (twin of
+/// `arm_meets_polygon`): edge by edge for all joints at once, as bit masks, which keeps a
+/// GPU's loops unrolled and its joints in registers. Bit i of an edge's mask is set when
+/// p_i lies strictly outside the edge's line: p_i is inside when no edge sets it, and link i
+/// is apart from the polygon when one edge sets bits i and i + 1, or every vertex lies
+/// strictly on one side of the link's line. The orientations are those of
+/// [`point_in_convex_polygon`] and [`segment_meets_polygon`], which [`feasibility`] uses, so
+/// the verdict is the same (a test holds it to them).
+pub fn arm_meets_polygon(p: &Params, pose: &Pose, k: usize) -> bool {
+    let n = p.n();
+    let edges = p.polygon(k);
+    let (mut outside, mut apart) = (0u32, 0u32);
+    for e in edges {
+        let mut out = 0u32;
+        for i in 0..=n {
+            if orient(e.a, e.b, joint(pose, i)) < 0.0 {
+                out |= 1 << i;
+            }
+        }
+        outside |= out;
+        apart |= out & (out >> 1);
+    }
+    let mut hit = outside != (2u32 << n) - 1;
+    for i in 0..n {
+        let (mut left, mut right) = (true, true);
+        for e in edges {
+            let o = orient(joint(pose, i), joint(pose, i + 1), e.a);
+            left &= o > 0.0;
+            right &= o < 0.0;
+        }
+        hit |= (apart >> i) & 1 == 0 && !(left || right);
+    }
+    hit
+}
+
 /// F1: does link i cross a link j >= i + 2 (twin of `self_crossing`)?
 #[inline(always)]
 pub fn self_crossing(p: &Params, pose: &Pose) -> bool {
@@ -349,9 +415,9 @@ pub enum Source<'a> {
     Box(&'a [JointBox]),
 }
 
-/// The whole kernel for one sample: the scalar reference every executor is tested against.
+/// What [`evaluate`] computes of one sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Outcome {
+pub struct SampleOutcome {
     pub pose: Pose,
     pub tile: i32,
     pub verdict: Verdict,
@@ -359,6 +425,7 @@ pub struct Outcome {
     pub fitness: f32,
 }
 
+/// The whole kernel for one sample: the scalar reference every executor is tested against.
 pub fn evaluate(
     p: &Params,
     stream: u32,
@@ -366,7 +433,7 @@ pub fn evaluate(
     source: Source,
     active: &[u32],
     boxes: &[JointBox],
-) -> Outcome {
+) -> SampleOutcome {
     let n = p.n();
     let (mut center, mut half) = ([0.0f32; MAX_LINKS], [0.0f32; MAX_LINKS]);
     for i in 0..n {
@@ -392,7 +459,7 @@ pub fn evaluate(
     } else {
         0.0
     };
-    Outcome {
+    SampleOutcome {
         pose,
         tile,
         verdict,
@@ -469,5 +536,61 @@ mod tests {
             seen.get(&Verdict::Feasible).is_some_and(|&c| c > 1000),
             "{seen:?}"
         );
+    }
+
+    /// The shader's F3, edge by edge for the whole arm in bit masks, against the
+    /// reference's joint-by-joint and link-by-link predicates: on every pose (whatever its
+    /// verdict), and as the verdict of [`evaluate`] wherever it reaches F3.
+    #[test]
+    fn arm_meets_polygon_is_the_reference_f3() {
+        for name in [
+            "obstacle-fine",
+            "two-obstacles",
+            "five-link",
+            "mid-obstacle",
+        ] {
+            let s = builtin(name).expect("built-in");
+            let grid = Grid::new(&s);
+            let p = Params::new(&s, &grid, 11);
+            let active: Vec<u32> = grid.active.iter().map(|&a| a as u32).collect();
+            let n = p.n();
+            let (mut met, mut reached) = (0, 0);
+            for i in 0..100_000u64 {
+                let o = evaluate(&p, 0, i, Source::Limits, &active, &[]);
+                let pt = |i: usize| joint(&o.pose, i);
+                let mut any = false;
+                for k in 0..p.n_polygons as usize {
+                    let e = p.polygon(k);
+                    let reference = (0..=n).any(|i| point_in_convex_polygon(pt(i), e))
+                        || (0..n).any(|i| segment_meets_polygon(pt(i), pt(i + 1), e));
+                    let fused = arm_meets_polygon(&p, &o.pose, k);
+                    assert_eq!(fused, reference, "{name}: sample {i}, polygon {k}");
+                    any |= fused;
+                }
+                met += any as u32;
+                if o.verdict.stage() >= Verdict::Obstacle.stage() {
+                    reached += 1;
+                    assert_eq!(any, o.verdict == Verdict::Obstacle, "{name}: sample {i}");
+                }
+            }
+            assert!(
+                met > 1000 && reached > 1000,
+                "{name}: {met} met, {reached} reached F3"
+            );
+        }
+    }
+
+    /// Unknown codes are refused, known ones round-trip, a sample passing every test comes
+    /// last.
+    #[test]
+    fn verdict_codes_and_order() {
+        for v in Verdict::ORDER {
+            assert_eq!(Verdict::from_code(v as u32), Some(v));
+        }
+        assert_eq!(Verdict::from_code(7), None);
+        assert_eq!(Verdict::from_code(u32::MAX), None);
+        assert_eq!(Verdict::SelfCrossing.constant_name(), "SELF_CROSSING");
+        assert!(Verdict::Area.stage() < Verdict::Obstacle.stage());
+        assert_eq!(Verdict::Feasible.stage(), Verdict::ORDER.len() - 1);
     }
 }

@@ -5,6 +5,7 @@
 pub mod cpu;
 pub mod gpu;
 pub mod kernel;
+pub mod passes;
 pub mod stream;
 
 use crate::scenario::MAX_LINKS;
@@ -18,14 +19,15 @@ pub enum Draw<'a> {
     Boxes { sources: &'a [u32], per_tile: u32 },
 }
 
+/// Samples to draw from one stream.
 #[derive(Clone, Copy, Debug)]
-pub struct Batch<'a> {
+pub struct SampleBatch<'a> {
     /// 0 for generation, round + 1 for refinement rounds.
     pub stream: u32,
     pub draw: Draw<'a>,
 }
 
-impl Batch<'_> {
+impl SampleBatch<'_> {
     pub fn samples(&self) -> u64 {
         match self.draw {
             Draw::Range { count, .. } => count,
@@ -140,7 +142,7 @@ impl Backend {
     /// Starts `batches` (several only if they share one sources table). The CPU computes
     /// them now; the GPU queues them and returns at once, so the caller can file earlier
     /// results meanwhile.
-    pub fn submit(&mut self, t: &Tables, batches: &[Batch]) -> Result<Ticket, SamplingError> {
+    pub fn submit(&mut self, t: &Tables, batches: &[SampleBatch]) -> Result<Ticket, SamplingError> {
         match self {
             Backend::Cpu(c) => Ok(Ticket(TicketKind::Done(
                 batches.iter().map(|b| c.run(t, b)).collect(),
@@ -213,7 +215,7 @@ impl Backend {
         }
     }
 
-    pub fn run(&mut self, t: &Tables, batch: &Batch) -> Result<BatchResult, SamplingError> {
+    pub fn run(&mut self, t: &Tables, batch: &SampleBatch) -> Result<BatchResult, SamplingError> {
         let ticket = self.submit(t, std::slice::from_ref(batch))?;
         Ok(self
             .collect(ticket, t.thresholds)?
