@@ -25,14 +25,9 @@ static GPU: OnceLock<Result<Mutex<Backend>, String>> = OnceLock::new();
 fn gpu_or_skip(test: &str) -> Option<MutexGuard<'static, Backend>> {
     let g = GPU.get_or_init(|| {
         let opened = gpu::find_adapter(false).and_then(|a| {
-            GpuSampler::new(&a, 0)
+            GpuSampler::new(&a)
                 .map_err(|e| e.to_string())
-                .map(|sampler| {
-                    Backend::Gpu(Box::new(GpuBackend {
-                        sampler,
-                        fallback: None,
-                    }))
-                })
+                .map(|sampler| Backend::Gpu(Box::new(GpuBackend::new(sampler, 0, false))))
         });
         opened.map(|b| {
             eprintln!("gpu tests on {}", b.describe());
@@ -259,7 +254,7 @@ fn parity(g: &mut GpuSampler, setup: &Setup, batch: &SampleBatch, count: u64) ->
                             }
                         }
                         let gv = Verdict::from_code(o.verdict)
-                            .expect("the probe returned a known verdict code");
+                            .expect("the probe hands on only known verdict codes");
                         if gv != cpu.verdict || o.tile != cpu.tile {
                             a.disagree += 1;
                             let s = if o.tile != cpu.tile {

@@ -1,11 +1,14 @@
 //! Sampling: draw joint vectors, apply the feasibility functions, score, and return the
-//! candidates that can still enter a pool. One kernel (`kernel.rs`, twin of
-//! `shaders/sample.wgsl`), executors behind one [`Backend`].
+//! candidates that can still enter a pool. One kernel, in Rust twins of the files of
+//! `shaders/` (`stream.rs`, `kernel.rs`, `passes.rs`, with `arm.rs` and `geometry.rs`),
+//! two executors (`cpu.rs`, `gpu/`) behind one [`Backend`], which also re-evaluates the
+//! GPU's candidates on the CPU (`reevaluate.rs`).
 
 pub mod cpu;
 pub mod gpu;
 pub mod kernel;
 pub mod passes;
+pub mod reevaluate;
 pub mod stream;
 
 use crate::scenario::MAX_LINKS;
@@ -117,10 +120,125 @@ pub enum Backend {
     Gpu(Box<GpuBackend>),
 }
 
-/// The GPU sampler, and under `--backend auto` the CPU threads to continue on if it fails.
+/// The GPU sampler, and the CPU threads that re-evaluate its candidates (and, under
+/// `--backend auto`, continue the run if it fails).
 pub struct GpuBackend {
     pub sampler: gpu::GpuSampler,
-    pub fallback: Option<usize>,
+    /// Re-evaluates on its threads.
+    host: cpu::CpuSampler,
+    /// Continue on the CPU after a GPU failure, rather than end the run.
+    pub fallback: bool,
+    agreement: reevaluate::Agreement,
+}
+
+impl GpuBackend {
+    /// `threads`: of the CPU re-evaluating the candidates (0: one per core).
+    pub fn new(sampler: gpu::GpuSampler, threads: usize, fallback: bool) -> Self {
+        Self {
+            sampler,
+            host: cpu::CpuSampler::new(threads),
+            fallback,
+            agreement: reevaluate::Agreement::default(),
+        }
+    }
+
+    /// The ticket's results: the GPU's counts, and its candidates re-evaluated.
+    fn collect(
+        &mut self,
+        id: u64,
+        batches: &[OwnedBatch],
+        tables: &OwnedTables,
+        thresholds: &[f32],
+    ) -> Result<Vec<BatchResult>, SamplingError> {
+        let returned = self.sampler.collect(id)?;
+        Ok(returned
+            .into_iter()
+            .zip(batches)
+            .map(|(r, b)| {
+                let mut result = r.counts;
+                result.candidates = reevaluate::reevaluate(
+                    self.host.pool(),
+                    b,
+                    tables,
+                    thresholds,
+                    &r.candidates,
+                    &mut self.agreement,
+                );
+                result
+            })
+            .collect())
+    }
+}
+
+/// A batch as a ticket keeps it (the caller's slices are gone by collection time).
+#[derive(Clone, Debug)]
+pub struct OwnedBatch {
+    pub stream: u32,
+    pub draw: OwnedDraw,
+}
+
+#[derive(Clone, Debug)]
+pub enum OwnedDraw {
+    Range { first: u64, count: u64 },
+    Boxes { sources: Vec<u32>, per_tile: u32 },
+}
+
+impl OwnedBatch {
+    pub fn of(b: &SampleBatch) -> Self {
+        Self {
+            stream: b.stream,
+            draw: match b.draw {
+                Draw::Range { first, count } => OwnedDraw::Range { first, count },
+                Draw::Boxes { sources, per_tile } => OwnedDraw::Boxes {
+                    sources: sources.to_vec(),
+                    per_tile,
+                },
+            },
+        }
+    }
+
+    pub fn as_batch(&self) -> SampleBatch<'_> {
+        SampleBatch {
+            stream: self.stream,
+            draw: match &self.draw {
+                OwnedDraw::Range { first, count } => Draw::Range {
+                    first: *first,
+                    count: *count,
+                },
+                OwnedDraw::Boxes { sources, per_tile } => Draw::Boxes {
+                    sources,
+                    per_tile: *per_tile,
+                },
+            },
+        }
+    }
+}
+
+/// The tables a ticket was submitted with, for re-evaluation and for a CPU rerun.
+#[derive(Clone, Debug)]
+pub struct OwnedTables {
+    pub params: Params,
+    pub active: Vec<u32>,
+    pub boxes: Vec<JointBox>,
+}
+
+impl OwnedTables {
+    pub fn of(t: &Tables) -> Self {
+        Self {
+            params: *t.params,
+            active: t.active.to_vec(),
+            boxes: t.boxes.to_vec(),
+        }
+    }
+
+    pub fn with<'a>(&'a self, thresholds: &'a [f32]) -> Tables<'a> {
+        Tables {
+            params: &self.params,
+            active: &self.active,
+            boxes: &self.boxes,
+            thresholds,
+        }
+    }
 }
 
 /// Work handed to [`Backend::submit`], redeemed with [`Backend::collect`].
@@ -133,8 +251,8 @@ enum TicketKind {
     /// if the GPU fails meanwhile.
     Gpu {
         id: u64,
-        batches: Vec<gpu::OwnedBatch>,
-        tables: Box<gpu::OwnedTables>,
+        batches: Vec<OwnedBatch>,
+        tables: Box<OwnedTables>,
     },
 }
 
@@ -150,8 +268,8 @@ impl Backend {
             Backend::Gpu(g) => match g.sampler.submit(t, batches) {
                 Ok(id) => Ok(Ticket(TicketKind::Gpu {
                     id,
-                    batches: batches.iter().map(gpu::OwnedBatch::of).collect(),
-                    tables: Box::new(gpu::OwnedTables::of(t)),
+                    batches: batches.iter().map(OwnedBatch::of).collect(),
+                    tables: Box::new(OwnedTables::of(t)),
                 })),
                 Err(e) => {
                     self.fall_back(e)?;
@@ -190,7 +308,7 @@ impl Backend {
                 let Backend::Gpu(g) = this else {
                     unreachable!()
                 };
-                match g.sampler.collect(id, &batches, &tables, thresholds) {
+                match g.collect(id, &batches, &tables, thresholds) {
                     Ok(r) => Ok(r),
                     Err(e) => {
                         this.fall_back(e)?;
@@ -240,11 +358,11 @@ impl Backend {
         let Backend::Gpu(g) = self else {
             return Err(e);
         };
-        let Some(threads) = g.fallback else {
+        if !g.fallback {
             return Err(e);
-        };
+        }
         eprintln!("warning: {e}; continuing on the CPU");
-        *self = Backend::Cpu(cpu::CpuSampler::new(threads));
+        *self = Backend::Cpu(cpu::CpuSampler::new(g.host.threads()));
         Ok(())
     }
 
@@ -275,12 +393,12 @@ impl Backend {
         let Backend::Gpu(g) = self else {
             return None;
         };
-        let s = g.sampler.stats;
+        let (s, a) = (g.sampler.stats, g.agreement);
         Some(format!(
             "gpu: {} submits, {} candidates returned, {} re-evaluated on the CPU, {} in \
              another tile or infeasible there (boundary cases), worst fitness difference \
              {:.1e} relative, {} candidate-buffer overflows rerun",
-            s.submits, s.returned, s.reevaluated, s.disagreed, s.worst_fitness_rel, s.overflows
+            s.submits, s.returned, a.reevaluated, a.disagreed, a.worst_fitness_rel, s.overflows
         ))
     }
 }
@@ -312,18 +430,17 @@ impl Backend {
     ) -> Result<Self, SamplingError> {
         let gpu = |hardware_only: bool| -> Result<Self, SamplingError> {
             let adapter = gpu::find_adapter(hardware_only).map_err(SamplingError::Gpu)?;
-            let sampler = gpu::GpuSampler::new(&adapter, threads)?;
-            Ok(Backend::Gpu(Box::new(GpuBackend {
-                sampler,
-                fallback: None,
-            })))
+            let sampler = gpu::GpuSampler::new(&adapter)?;
+            Ok(Backend::Gpu(Box::new(GpuBackend::new(
+                sampler, threads, false,
+            ))))
         };
         let backend = match choice {
             BackendChoice::Cpu => Backend::Cpu(cpu::CpuSampler::new(threads)),
             BackendChoice::Gpu => gpu(false)?,
             BackendChoice::Auto => match gpu(true) {
                 Ok(Backend::Gpu(mut g)) => {
-                    g.fallback = Some(threads);
+                    g.fallback = true;
                     Backend::Gpu(g)
                 }
                 Ok(b) => b,
