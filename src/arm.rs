@@ -1,6 +1,6 @@
 //! Forward kinematics of the planar chain (SPEC section 1, paper eq. 1-2).
 //!
-//! Two precisions: [`forward_f32`] is the sampler's (twin of `fk` in `shaders/sample.wgsl`,
+//! Two precisions: [`forward_f32`] is the sampler's (twin of `fk` in `shaders/arm.wgsl`,
 //! using the shared polynomial [`sin_cos`] so CPU and GPU agree bit for bit); [`forward`] is
 //! f64 with the standard library's trigonometry, for evaluation and readjustment.
 

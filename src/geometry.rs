@@ -1,7 +1,9 @@
 //! Segment and polygon predicates in f32, the sampler's (twins of the functions of the same
-//! names in `shaders/sample.wgsl`). Every multiply-add is an explicit fma so a GPU compiler
-//! cannot contract it differently; the property tests in `tests/geometry.rs` hold them to an
-//! exact reference. And [`AboveBox`], F4's region, for the sampler and the checker alike.
+//! names in `shaders/geometry.wgsl`; the shader fuses [`point_in_convex_polygon`] and
+//! [`segment_meets_polygon`] for a whole arm in `arm_meets_polygon`, whose Rust twin is in
+//! `sampling/kernel.rs`). Every multiply-add is an explicit fma so a GPU compiler cannot
+//! contract it differently; the property tests in `tests/geometry.rs` hold them to an exact
+//! reference. And [`AboveBox`], F4's region, for the sampler and the checker alike.
 
 pub type P2 = [f32; 2];
 
@@ -43,7 +45,7 @@ pub fn segments_intersect(a: P2, b: P2, c: P2, d: P2, eps: f32) -> bool {
 }
 
 /// One edge of a counter-clockwise convex polygon, with what the predicates need
-/// precomputed on the host. Twin of `Edge` in `shaders/sample.wgsl`.
+/// precomputed on the host. Twin of `Edge` in `shaders/geometry.wgsl`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct Edge {

@@ -1,49 +1,68 @@
-//! Shader checks that need no GPU: every file in `shaders/` parses and validates with naga,
-//! the structs shared with Rust have the same layout on both sides, and the constants the
-//! twins share are the same bits.
+//! Shader checks that need no GPU: the kernel (the generated header and every file of
+//! `shaders/`, joined) parses and validates with naga, every file is there and joined, the
+//! structs shared with Rust have the same layout on both sides, and the constants the twins
+//! share are the same bits.
 
 use naga::valid::{Capabilities, ValidationFlags, Validator};
 use preselect::geometry::Edge;
 use preselect::sampling::Params;
 use preselect::sampling::gpu::{
-    GpuCandidate, Job, ProbeOut, SAMPLES_PER_INVOCATION, SHADER, WG_SIZE,
+    GpuCandidate, Job, ProbeOut, SAMPLES_PER_INVOCATION, SHADER, SHADER_FILES, WG_SIZE,
+    shader_header,
 };
 use std::mem::{offset_of, size_of};
 
 fn module() -> naga::Module {
-    naga::front::wgsl::parse_str(SHADER).expect("sample.wgsl parses")
+    naga::front::wgsl::parse_str(&SHADER).expect("the kernel parses")
 }
 
 #[test]
-fn every_shader_parses_and_validates() {
+fn the_kernel_parses_and_validates() {
+    let module = naga::front::wgsl::parse_str(&SHADER)
+        .unwrap_or_else(|e| panic!("{}", e.emit_to_string_with_path(&SHADER, "the kernel")));
+    Validator::new(ValidationFlags::all(), Capabilities::empty())
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("the kernel: {}", e.emit_to_string(&SHADER)));
+}
+
+/// The kernel is the generated header and the files of `shaders/` as they are on disk,
+/// every one of them, in order; a file left out of the join, or a stale build, fails here.
+#[test]
+fn every_shader_file_is_joined_into_the_kernel() {
     // The source tree's shaders/: CARGO_MANIFEST_DIR where cargo runs the test, else the
     // current directory (a prebuilt test binary run from the repository root, as
     // bench/device.sh does on a machine without the build tree).
     let dir = std::env::var_os("CARGO_MANIFEST_DIR")
         .map_or_else(|| ".".into(), std::path::PathBuf::from)
         .join("shaders");
-    let mut checked = 0;
-    for entry in std::fs::read_dir(&dir).expect("shaders/ exists") {
-        let path = entry.expect("a directory entry").path();
-        if path.extension().is_none_or(|e| e != "wgsl") {
-            continue;
-        }
-        let text = std::fs::read_to_string(&path).expect("readable");
-        let module = naga::front::wgsl::parse_str(&text).unwrap_or_else(|e| {
-            panic!(
-                "{}",
-                e.emit_to_string_with_path(&text, &path.display().to_string())
-            )
-        });
-        Validator::new(ValidationFlags::all(), Capabilities::empty())
-            .validate(&module)
-            .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&text)));
-        checked += 1;
+    let mut on_disk: Vec<String> = std::fs::read_dir(&dir)
+        .expect("shaders/ exists")
+        .map(|e| e.expect("a directory entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "wgsl"))
+        .map(|p| {
+            p.file_name()
+                .expect("a name")
+                .to_string_lossy()
+                .into_owned()
+        })
+        .collect();
+    on_disk.sort();
+    let mut joined: Vec<String> = SHADER_FILES.iter().map(|(f, _)| f.to_string()).collect();
+    joined.sort();
+    assert_eq!(
+        on_disk,
+        joined,
+        "the files of {} and those joined",
+        dir.display()
+    );
+    let mut whole = shader_header();
+    for (file, text) in SHADER_FILES {
+        let disk = std::fs::read_to_string(dir.join(file)).expect("readable");
+        assert_eq!(&disk, text, "{file}: the built-in text is the file on disk");
+        assert!(text.contains("\nfn "), "{file}: defines no function");
+        whole += text;
     }
-    assert!(checked >= 1, "no shader found in {}", dir.display());
-    // The embedded kernel is the file on disk.
-    let on_disk = std::fs::read_to_string(dir.join("sample.wgsl")).expect("sample.wgsl");
-    assert_eq!(on_disk, SHADER);
+    assert_eq!(whole, *SHADER);
 }
 
 /// (member name, offset) and span of a named WGSL struct.
@@ -59,7 +78,7 @@ fn wgsl_struct(m: &naga::Module, name: &str) -> (Vec<(String, u32)>, u32) {
             return (fields, *span);
         }
     }
-    panic!("struct {name} not in sample.wgsl");
+    panic!("struct {name} not in the kernel");
 }
 
 macro_rules! check_layout {
@@ -154,7 +173,7 @@ fn constant(m: &naga::Module, name: &str) -> naga::Literal {
             }
         }
     }
-    panic!("const {name} not in sample.wgsl");
+    panic!("const {name} not in the kernel");
 }
 
 fn f32_const(m: &naga::Module, name: &str) -> f32 {
@@ -242,4 +261,20 @@ fn threefry_rounds_are_the_rust_table() {
     let want: Vec<u32> = (0..20).flat_map(|r| THREEFRY_ROT[r % 8]).collect();
     assert_eq!(got, want);
     assert_eq!(injections, vec![8, 16, 24, 32, 40]);
+}
+
+/// The blocks of the stream and the calls of F1 are written out for up to 16 links: a
+/// larger MAX_LINKS in the Rust makes the kernel fail to build, not draw too few angles.
+#[test]
+fn unrolled_code_refuses_more_links_than_it_covers() {
+    let header = shader_header();
+    let line = format!(
+        "const MAX_LINKS: u32 = {}u;",
+        preselect::scenario::MAX_LINKS
+    );
+    assert!(header.contains(&line), "{header}");
+    let more = SHADER.replace(&line, "const MAX_LINKS: u32 = 20u;");
+    let e = naga::front::wgsl::parse_str(&more).expect_err("MAX_LINKS = 20 refused");
+    let why = e.emit_to_string(&more);
+    assert!(why.contains("const_assert"), "{why}");
 }

@@ -1,4 +1,4 @@
-//! One sample, start to end: the CPU twin of `shaders/sample.wgsl`, function for function
+//! One sample, start to end: the CPU twin of `shaders/kernel.wgsl`, function for function
 //! (`fk`, `tile_of`, `feasibility`, `fitness`; `draw_angles` is `stream.rs`'s), same order
 //! of operations, same f32 arithmetic. [`evaluate`] is the scalar reference: the SIMD
 //! sampler in `cpu.rs` and the GPU kernel are both checked against it, and so is
@@ -86,7 +86,7 @@ impl Verdict {
     }
 }
 
-/// The scenario as the kernel sees it. Twin of `struct Params` in `shaders/sample.wgsl`
+/// The scenario as the kernel sees it. Twin of `struct Params` in `shaders/kernel.wgsl`
 /// (uniform binding 0); keep the field order identical.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]

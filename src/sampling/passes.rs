@@ -1,5 +1,5 @@
 //! The rules of the GPU's passes that are not the kernel's, as scalar Rust (twins of the
-//! functions of the same names in `shaders/sample.wgsl`): which key a sample of a draw
+//! functions of the same names in `shaders/passes.wgsl`): which key a sample of a draw
 //! has (`sample_key`), and pass 1's fused end point and its mark (`end_point`, `mark`),
 //! which the shader computes without a pose. The tests hold them to [`kernel::evaluate`],
 //! so that these rules are checked on machines without an adapter too; the CPU executor

@@ -1,5 +1,5 @@
 //! The counter-based random stream (twin of `threefry4x32_20` and `angle_from_bits` in
-//! `shaders/sample.wgsl`): the angles of a sample are a pure function of
+//! `shaders/stream.wgsl`): the angles of a sample are a pure function of
 //! (seed, stream, sample index), so any executor, thread count or batch order draws the
 //! same samples, and a CPU and a GPU run can be compared sample by sample.
 

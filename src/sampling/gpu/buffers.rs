@@ -1,6 +1,6 @@
 //! The buffers: two slots of per-submit buffers (one computing while the host reads the
 //! other), the tables every dispatch reads, and the bind group joining them to the
-//! bindings of `shaders/sample.wgsl`.
+//! bindings of `shaders/passes.wgsl`.
 
 use super::layout::{BufferSizes, Job, MAX_JOBS, MIN_BUFFER_BYTES, TILE_BITS};
 use super::schedule::InFlight;
@@ -116,7 +116,7 @@ impl TableBuffers {
     }
 }
 
-/// The layout of the kernel's bindings, `@group(0)` of `shaders/sample.wgsl`.
+/// The layout of the kernel's bindings, `@group(0)` of `shaders/passes.wgsl`.
 pub fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     let entry =
         |binding: u32, ty: wgpu::BufferBindingType, dynamic: bool| wgpu::BindGroupLayoutEntry {

@@ -1,11 +1,11 @@
-//! What the host and `shaders/sample.wgsl` lay out alike: the structs they share, and every
+//! What the host and `shaders/passes.wgsl` lay out alike: the structs they share, and every
 //! buffer size in one place ([`BufferSizes`], after vello's), so that no size is computed
 //! twice or from a bare number.
 
 use super::probe::ProbeOut;
 use std::mem::size_of;
 
-/// Invocations per workgroup (twin of the WGSL's `WG_SIZE`).
+/// Invocations per workgroup (the WGSL's `WG_SIZE`, from the generated header).
 pub const WG_SIZE: u32 = 64;
 /// Samples each invocation loops over at most (the WGSL's 32 * `MAX_MASK_WORDS`):
 /// amortises the workgroup's count flush.
@@ -30,7 +30,7 @@ pub const TILE_BITS: u32 = 24;
 /// wgpu refuses empty buffers; the smallest any buffer is made.
 pub const MIN_BUFFER_BYTES: u64 = 16;
 
-/// One dispatch's share of a batch. Twin of `struct Job` in `shaders/sample.wgsl` (uniform
+/// One dispatch's share of a batch. Twin of `struct Job` in `shaders/passes.wgsl` (uniform
 /// binding 1, dynamic offset).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
@@ -61,7 +61,7 @@ pub struct Job {
     pub _pad3: u32,
 }
 
-/// Twin of `struct Candidate` in `shaders/sample.wgsl`: what comes back of a sample that
+/// Twin of `struct Candidate` in `shaders/passes.wgsl`: what comes back of a sample that
 /// may enter a pool.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]

@@ -12,7 +12,7 @@
 //! grouped into submits of about [`SUBMIT_SECONDS`] of work, and two submits are in flight.
 //!
 //! One concern a file: `adapter` (finding one, opening a device, its errors and waits),
-//! `pipelines` (the source and its compiled entry points), `layout` (the structs
+//! `pipelines` (the joined source and its compiled entry points), `layout` (the structs
 //! shared with the WGSL and every buffer size), `buffers` (allocation, tables, bind
 //! groups), `schedule` (tickets into dispatches and submits), `readback` (the one read),
 //! `probe` (every output of chosen samples, for the tests).
@@ -27,7 +27,7 @@ mod schedule;
 
 pub use adapter::{AdapterSummary, find_adapter, instance};
 pub use layout::{GpuCandidate, Job, SAMPLES_PER_INVOCATION, WG_SIZE};
-pub use pipelines::SHADER;
+pub use pipelines::{SHADER, SHADER_FILES, shader_header};
 pub use probe::ProbeOut;
 pub use schedule::Returned;
 

@@ -1,11 +1,66 @@
-//! The kernel's source and its compiled entry points.
+//! The kernel's source and its compiled entry points. The source is the files of
+//! `shaders/`, each beside its Rust twin, joined at build time, after a header of the
+//! constants the WGSL shares with the Rust, written from the Rust.
 
 use super::adapter::Device;
+use super::layout::{SAMPLES_PER_INVOCATION, WG_SIZE};
 use crate::sampling::SamplingError;
-use crate::sampling::kernel::Params;
+use crate::sampling::kernel::{
+    FLAG_F4, FLAG_F5, FLAG_F6, MAX_EDGES, MAX_POLYGONS, Params, Verdict,
+};
+use crate::scenario::{MAX_LINKS, MAX_VERTICES};
+use std::fmt::Write;
+use std::sync::LazyLock;
 
-/// The kernel, embedded so the binary needs no file at run time.
-pub const SHADER: &str = include_str!("../../../shaders/sample.wgsl");
+macro_rules! shader_files {
+    ($($file:literal),* $(,)?) => {
+        /// The files of `shaders/` in the order they are joined, with their text as built
+        /// in. (WGSL resolves names across the whole module, so the order is for readers:
+        /// the stream, the arm, the predicates, one sample, the passes over many.)
+        pub const SHADER_FILES: &[(&str, &str)] =
+            &[$(($file, include_str!(concat!("../../../shaders/", $file)))),*];
+        /// The files joined, without the header.
+        const SHADER_BODY: &str = concat!($(include_str!(concat!("../../../shaders/", $file))),*);
+    };
+}
+
+shader_files!(
+    "stream.wgsl",
+    "arm.wgsl",
+    "geometry.wgsl",
+    "kernel.wgsl",
+    "passes.wgsl"
+);
+
+/// The whole kernel: [`shader_header`], then the files of [`SHADER_FILES`].
+pub static SHADER: LazyLock<String> = LazyLock::new(|| shader_header() + SHADER_BODY);
+
+/// `const` declarations of the sizes and codes the WGSL shares with the Rust, so that an
+/// array bound, a flag or a verdict code cannot drift from its Rust twin: the arrays of
+/// MAX_LINKS angles and points, the polygon and edge tables of `Params`, the workgroup and
+/// mask sizes the buffers are made for, the `Params::flags` bits, the verdict codes in the
+/// order the kernel tests them.
+pub fn shader_header() -> String {
+    let mut h =
+        String::from("// Generated from the Rust constants by src/sampling/gpu/pipelines.rs.\n");
+    for (name, value) in [
+        ("MAX_LINKS", MAX_LINKS as u32),
+        ("MAX_POLYGONS", MAX_POLYGONS as u32),
+        ("MAX_VERTICES", MAX_VERTICES as u32),
+        ("MAX_EDGES", MAX_EDGES as u32),
+        ("WG_SIZE", WG_SIZE),
+        ("MAX_MASK_WORDS", (SAMPLES_PER_INVOCATION / 32) as u32),
+        ("FLAG_F4", FLAG_F4),
+        ("FLAG_F5", FLAG_F5),
+        ("FLAG_F6", FLAG_F6),
+    ] {
+        writeln!(h, "const {name}: u32 = {value}u;").expect("a String");
+    }
+    for v in Verdict::ORDER {
+        writeln!(h, "const {}: u32 = {}u;", v.constant_name(), v as u32).expect("a String");
+    }
+    h + "\n"
+}
 
 /// What the pipeline constants fix: links, polygons, edges per polygon.
 pub type Shape = [u32; 3];
@@ -37,7 +92,7 @@ impl Pipelines {
             .device
             .create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("sampling kernel"),
-                source: wgpu::ShaderSource::Wgsl(SHADER.into()),
+                source: wgpu::ShaderSource::Wgsl(SHADER.as_str().into()),
             });
         let layout = dev
             .device

@@ -11,7 +11,7 @@ use crate::sampling::kernel::Verdict;
 use crate::sampling::{Draw, SampleBatch, SamplingError, Tables};
 use crate::scenario::MAX_LINKS;
 
-/// Twin of `struct ProbeOut` in `shaders/sample.wgsl`: everything the kernel computes for
+/// Twin of `struct ProbeOut` in `shaders/passes.wgsl`: everything the kernel computes for
 /// one sample.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
