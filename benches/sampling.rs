@@ -58,7 +58,14 @@ fn whole_generate(c: &mut Criterion) {
     let mut g = c.benchmark_group("generate");
     g.sample_size(10).measurement_time(Duration::from_secs(60));
     g.bench_function("obstacle-refined", |b| {
-        b.iter(|| black_box(generate(&s, &mut backend, true).unwrap().rows.len()))
+        b.iter(|| {
+            black_box(
+                generate(&s, &mut backend, &preselect::progress::Silent)
+                    .unwrap()
+                    .rows
+                    .len(),
+            )
+        })
     });
     g.finish();
 }

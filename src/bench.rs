@@ -1,7 +1,8 @@
 //! `preselect bench`: raw samples per second of the GPU and the CPU executors measured in the
 //! same run, and the whole generate of a scenario on each; a table on stdout.
 
-use crate::generate::{self, Generated};
+use crate::generate::{self, GenerateError, Generated};
+use crate::progress::{Progress, Silent};
 use crate::sampling::{
     Backend, BackendChoice, Draw, Params, SampleBatch, SamplingError, Tables, kernel,
 };
@@ -16,7 +17,6 @@ pub struct BenchOptions {
     pub seconds: f64,
     pub repeats: usize,
     pub generate: bool,
-    pub quiet: bool,
 }
 
 /// One executor's numbers.
@@ -104,7 +104,11 @@ fn differing(a: &Generated, b: &Generated) -> usize {
     common + a.rows.len().abs_diff(b.rows.len())
 }
 
-pub fn bench(s: &Scenario, o: &BenchOptions) -> Result<BenchReport, SamplingError> {
+pub fn bench(
+    s: &Scenario,
+    o: &BenchOptions,
+    progress: &dyn Progress,
+) -> Result<BenchReport, GenerateError> {
     let grid = Grid::new(s);
     let params = Params::new(s, &grid, s.sampling.seed);
     let active: Vec<u32> = grid.active.iter().map(|&a| a as u32).collect();
@@ -117,27 +121,20 @@ pub fn bench(s: &Scenario, o: &BenchOptions) -> Result<BenchReport, SamplingErro
         thresholds,
     };
 
-    let mut backends = vec![Backend::choose(BackendChoice::Cpu, o.threads, true)?];
+    let mut backends = vec![Backend::choose(BackendChoice::Cpu, o.threads, &Silent)?];
     match o.backend {
         BackendChoice::Cpu => {}
         BackendChoice::Gpu => {
-            backends.push(Backend::choose(BackendChoice::Gpu, o.threads, o.quiet)?)
+            backends.push(Backend::choose(BackendChoice::Gpu, o.threads, progress)?)
         }
         // A benchmark measures whatever adapter there is, software ones included.
-        BackendChoice::Auto => match Backend::choose(BackendChoice::Gpu, o.threads, o.quiet) {
+        BackendChoice::Auto => match Backend::choose(BackendChoice::Gpu, o.threads, progress) {
             Ok(b) => backends.push(b),
-            Err(e) => {
-                if !o.quiet {
-                    eprintln!("bench: cpu only ({e})");
-                }
-            }
+            Err(e) => progress.note(&format!("bench: cpu only ({e})")),
         },
     }
-
     for backend in &backends {
-        if !o.quiet {
-            eprintln!("bench: {}", backend.describe());
-        }
+        progress.note(&format!("bench: {}", backend.describe()));
     }
     let raw = rates(&mut backends, &tables(&full), o.seconds, o.repeats)?;
     let filling = rates(&mut backends, &tables(&open), o.seconds / 2.0, o.repeats)?;
@@ -148,10 +145,7 @@ pub fn bench(s: &Scenario, o: &BenchOptions) -> Result<BenchReport, SamplingErro
         let (mut generate_seconds, mut n_rows, mut rows_differing) = (None, None, None);
         if o.generate {
             let start = Instant::now();
-            let g = generate::generate(s, backend, true).map_err(|e| match e {
-                generate::GenerateError::Sampling(e) => e,
-                other => SamplingError::Gpu(other.to_string()),
-            })?;
+            let g = generate::generate(s, backend, &Silent)?;
             generate_seconds = Some(start.elapsed().as_secs_f64());
             n_rows = Some(g.rows.len());
             match &first_dataset {

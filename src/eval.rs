@@ -49,14 +49,18 @@ pub fn path_errors(net: &Mlp, scenario: &Scenario) -> Result<Vec<PathError>, NnE
         });
     }
     let limits = scenario.limits_rad();
-    Ok(scenario
+    scenario
         .path
         .iter()
         .map(|&target| {
             let beta = net.pose(target, &limits);
-            PathError::new(target, end_point(&scenario.arm.links, &beta), beta)
+            let reached = end_point(&scenario.arm.links, &beta);
+            if !(reached[0].is_finite() && reached[1].is_finite()) {
+                return Err(NnError::NonFiniteOutput { target, reached });
+            }
+            Ok(PathError::new(target, reached, beta))
         })
-        .collect())
+        .collect()
 }
 
 /// Largest and mean absolute and relative error.

@@ -16,6 +16,7 @@ pub mod generate;
 pub mod geometry;
 pub mod io;
 pub mod nn;
+pub mod progress;
 pub mod readjust;
 pub mod render;
 pub mod sampling;

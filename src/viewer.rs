@@ -60,8 +60,6 @@ impl ViewerError {
 /// Everything the page embeds, as JSON.
 #[derive(Serialize, Clone, Debug)]
 pub struct ViewerData {
-    /// The run folder's name, for the page's title.
-    pub folder: String,
     pub scenario: Scenario,
     pub geometry: Geometry,
     pub tiles: Vec<TileView>,
@@ -204,7 +202,6 @@ pub fn load(dir: &Path) -> Result<ViewerData, ViewerError> {
         trained_range: crate::eval::TRAINED_RANGE,
     };
     Ok(ViewerData {
-        folder: folder_name(dir),
         scenario,
         geometry,
         tiles,
@@ -213,13 +210,6 @@ pub fn load(dir: &Path) -> Result<ViewerData, ViewerError> {
         rows,
         nets,
     })
-}
-
-fn folder_name(dir: &Path) -> String {
-    std::fs::canonicalize(dir)
-        .ok()
-        .and_then(|d| d.file_name().map(|n| n.to_string_lossy().into_owned()))
-        .unwrap_or_else(|| dir.display().to_string())
 }
 
 /// The page: the template with the style, the script and the data inlined.

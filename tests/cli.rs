@@ -334,7 +334,7 @@ fn unwritable_output_directory_is_bad_input() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot create output directory"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot create output folder"));
 }
 
 #[test]

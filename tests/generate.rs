@@ -11,7 +11,7 @@ use std::sync::OnceLock;
 
 fn run(s: &Scenario, threads: usize) -> Generated {
     let mut b = Backend::Cpu(CpuSampler::new(threads));
-    generate(s, &mut b, true).expect("generation succeeds")
+    generate(s, &mut b, &preselect::progress::Silent).expect("generation succeeds")
 }
 
 /// obstacle-refined, generated once and written to disk for all tests here.

@@ -436,7 +436,8 @@ fn candidates_and_counts_match_the_cpu_executor() {
         return;
     };
     let mut setup = Setup::new(&fine());
-    let mut cpu = Backend::choose(BackendChoice::Cpu, 0, true).expect("cpu");
+    let mut cpu =
+        Backend::choose(BackendChoice::Cpu, 0, &preselect::progress::Silent).expect("cpu");
     // Thresholds from a first pass: about the median feasible fitness of every other tile.
     let first = SampleBatch {
         stream: 0,
@@ -531,11 +532,13 @@ fn obstacle_refined_dataset_matches_the_cpu() {
     };
     let s = builtin("obstacle-refined").expect("built-in");
     let t = std::time::Instant::now();
-    let gpu = generate::generate(&s, &mut b, true).expect("gpu generate");
+    let gpu = generate::generate(&s, &mut b, &preselect::progress::Silent).expect("gpu generate");
     let gpu_s = t.elapsed().as_secs_f64();
-    let mut cpu_backend = Backend::choose(BackendChoice::Cpu, 0, true).expect("cpu");
+    let mut cpu_backend =
+        Backend::choose(BackendChoice::Cpu, 0, &preselect::progress::Silent).expect("cpu");
     let t = std::time::Instant::now();
-    let cpu = generate::generate(&s, &mut cpu_backend, true).expect("cpu generate");
+    let cpu = generate::generate(&s, &mut cpu_backend, &preselect::progress::Silent)
+        .expect("cpu generate");
     let cpu_s = t.elapsed().as_secs_f64();
     eprintln!(
         "obstacle-refined: gpu {gpu_s:.1} s, cpu {cpu_s:.1} s; {}",

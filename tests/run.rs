@@ -148,7 +148,7 @@ fn an_unwritable_output_folder_is_reported() {
     let blocker = dir.path().join("file");
     std::fs::write(&blocker, b"").unwrap();
     let out = run(&["--quiet"], Path::new("obstacle"), &blocker.join("out"));
-    assert_one_line_bad_input(&out, "cannot create output directory");
+    assert_one_line_bad_input(&out, "cannot create output folder");
 }
 
 #[test]
@@ -167,7 +167,7 @@ fn a_network_for_another_arm_is_refused() {
         .args(["generate", "-q", "--backend", "cpu", "--scenario"])
         .arg(&f)
         .arg("--out")
-        .arg(dir.path())
+        .arg(dir.path().join("gen"))
         .output()
         .unwrap();
     assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
@@ -175,7 +175,7 @@ fn a_network_for_another_arm_is_refused() {
         .args([
             "train", "--quiet", "--runs", "1", "--epochs", "5", "--hidden", "4", "--data",
         ])
-        .arg(dir.path().join("dataset.csv"))
+        .arg(dir.path().join("gen/dataset.csv"))
         .arg("--out")
         .arg(dir.path())
         .output()

@@ -2,10 +2,10 @@
 //! every active tile's pool is full or the budget is spent.
 
 use super::GenerateError;
+use crate::progress::Progress;
 use crate::sampling::{Backend, Draw, Params, SampleBatch, Tables, Ticket};
 use crate::scenario::{Grid, Scenario};
 use crate::tiles::{Pool, Pools, Sample};
-use indicatif::{ProgressBar, ProgressStyle};
 use std::collections::VecDeque;
 use std::time::Instant;
 
@@ -46,26 +46,11 @@ impl Filled {
     }
 }
 
-pub(super) fn bar(quiet: bool, len: u64, what: &str) -> ProgressBar {
-    if quiet {
-        return ProgressBar::hidden();
-    }
-    let pb = ProgressBar::new(len);
-    pb.set_style(
-        ProgressStyle::with_template(
-            "{prefix:>10} [{elapsed_precise}] {bar:30} {human_pos}/{human_len} samples ({per_sec}) {msg}",
-        )
-        .expect("a valid template"),
-    );
-    pb.set_prefix(what.to_string());
-    pb
-}
-
 pub(super) fn fill(
     s: &Scenario,
     grid: &Grid,
     backend: &mut Backend,
-    quiet: bool,
+    progress: &dyn Progress,
 ) -> Result<Filled, GenerateError> {
     let params = Params::new(s, grid, s.sampling.seed);
     let active: Vec<u32> = grid.active.iter().map(|&a| a as u32).collect();
@@ -73,7 +58,7 @@ pub(super) fn fill(
     let mut pools = Pools::new(&grid.within_reach(s.reach()), s.sampling.pool);
     let mut sampling_seconds = 0.0;
     let budget = s.sampling.budget;
-    let pb = bar(quiet, budget, "sampling");
+    progress.start("sampling", "samples", budget);
     let mut drawn = 0u64;
     let active_tiles = pools.active.iter().filter(|&&a| a).count();
     // Rounds are submitted ahead of the one being filed, so a GPU computes while the host
@@ -112,17 +97,15 @@ pub(super) fn fill(
         sampling_seconds += t.elapsed().as_secs_f64();
         pools.file(&r);
         drawn += count;
-        pb.set_position(drawn);
-        pb.set_message(format!(
-            "{}/{} tiles full",
-            pools.full_count(),
-            active_tiles
-        ));
+        progress.advance(
+            drawn,
+            &format!("{}/{} tiles full", pools.full_count(), active_tiles),
+        );
     }
     for (ticket, _) in in_flight {
         backend.discard(ticket);
     }
-    pb.finish_and_clear();
+    progress.finish();
     Ok(Filled {
         budget_spent: !pools.all_full(),
         pools,

@@ -8,6 +8,7 @@ mod select;
 pub use fill::{ROUND, round_size};
 pub use select::{Row, Shortfall, TileReport, TileState};
 
+use crate::progress::Progress;
 use crate::sampling::gpu::AdapterSummary;
 use crate::sampling::{Backend, SamplingError};
 use crate::scenario::{Grid, Scenario};
@@ -148,13 +149,13 @@ pub enum GenerateError {
 pub fn generate(
     s: &Scenario,
     backend: &mut Backend,
-    quiet: bool,
+    progress: &dyn Progress,
 ) -> Result<Generated, GenerateError> {
     let grid = Grid::new(s);
     let t0 = Instant::now();
-    let filled = fill::fill(s, &grid, backend, quiet)?;
+    let filled = fill::fill(s, &grid, backend, progress)?;
     let sampling = t0.elapsed().as_secs_f64();
-    let refined = refine::smooth_and_refine(s, &grid, backend, &filled, quiet)?;
+    let refined = refine::smooth_and_refine(s, &grid, backend, &filled, progress)?;
     let t3 = Instant::now();
     let selected = select::select(s, &grid, &filled, &refined);
     let stages = StageSeconds {

@@ -3,8 +3,9 @@
 //! same start.
 
 use super::GenerateError;
-use super::fill::{Filled, bar};
+use super::fill::Filled;
 use crate::arm;
+use crate::progress::Progress;
 use crate::sampling::{Backend, Draw, Params, SampleBatch, SamplingError, Tables, kernel};
 use crate::scenario::{Grid, MAX_LINKS, Scenario, Start};
 use crate::smoothing::{
@@ -177,7 +178,7 @@ pub(super) fn smooth_and_refine(
     grid: &Grid,
     backend: &mut Backend,
     filled: &Filled,
-    quiet: bool,
+    progress: &dyn Progress,
 ) -> Result<Refined, GenerateError> {
     let t1 = Instant::now();
     let n = s.n_links();
@@ -250,11 +251,11 @@ pub(super) fn smooth_and_refine(
                 per_tile: s.refinement.per_tile,
             },
         };
-        let pb = bar(quiet, batch.samples(), &format!("refine {}", round + 1));
+        progress.start(&format!("refine {}", round + 1), "samples", batch.samples());
         let t = Instant::now();
         let r = repair.backend.run(&tables, &batch)?;
         refinement_seconds += t.elapsed().as_secs_f64();
-        pb.finish_and_clear();
+        progress.finish();
         refinement_samples += r.samples;
         for (f, &g) in repair.feasible.iter_mut().zip(&r.feasible) {
             *f += g;

@@ -5,7 +5,7 @@
 
 mod staging;
 
-pub use staging::{Staging, StagingError, clear_stale};
+pub use staging::{Staging, StagingError, check_replaceable, clear_stale};
 
 use std::io::Write;
 use std::path::Path;

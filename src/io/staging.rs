@@ -13,8 +13,28 @@ use std::path::{Path, PathBuf};
 pub enum StagingError {
     #[error("{dir} is being written by another preselect (pid {pid})")]
     Locked { dir: String, pid: String },
-    #[error("cannot write to {dir}: {reason}")]
+    #[error("cannot create output folder {dir}: {reason}")]
+    CannotCreate { dir: String, reason: String },
+    #[error("output folder {dir} is not writable: {reason}")]
     NotWritable { dir: String, reason: String },
+    #[error(
+        "{dir} holds files preselect did not write (no summary.json); it would be replaced as a whole: choose another --out or empty it"
+    )]
+    NotOurs { dir: String },
+}
+
+/// A folder a command may replace as a whole: missing, empty, or written by preselect (it
+/// holds `summary.json`), so a mistyped `--out` never takes a user's folder with it.
+pub fn check_replaceable(target: &Path) -> Result<(), StagingError> {
+    let Ok(mut entries) = std::fs::read_dir(target) else {
+        return Ok(());
+    };
+    if entries.next().is_none() || target.join("summary.json").exists() {
+        return Ok(());
+    }
+    Err(StagingError::NotOurs {
+        dir: target.display().to_string(),
+    })
 }
 
 pub struct Staging {
@@ -46,17 +66,22 @@ impl Staging {
     /// Locks `target` and makes an empty staging folder beside it. Bad input when another
     /// preselect holds the lock or the parent folder cannot be written.
     pub fn begin(target: &Path) -> Result<Self, StagingError> {
+        let dir = target.display().to_string();
+        let cannot_create = |e: std::io::Error| StagingError::CannotCreate {
+            dir: dir.clone(),
+            reason: e.to_string(),
+        };
         let not_writable = |e: std::io::Error| StagingError::NotWritable {
-            dir: target.display().to_string(),
+            dir: dir.clone(),
             reason: e.to_string(),
         };
         if target.exists() && !target.is_dir() {
-            return Err(StagingError::NotWritable {
-                dir: target.display().to_string(),
-                reason: "it exists and is not a folder".into(),
+            return Err(StagingError::CannotCreate {
+                dir: dir.clone(),
+                reason: "a file of that name exists".into(),
             });
         }
-        std::fs::create_dir_all(parent(target)).map_err(not_writable)?;
+        std::fs::create_dir_all(parent(target)).map_err(cannot_create)?;
         let lock = lock(target)?;
         clear_stale(target);
         let dir = sibling(target, "staging", Some(std::process::id()));
@@ -98,6 +123,26 @@ impl Staging {
             let _ = std::fs::remove_dir_all(&old);
         }
         Ok(())
+    }
+}
+
+impl Staging {
+    /// Moves every file of the staging folder into the target (made if missing), after
+    /// removing the target's files that `stale` names: for a folder the command shares with
+    /// other files (`train`'s). Each move is a rename, the whole done after all the work.
+    pub fn commit_merge(mut self, stale: &dyn Fn(&str) -> bool) -> std::io::Result<()> {
+        std::fs::create_dir_all(&self.target)?;
+        for e in std::fs::read_dir(&self.target)?.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if e.path().is_file() && stale(&name) {
+                std::fs::remove_file(e.path())?;
+            }
+        }
+        for e in std::fs::read_dir(&self.dir)?.flatten() {
+            std::fs::rename(e.path(), self.target.join(e.file_name()))?;
+        }
+        self.committed = true;
+        std::fs::remove_dir_all(&self.dir)
     }
 }
 
@@ -239,6 +284,37 @@ mod tests {
         );
         drop(first);
         assert!(Staging::begin(&target).is_ok(), "free again once dropped");
+    }
+
+    #[test]
+    fn a_merge_moves_the_files_in_and_drops_only_the_stale_ones() {
+        let root = tempfile::tempdir().unwrap();
+        let target = root.path().join("train");
+        std::fs::create_dir(&target).unwrap();
+        for f in ["dataset.csv", "net-br-3.json", "net-lm-1.json"] {
+            std::fs::write(target.join(f), "old").unwrap();
+        }
+        let s = Staging::begin(&target).unwrap();
+        std::fs::write(s.dir().join("net-br-1.json"), "new").unwrap();
+        s.commit_merge(&|n| n.starts_with("net-br-")).unwrap();
+        assert_eq!(
+            names(&target),
+            ["dataset.csv", "net-br-1.json", "net-lm-1.json"]
+        );
+    }
+
+    #[test]
+    fn only_empty_or_preselect_folders_may_be_replaced() {
+        let root = tempfile::tempdir().unwrap();
+        let target = root.path().join("out");
+        assert!(check_replaceable(&target).is_ok());
+        std::fs::create_dir(&target).unwrap();
+        assert!(check_replaceable(&target).is_ok());
+        std::fs::write(target.join("thesis.tex"), "mine").unwrap();
+        let e = check_replaceable(&target).unwrap_err().to_string();
+        assert!(e.contains("did not write"), "{e}");
+        std::fs::write(target.join("summary.json"), "{}").unwrap();
+        assert!(check_replaceable(&target).is_ok());
     }
 
     #[test]

@@ -30,6 +30,14 @@ pub enum DataError {
         column: String,
         value: String,
     },
+    #[error("{file}: line {line}, column {column}: {value} {rule}")]
+    Range {
+        file: String,
+        line: u64,
+        column: String,
+        value: f64,
+        rule: String,
+    },
     #[error(
         "{file}: line {line}, column {column}: `{value}` is not a tile index (an integer >= 0)"
     )]
@@ -164,10 +172,30 @@ impl Dataset {
                     value: cell(i).to_string(),
                 }),
             };
+            let within = |i: usize, bound: f64, rule: &str| {
+                let v = number(i)?;
+                if v.abs() > bound {
+                    return Err(DataError::Range {
+                        file: file.clone(),
+                        line,
+                        column: header[i].clone(),
+                        value: v,
+                        rule: rule.into(),
+                    });
+                }
+                Ok(v)
+            };
+            const COORDINATE: &str = "is no end point (|x|, |y| at most 1e6)";
             data.tiles.push([tile(0)?, tile(1)?]);
-            data.inputs.push([number(2)?, number(3)?]);
+            data.inputs
+                .push([within(2, 1e6, COORDINATE)?, within(3, 1e6, COORDINATE)?]);
             for i in 0..outputs {
-                data.targets.push(number(4 + i)?);
+                let angle = within(
+                    4 + i,
+                    std::f64::consts::PI,
+                    "is no joint angle (radians in [-pi, pi])",
+                );
+                data.targets.push(angle?);
             }
             data.fitness.push(number(4 + outputs)?);
         }
@@ -196,6 +224,27 @@ impl Dataset {
                 .collect(),
             fitness: indices.iter().map(|&r| self.fitness[r]).collect(),
         }
+    }
+
+    /// Every end point inside `area` (the scenario's working area): a row beyond it is from
+    /// another scenario or a broken file. Line numbers count the header as line 1.
+    pub fn check_area(&self, x: [f64; 2], y: [f64; 2]) -> Result<(), DataError> {
+        for (r, p) in self.inputs.iter().enumerate() {
+            for (column, v, range) in [("x", p[0], x), ("y", p[1], y)] {
+                if v < range[0] || v > range[1] {
+                    return Err(DataError::Range {
+                        file: self.file.clone(),
+                        line: r as u64 + 2,
+                        column: column.into(),
+                        value: v,
+                        rule: format!(
+                            "lies outside the scenario's working area, {column} in {range:?}"
+                        ),
+                    });
+                }
+            }
+        }
+        Ok(())
     }
 
     /// A 2-`hidden`-n network fitted by least squares needs at least as many rows as

@@ -160,6 +160,15 @@ impl NetworkFile {
                     s.min[c], s.max[c]
                 ));
             }
+            // Beyond this an unscaled output overflows or loses every digit.
+            const SANE: f64 = 1e6;
+            if let Some(c) = (0..len).find(|&c| !(s.min[c].abs() <= SANE && s.max[c].abs() <= SANE))
+            {
+                return Err(format!(
+                    "{name}: column {c} has range [{}, {}]; min and max must be finite and at most {SANE:e} in magnitude",
+                    s.min[c], s.max[c]
+                ));
+            }
             Ok(Scaling {
                 min: s.min.clone(),
                 max: s.max.clone(),
@@ -177,7 +186,19 @@ impl NetworkFile {
 }
 
 /// Writes the network file atomically.
+/// Writes a network file; a non-finite weight or scaling is refused (JSON would write it as
+/// `null`, which no reader accepts).
 pub fn save(path: &Path, net: &Mlp, training: TrainingInfo) -> std::io::Result<()> {
+    let finite = net.params().iter().all(|w| w.is_finite())
+        && [&net.input_scaling, &net.output_scaling]
+            .iter()
+            .all(|s| s.min.iter().chain(&s.max).all(|v| v.is_finite()));
+    if !finite {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            "the network has a non-finite weight or scaling",
+        ));
+    }
     let text = serde_json::to_string_pretty(&NetworkFile::new(net, training))
         .expect("finite weights always serialise");
     super::write_atomic(path, text.as_bytes())

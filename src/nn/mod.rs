@@ -3,20 +3,23 @@
 //! the tiles around a path.
 
 pub mod br;
-pub mod cli;
 pub mod data;
+pub mod history;
 pub mod json;
 pub mod lm;
 pub mod mlp;
 pub mod position;
+pub mod runs;
 pub mod scg;
 
 pub use data::{DataError, Dataset};
+pub use history::History;
 pub use json::TrainingInfo;
 pub use mlp::{Batch, Forward, GaussNewton, Mlp, Scaling};
 pub use position::PositionTerm;
+pub use runs::{RunPlan, TrainedRun, train_runs};
 
-use crate::scenario::{Grid, Scenario, ScenarioError};
+use crate::scenario::{Grid, Scenario};
 use nalgebra::DVector;
 use rand::SeedableRng;
 use rand::rngs::Xoshiro256PlusPlus;
@@ -55,19 +58,27 @@ pub enum NnError {
     },
     #[error("{0}")]
     Options(String),
+    #[error(transparent)]
+    Data(#[from] DataError),
+    /// The network's pose at a path point is not finite: the evaluation failed (exit 1).
+    #[error("the network gives no finite pose at path point ({}, {}): reached {reached:?}", target[0], target[1])]
+    NonFiniteOutput { target: [f64; 2], reached: [f64; 2] },
+    /// The run failed (exit 1), not the input: nothing is written.
+    #[error(
+        "{method} training on {file} diverged after {epochs} epochs (a weight or the error is no longer finite); nothing was written"
+    )]
+    Diverged {
+        method: Method,
+        epochs: usize,
+        file: String,
+    },
     #[error(
         "no path point of scenario `{scenario}` lies in its tile grid, so no tile is near the path"
     )]
     PathOutsideGrid { scenario: String },
 }
 
-/// Whether `err` is bad input (exit code 2) rather than a failure of the program or system.
-pub fn is_bad_input(err: &anyhow::Error) -> bool {
-    err.chain()
-        .any(|e| e.is::<DataError>() || e.is::<NnError>() || e.is::<ScenarioError>())
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Method {
     /// Levenberg-Marquardt (Matlab trainlm).
     Lm,
@@ -384,11 +395,19 @@ pub fn train(
         }
     };
     let seconds = start.elapsed().as_secs_f64();
+    let performance = angle_mse(net, &batches.train);
+    if !performance.is_finite() || net.params().iter().any(|w| !w.is_finite()) {
+        return Err(NnError::Diverged {
+            method: opts.method,
+            epochs: outcome.epochs,
+            file: data.file.clone(),
+        });
+    }
     let train_data = data.subset(&rows[0]);
     Ok(TrainReport {
         epochs: outcome.epochs,
         stop: outcome.stop,
-        performance: angle_mse(net, &batches.train),
+        performance,
         objective: mse(net, &batches.train),
         position_weight: position.map_or(0.0, |p| p.weight),
         end_point_rms: opts
@@ -498,7 +517,7 @@ pub fn rows_near_path(
 }
 
 /// One atomic writer for every stage's files.
-pub use crate::dataset::write_atomic;
+pub use crate::io::write_atomic;
 
 #[cfg(test)]
 mod tests {

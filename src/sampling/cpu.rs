@@ -23,6 +23,8 @@ pub struct CpuSampler {
     pool: rayon::ThreadPool,
     threads: usize,
     lanes: usize,
+    /// Why this sampler took over from the GPU, until someone reports it.
+    fallback: Option<String>,
 }
 
 impl CpuSampler {
@@ -44,7 +46,21 @@ impl CpuSampler {
             pool,
             threads,
             lanes,
+            fallback: None,
         }
+    }
+
+    /// A sampler taking over from a GPU that failed for `why`.
+    pub fn after_failure(threads: usize, why: String) -> Self {
+        Self {
+            fallback: Some(why),
+            ..Self::new(threads)
+        }
+    }
+
+    /// Why this sampler took over from the GPU, once.
+    pub fn take_fallback(&mut self) -> Option<String> {
+        self.fallback.take()
     }
 
     /// Forces a vector width (16, 8, or 1 for the scalar kernel), for benchmarks; a width

@@ -361,9 +361,19 @@ impl Backend {
         if !g.fallback {
             return Err(e);
         }
-        eprintln!("warning: {e}; continuing on the CPU");
-        *self = Backend::Cpu(cpu::CpuSampler::new(g.host.threads()));
+        *self = Backend::Cpu(cpu::CpuSampler::after_failure(
+            g.host.threads(),
+            e.to_string(),
+        ));
         Ok(())
+    }
+
+    /// Why sampling continued on the CPU after the GPU failed (under `auto`), once.
+    pub fn take_fallback(&mut self) -> Option<String> {
+        match self {
+            Backend::Cpu(c) => c.take_fallback(),
+            Backend::Gpu(_) => None,
+        }
     }
 
     /// A short name for reports ("cpu (2 threads)", or the adapter).
@@ -403,14 +413,16 @@ impl Backend {
     }
 }
 
+use crate::progress::Progress;
+
 #[derive(Debug, thiserror::Error)]
 pub enum SamplingError {
     #[error("GPU sampling failed: {0} (rerun with --backend cpu)")]
     Gpu(String),
 }
 
-/// `--backend`: which executor samples.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
+/// Which executor samples (`--backend`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum BackendChoice {
     /// A hardware GPU adapter if one exists, else the CPU (saying why).
     #[default]
@@ -422,11 +434,11 @@ pub enum BackendChoice {
 }
 
 impl Backend {
-    /// Picks the executor once, logging the choice on stderr unless `quiet`.
+    /// Picks the executor once, noting the choice (and a software adapter) on `progress`.
     pub fn choose(
         choice: BackendChoice,
         threads: usize,
-        quiet: bool,
+        progress: &dyn Progress,
     ) -> Result<Self, SamplingError> {
         let gpu = |hardware_only: bool| -> Result<Self, SamplingError> {
             let adapter = gpu::find_adapter(hardware_only).map_err(SamplingError::Gpu)?;
@@ -445,18 +457,14 @@ impl Backend {
                 }
                 Ok(b) => b,
                 Err(SamplingError::Gpu(why)) => {
-                    if !quiet {
-                        eprintln!("backend: cpu (no hardware GPU: {why})");
-                    }
+                    progress.note(&format!("backend: cpu (no hardware GPU: {why})"));
                     return Ok(Backend::Cpu(cpu::CpuSampler::new(threads)));
                 }
             },
         };
-        if !quiet {
-            eprintln!("backend: {}", backend.describe());
-            if backend.adapter().is_some_and(|a| a.software) {
-                eprintln!("warning: a software adapter runs on the CPU; expect CPU speed at best");
-            }
+        progress.note(&format!("backend: {}", backend.describe()));
+        if backend.adapter().is_some_and(|a| a.software) {
+            progress.note("warning: a software adapter runs on the CPU; expect CPU speed at best");
         }
         Ok(backend)
     }

@@ -346,6 +346,11 @@ impl Scenario {
         self.obstacles.iter().map(Obstacle::ccw_vertices).collect()
     }
 
+    /// Rows a generation can give at most: every active tile with `keep`.
+    pub fn max_rows(&self) -> usize {
+        Grid::new(self).active_count() * self.smoothing.keep
+    }
+
     pub fn reach(&self) -> f64 {
         self.arm.links.iter().sum()
     }

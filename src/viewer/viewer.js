@@ -967,7 +967,7 @@
   const errors = [];
   window.addEventListener("error", (e) => errors.push(String(e.message)));
   $("title").textContent = `preselect viewer: ${SCN.name}`;
-  document.title = `${DATA.folder}: preselect viewer (${SCN.name})`;
+  document.title = `preselect viewer: ${SCN.name}`;
   const selftest = fromHash();
   buildControls();
   resize();

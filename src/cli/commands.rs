@@ -1,0 +1,121 @@
+//! The sampling commands and the small ones: each builds its config, takes its output
+//! folder, calls the library and prints.
+
+use super::args::{BenchArgs, GenerateArgs, RunArgs, ViewArgs};
+use super::exit::{BadInput, DONE, SHORT_TILES};
+use super::interrupt::Output;
+use super::progress::Bars;
+use super::{config, print};
+use anyhow::{Context, Result};
+use preselect::progress::Progress;
+use preselect::sampling::Backend;
+use preselect::scenario::{BUILTIN_NAMES, Scenario, builtin};
+use preselect::{dataset, experiment, io};
+use std::path::Path;
+use std::time::Instant;
+
+/// The output folder of `run` and `generate`: refused unless it may be replaced, locked,
+/// and staged before any work.
+fn replaced_output(out: &Path) -> Result<Output> {
+    io::check_replaceable(out)?;
+    Ok(Output::begin(out)?)
+}
+
+/// Says, once, that sampling continued on the CPU after the GPU failed.
+fn note_fallback(backend: &mut Backend, progress: &dyn Progress) {
+    if let Some(why) = backend.take_fallback() {
+        progress.note(&format!("warning: {why}; continued on the CPU"));
+    }
+}
+
+pub fn run(a: &RunArgs) -> Result<u8> {
+    let c = config::run(a)?;
+    let progress = Bars::new(c.sampling.quiet);
+    let output = replaced_output(&c.out)?;
+    let s = &c.sampling.scenario;
+    let mut backend = Backend::choose(c.sampling.backend, c.sampling.threads, &progress)?;
+    let started = Instant::now();
+    let o = experiment::run(s, &mut backend, &c.options, output.dir(), &progress)?;
+    note_fallback(&mut backend, &progress);
+    output
+        .commit()
+        .with_context(|| format!("replacing {}", c.out.display()))?;
+    print::generation(&o.generated, s);
+    print::run(&o, &c.out, started.elapsed().as_secs_f64());
+    Ok(DONE)
+}
+
+pub fn generate(a: &GenerateArgs) -> Result<u8> {
+    let c = config::generate(a)?;
+    let progress = Bars::new(c.sampling.quiet);
+    let output = replaced_output(&c.out)?;
+    let s = &c.sampling.scenario;
+    let mut backend = Backend::choose(c.sampling.backend, c.sampling.threads, &progress)?;
+    let g = preselect::generate::generate(s, &mut backend, &progress)?;
+    note_fallback(&mut backend, &progress);
+    if let Some(line) = backend.report() {
+        progress.note(&line);
+    }
+    let files = dataset::write_all(output.dir(), &g, s)
+        .with_context(|| format!("writing {}", c.out.display()))?;
+    output
+        .commit()
+        .with_context(|| format!("replacing {}", c.out.display()))?;
+    print::generation(&g, s);
+    print::wrote(&c.out, &files);
+    if c.require_full && !g.short_tiles().is_empty() {
+        eprintln!(
+            "error: {} active tiles have fewer than {} rows (--require-full)",
+            g.short_tiles().len(),
+            s.smoothing.keep
+        );
+        return Ok(SHORT_TILES);
+    }
+    Ok(DONE)
+}
+
+pub fn bench(a: &BenchArgs) -> Result<u8> {
+    let c = config::bench(a)?;
+    let progress = Bars::new(c.quiet);
+    let report = preselect::bench::bench(&c.scenario, &c.options, &progress)?;
+    print!("{}", report.table());
+    Ok(DONE)
+}
+
+pub fn view(a: &ViewArgs) -> Result<u8> {
+    let file = preselect::viewer::write(&a.run_dir, a.out.as_deref())?;
+    println!("wrote {}", file.display());
+    Ok(DONE)
+}
+
+pub fn scenarios() -> Result<u8> {
+    for name in BUILTIN_NAMES {
+        let s = builtin(name).expect("listed built-in");
+        println!("{name:<18} {}", s.description);
+    }
+    Ok(DONE)
+}
+
+pub fn show(name: &str) -> Result<u8> {
+    print!("{}", Scenario::resolve(name)?.to_toml());
+    Ok(DONE)
+}
+
+/// A folder `eval` can write into, found before any work.
+pub fn writable(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| {
+        BadInput(format!(
+            "cannot create output folder {}: {e}",
+            dir.display()
+        ))
+    })?;
+    let probe = dir.join(".preselect-write-test");
+    std::fs::write(&probe, b"").map_err(|e| {
+        BadInput(format!(
+            "output folder {} is not writable: {e}",
+            dir.display()
+        ))
+    })?;
+    let _ = std::fs::remove_file(probe);
+    Ok(())
+}

@@ -1,0 +1,201 @@
+//! Validated configurations ("high" arguments): every check that can be made before work
+//! is made here, naming the option, the value and what to do.
+
+use super::args::{BenchArgs, EvalArgs, GenerateArgs, MethodArg, RunArgs, SamplingArgs, TrainArgs};
+use super::exit::bad;
+use anyhow::Result;
+use preselect::bench::BenchOptions;
+use preselect::experiment::RunOptions;
+use preselect::nn::position::check_weight;
+use preselect::nn::{Method, Mlp};
+use preselect::sampling::BackendChoice;
+use preselect::scenario::Scenario;
+use std::path::PathBuf;
+
+pub struct Sampling {
+    pub scenario: Scenario,
+    pub backend: BackendChoice,
+    pub threads: usize,
+    pub quiet: bool,
+}
+
+/// At most this many sampler threads per core: beyond it threads only wait for each other.
+pub const THREADS_PER_CORE: usize = 4;
+
+pub fn threads(t: usize) -> Result<usize> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if t > THREADS_PER_CORE * cores {
+        return bad(format!(
+            "--threads {t}: at most {} ({THREADS_PER_CORE} per core on this machine's {cores}); 0 uses one per core",
+            THREADS_PER_CORE * cores
+        ));
+    }
+    Ok(t)
+}
+
+pub fn sampling(a: &SamplingArgs) -> Result<Sampling> {
+    let mut s = Scenario::resolve(&a.scenario)?;
+    if let Some(seed) = a.seed {
+        s.sampling.seed = seed;
+    }
+    if let Some(b) = a.budget {
+        s.sampling.budget = b;
+    }
+    s.validate()?;
+    Ok(Sampling {
+        scenario: s,
+        backend: a.backend.into(),
+        threads: threads(a.threads)?,
+        quiet: a.quiet,
+    })
+}
+
+/// `--out`, or `outputs/<scenario name>` (the name is validated to be a plain file name).
+fn out_dir(out: &Option<PathBuf>, s: &Scenario) -> PathBuf {
+    out.clone()
+        .unwrap_or_else(|| PathBuf::from("outputs").join(&s.name))
+}
+
+pub struct Generate {
+    pub sampling: Sampling,
+    pub out: PathBuf,
+    pub require_full: bool,
+}
+
+pub fn generate(a: &GenerateArgs) -> Result<Generate> {
+    let sampling = sampling(&a.sampling)?;
+    Ok(Generate {
+        out: out_dir(&a.out, &sampling.scenario),
+        sampling,
+        require_full: a.require_full,
+    })
+}
+
+pub struct Run {
+    pub sampling: Sampling,
+    pub out: PathBuf,
+    pub options: RunOptions,
+}
+
+fn at_least_one(option: &str, v: usize) -> Result<()> {
+    if v == 0 {
+        return bad(format!("{option} must be at least 1, not 0"));
+    }
+    Ok(())
+}
+
+/// Each method once.
+pub fn methods(list: &[MethodArg]) -> Result<Vec<Method>> {
+    let mut out: Vec<Method> = Vec::new();
+    for &m in list {
+        let m = Method::from(m);
+        if out.contains(&m) {
+            return bad(format!("--methods names {m} twice; give each method once"));
+        }
+        out.push(m);
+    }
+    if out.is_empty() {
+        return bad("--methods must name at least one method");
+    }
+    Ok(out)
+}
+
+pub fn run(a: &RunArgs) -> Result<Run> {
+    at_least_one("--runs", a.runs)?;
+    at_least_one("--hidden", a.hidden)?;
+    at_least_one("--epochs", a.epochs)?;
+    at_least_one("--position-epochs", a.position_epochs)?;
+    check_weight(a.position_weight)?;
+    let methods = methods(&a.methods)?;
+    let sampling = sampling(&a.sampling)?;
+    let s = &sampling.scenario;
+    let params = Mlp::param_count(a.hidden, s.n_links());
+    let rows = s.max_rows();
+    if rows < params {
+        return bad(format!(
+            "--hidden {}: a 2-{}-{} network has {params} parameters, more than the {rows} rows `{}` can give at most ({} active tiles x keep {}); use a smaller --hidden",
+            a.hidden,
+            a.hidden,
+            s.n_links(),
+            s.name,
+            rows / s.smoothing.keep,
+            s.smoothing.keep
+        ));
+    }
+    Ok(Run {
+        out: out_dir(&a.out, s),
+        options: RunOptions {
+            methods,
+            runs: a.runs,
+            hidden: a.hidden,
+            epochs: a.epochs,
+            train_seed: a.train_seed,
+            position_weight: a.position_weight,
+            position_epochs: a.position_epochs,
+        },
+        sampling,
+    })
+}
+
+/// `train`'s options that need no file: counts, the weight and its scenario.
+pub fn train(a: &TrainArgs) -> Result<Option<Scenario>> {
+    at_least_one("--hidden", a.hidden)?;
+    at_least_one("--runs", a.runs)?;
+    at_least_one("--epochs", a.epochs)?;
+    at_least_one("--position-epochs", a.position_epochs)?;
+    if a.validation && Method::from(a.method) == Method::Br {
+        return bad(
+            "--validation does not apply to br (Bayesian regularization trains on all rows and regularizes itself); use it with lm or scg",
+        );
+    }
+    if let Some(w) = a.position_weight {
+        check_weight(w)?;
+        if w > 0.0 && a.scenario.is_none() {
+            return bad(format!(
+                "--position-weight {w} needs the arm's link lengths, which dataset.csv does not hold: give --scenario NAME|FILE, the scenario the dataset was generated for"
+            ));
+        }
+    }
+    a.scenario
+        .as_deref()
+        .map(Scenario::resolve)
+        .transpose()
+        .map_err(Into::into)
+}
+
+pub struct Eval {
+    pub scenario: Scenario,
+}
+
+pub fn eval(a: &EvalArgs) -> Result<Eval> {
+    Ok(Eval {
+        scenario: Scenario::resolve(&a.scenario)?,
+    })
+}
+
+pub struct Bench {
+    pub scenario: Scenario,
+    pub options: BenchOptions,
+    pub quiet: bool,
+}
+
+pub fn bench(a: &BenchArgs) -> Result<Bench> {
+    if !(a.seconds > 0.0 && a.seconds.is_finite()) {
+        return bad(format!(
+            "--seconds must be a positive number, not {}",
+            a.seconds
+        ));
+    }
+    at_least_one("--repeats", a.repeats)?;
+    Ok(Bench {
+        scenario: Scenario::resolve(&a.scenario)?,
+        options: BenchOptions {
+            backend: a.backend.into(),
+            threads: threads(a.threads)?,
+            seconds: a.seconds,
+            repeats: a.repeats,
+            generate: !a.no_generate,
+        },
+        quiet: a.quiet,
+    })
+}

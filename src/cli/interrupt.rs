@@ -1,0 +1,115 @@
+//! SIGINT and SIGTERM: a command writes into a staging folder that is swapped in only at the
+//! end, so on a signal the handler removes the staging folders still open, says so in one
+//! line and exits 130 or 143: the output folder stays as it was. A swap in progress
+//! finishes first (it holds the same lock), so the folder is never half swapped.
+
+use super::exit::{INTERRUPTED_INT, INTERRUPTED_TERM};
+use preselect::io::{Staging, StagingError};
+use signal_hook::consts::{SIGINT, SIGTERM};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// Staging folders of this process not yet swapped in.
+static OPEN: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+pub fn install() {
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) else {
+        return;
+    };
+    std::thread::spawn(move || {
+        if let Some(sig) = signals.forever().next() {
+            let open = OPEN.lock().unwrap_or_else(|p| p.into_inner());
+            for dir in open.iter() {
+                for _ in 0..5 {
+                    if std::fs::remove_dir_all(dir).is_ok() || !dir.exists() {
+                        break;
+                    }
+                }
+            }
+            let (name, code) = if sig == SIGTERM {
+                ("SIGTERM", INTERRUPTED_TERM)
+            } else {
+                ("SIGINT", INTERRUPTED_INT)
+            };
+            eprintln!("preselect: interrupted ({name}); the output folder is as it was");
+            std::process::exit(code as i32);
+        }
+    });
+}
+
+/// A staging folder the signal handler knows about; dropped uncommitted, it is removed.
+pub struct Output {
+    staging: Option<Staging>,
+}
+
+impl Output {
+    /// Locks `target` and opens its staging folder.
+    pub fn begin(target: &Path) -> Result<Self, StagingError> {
+        let mut open = OPEN.lock().unwrap_or_else(|p| p.into_inner());
+        let staging = Staging::begin(target)?;
+        open.push(staging.dir().to_path_buf());
+        Ok(Self {
+            staging: Some(staging),
+        })
+    }
+
+    /// Where the command writes.
+    pub fn dir(&self) -> &Path {
+        self.staging.as_ref().expect("open until committed").dir()
+    }
+
+    /// Swaps the staging folder in as a whole, out of the signal handler's way.
+    pub fn commit(self) -> std::io::Result<()> {
+        self.finish(|s| s.commit())
+    }
+
+    /// Moves the staging folder's files into the target, out of the signal handler's way,
+    /// removing the target's files `stale` names.
+    pub fn commit_merge(self, stale: &dyn Fn(&str) -> bool) -> std::io::Result<()> {
+        self.finish(|s| s.commit_merge(stale))
+    }
+
+    fn finish(
+        mut self,
+        commit: impl FnOnce(Staging) -> std::io::Result<()>,
+    ) -> std::io::Result<()> {
+        pause_at("commit");
+        let mut open = OPEN.lock().unwrap_or_else(|p| p.into_inner());
+        let staging = self.staging.take().expect("open until committed");
+        let dir = staging.dir().to_path_buf();
+        open.retain(|d| *d != dir);
+        commit(staging)
+    }
+}
+
+impl Drop for Output {
+    fn drop(&mut self) {
+        if let Some(s) = self.staging.take() {
+            let mut open = OPEN.lock().unwrap_or_else(|p| p.into_inner());
+            open.retain(|d| d != s.dir());
+            drop(s);
+        }
+    }
+}
+
+/// Holds the process (for tests) where `PRESELECT_PAUSE_AT` names `stage`.
+pub fn pause_at(stage: &str) {
+    if std::env::var("PRESELECT_PAUSE_AT").is_ok_and(|s| s == stage) {
+        eprintln!("paused at {stage}");
+        std::thread::sleep(std::time::Duration::from_secs(60));
+    }
+}
+
+/// The stages of `run`'s headings ("[2/5] training ..."), for [`pause_at`].
+pub fn pause_at_heading(line: &str) {
+    const STAGES: [(&str, &str); 5] = [
+        ("[1/5]", "generation"),
+        ("[2/5]", "training"),
+        ("[3/5]", "check"),
+        ("[4/5]", "readjustment"),
+        ("[5/5]", "figures"),
+    ];
+    if let Some((_, stage)) = STAGES.iter().find(|(h, _)| line.starts_with(h)) {
+        pause_at(stage);
+    }
+}

@@ -1,0 +1,100 @@
+//! What the commands print on stdout (results) and, for warnings about the data, stderr.
+
+use preselect::experiment::Outcome;
+use preselect::generate::Generated;
+use preselect::scenario::Scenario;
+use std::path::Path;
+
+/// The generation in a few lines; the path's crossings as warnings on stderr.
+pub fn generation(g: &Generated, s: &Scenario) {
+    println!(
+        "scenario {}: {} active tiles, backend {}",
+        s.name,
+        g.grid.active_count(),
+        g.backend
+    );
+    println!(
+        "samples: {} generation + {} refinement + {} repair in {:.2} s sampling ({:.1} M/s); feasible {:.3} %",
+        g.generation_samples,
+        g.refinement_samples,
+        g.repair_samples,
+        g.sampling_seconds,
+        g.samples_per_second() / 1e6,
+        100.0 * g.feasible_fraction
+    );
+    println!(
+        "smoothing: {:.2} % of pooled samples survived the first pass, {:.2} % the last",
+        g.survival_pct, g.final_survival_pct
+    );
+    println!("rows: {} ({} per tile)", g.rows.len(), s.smoothing.keep);
+    let (sc, sr) = g.grid.col_row(g.start);
+    let how = match &g.start_choice {
+        Some(c) => format!(
+            "chosen automatically from {} candidates, {} path tiles in its first component",
+            c.candidates, c.chosen.path_tiles
+        ),
+        None => "given by the scenario".into(),
+    };
+    println!("start tile: ({sc}, {sr}), {how}");
+    println!(
+        "coverage: {:.1} % of the reached tiles hold {} rows; {} component(s), {} seam(s)",
+        g.coverage_pct(),
+        s.smoothing.keep,
+        g.components(),
+        g.seams.len()
+    );
+    for line in g.crossing_lines(&s.path) {
+        eprintln!("warning: {line}");
+    }
+    short_tiles(g, s);
+}
+
+fn short_tiles(g: &Generated, s: &Scenario) {
+    let short = g.short_tiles();
+    if short.is_empty() {
+        return;
+    }
+    println!("{} active tiles fell short:", short.len());
+    for t in short {
+        println!(
+            "  tile col {} row {}: {} of {} rows ({})",
+            t.col,
+            t.row,
+            t.kept,
+            s.smoothing.keep,
+            t.shortfall.map_or("", |r| r.as_str())
+        );
+    }
+}
+
+/// The networks, the dense check and where the files went.
+pub fn run(o: &Outcome, out: &Path, seconds: f64) {
+    for &(method, i) in &o.best {
+        let n = &o.nets[i];
+        println!(
+            "best {method}: run {}, mse {:.3e}, path error max {:.2} % mean {:.2} % (paper: max 2.30 %)",
+            n.run, n.report.performance, n.summary.max_rel_pct, n.summary.mean_rel_pct
+        );
+    }
+    println!(
+        "dense path: {} poses, {} with a violation; readjusted {} points, largest remaining error {:.1e}",
+        o.dense.points.len(),
+        o.dense.poses_with_violations,
+        o.readjusted.len(),
+        o.readjusted.iter().map(|r| r.1.error).fold(0.0, f64::max)
+    );
+    println!(
+        "wrote {} files to {} in {seconds:.1} s; see report.md",
+        o.files.len(),
+        out.display()
+    );
+}
+
+/// `wrote DIR/NAME` for each file, named where it lies after the swap.
+pub fn wrote(out: &Path, files: &[std::path::PathBuf]) {
+    for f in files {
+        if let Some(name) = f.file_name() {
+            println!("wrote {}", out.join(name).display());
+        }
+    }
+}

@@ -1,0 +1,180 @@
+//! `preselect train` (and fine-tuning) and `preselect eval`: checked before any work, then
+//! the library's trainings; files appear together in `--out` when all is done.
+
+use super::args::{EvalArgs, TrainArgs};
+use super::commands::writable;
+use super::config;
+use super::exit::{DONE, bad};
+use super::interrupt::Output;
+use super::progress::Bars;
+use anyhow::{Context, Result};
+use preselect::eval;
+use preselect::nn::runs::{RunPlan, summary_line, train_runs};
+use preselect::nn::{
+    self, Dataset, History, Method, NnError, PositionTerm, TrainOptions, json, rows_near_path,
+};
+use preselect::progress::Progress;
+use preselect::scenario::Scenario;
+use std::io::Write;
+use std::path::Path;
+
+pub fn train(a: &TrainArgs) -> Result<u8> {
+    let scenario = config::train(a)?;
+    let data = Dataset::read(&a.data)?;
+    if let Some(s) = &scenario {
+        data.check_area(s.area.x, s.area.y)?;
+    }
+    let progress = Bars::new(a.quiet);
+    match &a.finetune {
+        None => runs(a, &data, scenario.as_ref(), &progress),
+        Some(net) => {
+            let s = scenario.expect("clap requires --scenario with --finetune");
+            finetune(a, &data, net, &s, &progress)
+        }
+    }
+}
+
+/// The end-point term of a training: `weight` on the links of `scenario`, if there is one.
+fn position_term(a: &TrainArgs, scenario: Option<&Scenario>, weight: f64) -> Option<PositionTerm> {
+    scenario.map(|s| PositionTerm {
+        weight,
+        links: s.arm.links.clone(),
+        epochs: a.position_epochs,
+    })
+}
+
+fn runs(a: &TrainArgs, data: &Dataset, s: Option<&Scenario>, progress: &Bars) -> Result<u8> {
+    data.check_capacity(a.hidden)?;
+    let method = Method::from(a.method);
+    let plan = RunPlan {
+        method,
+        runs: a.runs,
+        hidden: a.hidden,
+        seed: a.seed,
+        epochs: a.epochs,
+        validation: a.validation,
+        position: position_term(a, s, a.position_weight.unwrap_or(0.0)),
+    };
+    plan.options(a.seed).check()?;
+    let output = Output::begin(&a.out)?;
+    let mut history = History::new();
+    let trained = train_runs(data, &plan, &mut history, progress, &mut |r| {
+        let label = format!("{} run {}/{}", r.method, r.run, a.runs);
+        progress.note(&summary_line(&label, &r.report, r.net.n_params()));
+    })?;
+    for r in &trained {
+        let path = output.dir().join(r.file_name());
+        json::save(&path, &r.net, r.info())
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    nn::write_atomic(&output.dir().join("training.csv"), history.bytes())?;
+    // This command's files: its nets beyond --runs would pass for this run's.
+    let prefix = format!("net-{method}-");
+    output
+        .commit_merge(&|name| name.starts_with(&prefix) && name.ends_with(".json"))
+        .with_context(|| format!("writing into {}", a.out.display()))?;
+    Ok(DONE)
+}
+
+fn finetune(
+    a: &TrainArgs,
+    data: &Dataset,
+    net_path: &Path,
+    scenario: &Scenario,
+    progress: &Bars,
+) -> Result<u8> {
+    let (mut net, source) = json::load(net_path)?;
+    let before = eval::summarize(&eval::path_errors(&net, scenario)?);
+    let rows = rows_near_path(data, scenario, a.near_path)?;
+    let near = data.subset(&rows);
+    if near.rows() < net.n_params() {
+        return bad(format!(
+            "only {} rows of {} lie within {} tile(s) of the path of `{}`, fewer than the {} parameters of the network; use a larger --near-path",
+            near.rows(),
+            data.file,
+            a.near_path,
+            scenario.name,
+            net.n_params()
+        ));
+    }
+    let method = Method::from(a.method);
+    let weight = a.position_weight.unwrap_or(source.position_weight);
+    let opts = TrainOptions {
+        method,
+        epochs: a.epochs,
+        validation: a.validation,
+        seed: source.seed,
+        position: position_term(a, Some(scenario), weight),
+    };
+    opts.check()?;
+    let output = Output::begin(&a.out)?;
+    let mut history = History::new();
+    let label = format!("finetune {method} ({} rows near the path)", near.rows());
+    progress.start(&label, "epochs", a.epochs as u64);
+    let report = nn::train(&mut net, &near, &opts, &mut |r| {
+        history.push(method, source.run, r);
+        progress.advance(r.epoch as u64, "");
+    })?;
+    progress.finish();
+    progress.note(&summary_line(&label, &report, net.n_params()));
+    let after = eval::summarize(&eval::path_errors(&net, scenario)?);
+    progress.note(&format!(
+        "path of `{}`: max rel error {:.2} % -> {:.2} %, mean {:.2} % -> {:.2} %",
+        scenario.name,
+        before.max_rel_pct,
+        after.max_rel_pct,
+        before.mean_rel_pct,
+        after.mean_rel_pct
+    ));
+    let mut info = nn::TrainingInfo::from_report(method, source.run, source.seed, &report);
+    info.finetuned_from = Some(net_path.display().to_string());
+    info.near_path = Some(a.near_path);
+    let stem = net_path
+        .file_stem()
+        .map_or("net".into(), |s| s.to_string_lossy().into_owned());
+    let path = output.dir().join(format!("{stem}-finetune.json"));
+    json::save(&path, &net, info).with_context(|| format!("writing {}", path.display()))?;
+    nn::write_atomic(&output.dir().join("training-finetune.csv"), history.bytes())?;
+    output
+        .commit_merge(&|_| false)
+        .with_context(|| format!("writing into {}", a.out.display()))?;
+    Ok(DONE)
+}
+
+pub fn eval(a: &EvalArgs) -> Result<u8> {
+    let c = config::eval(a)?;
+    let (net, info) = json::load(&a.net)?;
+    if net.outputs() != c.scenario.n_links() {
+        return Err(NnError::OutputsMismatch {
+            net: net.outputs(),
+            links: c.scenario.n_links(),
+            scenario: c.scenario.name.clone(),
+        }
+        .into());
+    }
+    if let Some(dir) = &a.out {
+        writable(dir)?;
+    }
+    let rows = eval::path_errors(&net, &c.scenario)?;
+    if let Some(dir) = &a.out {
+        let path = dir.join("eval.csv");
+        nn::write_atomic(&path, &eval::csv_bytes(&rows))
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
+        "network {} (2-{}-{}, {} run {}, {} epochs, mse {:.4e}) on the path of `{}`",
+        a.net.display(),
+        net.hidden(),
+        net.outputs(),
+        info.method,
+        info.run,
+        info.epochs,
+        info.final_performance,
+        c.scenario.name
+    )
+    .and_then(|_| eval::write_table(&mut out, &rows))
+    .and_then(|_| out.flush())?;
+    Ok(DONE)
+}

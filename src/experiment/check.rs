@@ -1,0 +1,73 @@
+//! The chosen network on the path: its poses every [`DENSE_STEP`] units checked against
+//! every rule, and the exact readjustment at the path points.
+
+use super::{DENSE_STEP, TrainedNet};
+use crate::check::{Checker, Rule, dense_path};
+use crate::eval::PathError;
+use crate::nn::{Method, Mlp};
+use crate::readjust::{self, Readjusted};
+use crate::scenario::Scenario;
+
+pub struct DenseCheck {
+    pub points: Vec<[f64; 2]>,
+    pub reached: Vec<[f64; 2]>,
+    /// (position on the path, broken rule)
+    pub violations: Vec<([f64; 2], Rule)>,
+    pub poses_with_violations: usize,
+    pub max_abs_error: f64,
+}
+
+/// Of the best networks of each method, the one with the lowest path error.
+pub(super) fn choose(nets: &[TrainedNet], best: &[(Method, usize)]) -> usize {
+    best.iter()
+        .map(|&(_, i)| i)
+        .min_by(|&a, &b| {
+            nets[a]
+                .summary
+                .max_rel_pct
+                .total_cmp(&nets[b].summary.max_rel_pct)
+        })
+        .expect("a best network")
+}
+
+pub(super) fn dense(s: &Scenario, net: &Mlp) -> DenseCheck {
+    let checker = Checker::new(s);
+    let points = dense_path(&s.path, DENSE_STEP);
+    let limits = s.limits_rad();
+    let mut reached = Vec::with_capacity(points.len());
+    let mut violations = Vec::new();
+    let mut poses_with_violations = 0;
+    let mut max_abs_error = 0.0f64;
+    for &p in &points {
+        let beta = net.pose(p, &limits);
+        let e = crate::arm::end_point(&s.arm.links, &beta);
+        max_abs_error = max_abs_error.max(((e[0] - p[0]).powi(2) + (e[1] - p[1]).powi(2)).sqrt());
+        reached.push(e);
+        let v = checker.violations(&beta);
+        if !v.is_empty() {
+            poses_with_violations += 1;
+        }
+        violations.extend(v.into_iter().map(|r| (p, r)));
+    }
+    DenseCheck {
+        points,
+        reached,
+        violations,
+        poses_with_violations,
+        max_abs_error,
+    }
+}
+
+pub(super) fn readjust_path(s: &Scenario, net: &TrainedNet) -> Vec<(PathError, Readjusted)> {
+    let checker = Checker::new(s);
+    let limits = s.limits_rad();
+    net.path
+        .iter()
+        .map(|p| {
+            (
+                p.clone(),
+                readjust::readjust(&s.arm.links, &limits, &checker, &p.beta, p.target),
+            )
+        })
+        .collect()
+}

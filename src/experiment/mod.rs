@@ -1,0 +1,158 @@
+//! The whole experiment of the paper in one call (`preselect run`): generate, train BR and
+//! LM networks, evaluate them on the path, check the chosen network's poses densely,
+//! readjust exactly, draw the figures and write a report a person can read. Every file goes
+//! into one folder the caller gives (the binary's staging folder).
+
+mod check;
+mod figures;
+mod report;
+mod train;
+
+pub use check::DenseCheck;
+pub use train::TrainedNet;
+
+use crate::dataset;
+use crate::eval::PathError;
+use crate::generate::{self, GenerateError, Generated};
+use crate::nn::{Method, NnError};
+use crate::progress::Progress;
+use crate::readjust::Readjusted;
+use crate::sampling::Backend;
+use crate::scenario::Scenario;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The paper's table I (best BR network): target, reached, relative error %.
+pub const PAPER_TABLE_I: [([f64; 2], [f64; 2], f64); 5] = [
+    ([-10.0, 80.0], [-9.115, 81.660], 2.30),
+    ([-20.0, 80.0], [-21.753, 80.858], 2.22),
+    ([0.0, 40.0], [1.273, 38.972], 1.91),
+    ([0.0, 80.0], [0.811, 81.077], 1.62),
+    ([20.0, 80.0], [21.020, 80.852], 1.56),
+];
+
+/// Spacing of the dense path check (paper Fig. 8).
+pub const DENSE_STEP: f64 = 2.0;
+
+/// `run`'s weight of the end-point term (issue 11). Measured on obstacle-refined (training
+/// seeds 1-3 and 4-6) and free: from 10 up the best BR network's path error meets 0.2 % max
+/// and 0.1 % mean; 20 is the smallest with margin on both scenarios (max 0.07 to 0.15 %),
+/// costs the angles 4 % of their mse, and is where LM also stays within 0.2 % on free.
+pub const DEFAULT_POSITION_WEIGHT: f64 = 20.0;
+
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    pub methods: Vec<Method>,
+    pub runs: usize,
+    pub hidden: usize,
+    pub epochs: usize,
+    /// Seed of the first run's initial weights; run r uses seed + r - 1.
+    pub train_seed: u64,
+    /// Weight of the end-point term of the training objective ([`crate::nn::position`]).
+    pub position_weight: f64,
+    /// Epochs of training on both residual kinds after the angles alone.
+    pub position_epochs: usize,
+}
+
+pub struct Outcome {
+    pub generated: Generated,
+    pub nets: Vec<TrainedNet>,
+    /// Index into `nets` of the best of each method by training objective.
+    pub best: Vec<(Method, usize)>,
+    /// Index into `nets` of the network used for the dense check and readjustment.
+    pub chosen: usize,
+    pub dense: DenseCheck,
+    pub readjusted: Vec<(PathError, Readjusted)>,
+    pub stage_seconds: Vec<(&'static str, f64)>,
+    /// Every file written into the folder.
+    pub files: Vec<PathBuf>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Generate(#[from] GenerateError),
+    #[error(transparent)]
+    Nn(#[from] NnError),
+    #[error(transparent)]
+    Render(#[from] crate::render::RenderError),
+    #[error(transparent)]
+    Viewer(#[from] crate::viewer::ViewerError),
+    #[error("writing {path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+}
+
+pub(crate) fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
+    move |source| RunError::Io {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+pub fn run(
+    s: &Scenario,
+    backend: &mut Backend,
+    o: &RunOptions,
+    dir: &Path,
+    progress: &dyn Progress,
+) -> Result<Outcome, RunError> {
+    let mut stages = Vec::new();
+    let timed =
+        |stages: &mut Vec<_>, name, t: Instant| stages.push((name, t.elapsed().as_secs_f64()));
+    progress.note(&format!(
+        "[1/5] generating the training set of `{}` on {}",
+        s.name,
+        backend.describe()
+    ));
+    let t = Instant::now();
+    let g = generate::generate(s, backend, progress)?;
+    let mut files = dataset::write_all(dir, &g, s).map_err(io_error(dir))?;
+    timed(&mut stages, "generation", t);
+    progress.note(&format!(
+        "      {} rows from {} samples ({:.1} M/s), survival {:.2} %",
+        g.rows.len(),
+        g.raw_samples(),
+        g.samples_per_second() / 1e6,
+        g.survival_pct
+    ));
+    let t = Instant::now();
+    let trained = train::train(s, o, dir, progress)?;
+    files.extend(trained.files);
+    timed(&mut stages, "training", t);
+    let (nets, best) = (trained.nets, trained.best);
+    progress.note(&format!(
+        "[3/5] checking poses every {DENSE_STEP} units along the path"
+    ));
+    let t = Instant::now();
+    let chosen = check::choose(&nets, &best);
+    let dense = check::dense(s, &nets[chosen].net);
+    timed(&mut stages, "dense check", t);
+    progress.note("[4/5] readjusting the path points exactly");
+    let t = Instant::now();
+    let readjusted = check::readjust_path(s, &nets[chosen]);
+    timed(&mut stages, "readjustment", t);
+    progress.note("[5/5] drawing figures");
+    let t = Instant::now();
+    files.extend(figures::draw(s, &g, &nets, chosen, &dense, dir)?);
+    timed(&mut stages, "rendering", t);
+    let mut outcome = Outcome {
+        generated: g,
+        nets,
+        best,
+        chosen,
+        dense,
+        readjusted,
+        stage_seconds: stages,
+        files,
+    };
+    let path = dir.join("report.md");
+    dataset::write_atomic(&path, report::report_md(s, &outcome, o).as_bytes())
+        .map_err(io_error(&path))?;
+    outcome.files.push(path);
+    // Last, from the files just written: the same loader as `preselect view`.
+    outcome.files.push(crate::viewer::write(dir, None)?);
+    Ok(outcome)
+}

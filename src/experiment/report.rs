@@ -1,0 +1,309 @@
+//! `report.md`: what a run did, one function per section, in the order a reader wants it.
+
+use super::{DENSE_STEP, Outcome, PAPER_TABLE_I, RunOptions};
+use crate::generate::{Generated, TileState};
+use crate::scenario::Scenario;
+use std::fmt::Write as _;
+
+/// Where the smoothing started, what it covered, its seams and what the path meets; every
+/// tile that is not plainly kept in the first component, and why.
+fn coverage_md(s: &Scenario, g: &Generated) -> String {
+    let mut r = String::new();
+    let at = |t: usize| {
+        let (c, row) = g.grid.col_row(t);
+        format!("({c}, {row})")
+    };
+    let _ = writeln!(r, "\n### Coverage\n");
+    match &g.start_choice {
+        Some(c) => {
+            let _ = writeln!(
+                r,
+                "Start tile {} chosen automatically from {} candidates: {} path tiles and {} tiles in its first component (scored without repair), {:.1} from the centre.",
+                at(c.chosen.tile),
+                c.candidates,
+                c.chosen.path_tiles,
+                c.chosen.tiles,
+                c.chosen.centre_distance
+            );
+            if let Some(u) = &c.runner_up {
+                let _ = writeln!(
+                    r,
+                    "Runner-up {}: {} path tiles, {} tiles, {:.1} from the centre.",
+                    at(u.tile),
+                    u.path_tiles,
+                    u.tiles,
+                    u.centre_distance
+                );
+            }
+        }
+        None => {
+            let _ = writeln!(r, "Start tile {}, given by the scenario.", at(g.start));
+        }
+    }
+    let _ = writeln!(
+        r,
+        "\nOrder `{}`: {:.1} % of the tiles where a feasible sample landed hold {} rows; {} component(s); {} seam(s) (`seams.csv`).\n",
+        serde_json::to_value(s.smoothing.order)
+            .ok()
+            .and_then(|v| v.as_str().map(String::from))
+            .unwrap_or_default(),
+        g.coverage_pct(),
+        s.smoothing.keep,
+        g.components(),
+        g.seams.len()
+    );
+    let lines = g.crossing_lines(&s.path);
+    if lines.is_empty() {
+        let _ = writeln!(r, "The path crosses no seam and no unfilled tile.");
+    }
+    for line in lines {
+        let _ = writeln!(r, "- **Warning:** {line}.");
+    }
+    let odd: Vec<_> = g
+        .tiles
+        .iter()
+        .filter(|t| t.active && !(t.state == TileState::Kept && t.component == Some(0)))
+        .collect();
+    if !odd.is_empty() {
+        let _ = writeln!(
+            r,
+            "\n<details><summary>{} tiles not plainly kept in the first component</summary>\n\n| tile | state | component | rows | repaired rows | repair samples | why short |\n|---|---|---|---|---|---|---|",
+            odd.len()
+        );
+        for t in odd {
+            let _ = writeln!(
+                r,
+                "| ({}, {}) | {} | {} | {} | {} | {} | {} |",
+                t.col,
+                t.row,
+                t.state.as_str(),
+                t.component.map_or("-".into(), |c| c.to_string()),
+                t.kept,
+                t.repaired,
+                t.repair_samples,
+                t.shortfall.map_or("", |x| x.as_str())
+            );
+        }
+        let _ = writeln!(r, "\n</details>");
+    }
+    r
+}
+
+/// What the networks were trained on, in a sentence of report.md.
+fn objective_line(s: &Scenario, w: f64, epochs: usize) -> String {
+    if w == 0.0 {
+        return "Objective: the angles of the rows alone (the paper's); the best run of each \
+                method is the one with the lowest training mse."
+            .into();
+    }
+    let l = s.arm.links.iter().sum::<f64>() / s.n_links() as f64;
+    format!(
+        "Objective: the angles of the rows alone, then {e} more epochs on the angle residuals \
+         (rad) plus the end-point residuals w (FK(net(x, y)) - (x, y)) / L with w = {w}, L = {l} \
+         (the mean link length); the best run of each method is the one with the lowest E_D / \
+         N, the mean squared residual of both kinds.",
+        e = epochs
+    )
+}
+
+pub(super) fn report_md(s: &Scenario, o: &Outcome, opts: &RunOptions) -> String {
+    let g = &o.generated;
+    let mut r = String::new();
+    let _ = writeln!(r, "# preselect run: `{}`\n", s.name);
+    if !s.description.is_empty() {
+        let _ = writeln!(r, "{}\n", s.description);
+    }
+    let _ = writeln!(r, "## Generation\n");
+    let _ = writeln!(r, "| quantity | value |\n|---|---|");
+    let _ = writeln!(r, "| executor | {} |", g.backend);
+    let _ = writeln!(r, "| seed | {} |", g.seed);
+    let _ = writeln!(r, "| active tiles | {} |", g.grid.active_count());
+    let _ = writeln!(
+        r,
+        "| samples drawn | {} generation + {} refinement + {} repair |",
+        g.generation_samples, g.refinement_samples, g.repair_samples
+    );
+    let _ = writeln!(
+        r,
+        "| sampling rate | {:.1} M samples/s ({:.2} s in the sampler) |",
+        g.samples_per_second() / 1e6,
+        g.sampling_seconds
+    );
+    let _ = writeln!(
+        r,
+        "| feasible | {:.3} % of generation samples |",
+        100.0 * g.feasible_fraction
+    );
+    let _ = writeln!(
+        r,
+        "| survival of the first smoothing | {:.2} % of pooled samples (paper: 1 to 3 %) |",
+        g.survival_pct
+    );
+    let _ = writeln!(
+        r,
+        "| survival of the last smoothing | {:.2} % |",
+        g.final_survival_pct
+    );
+    let _ = writeln!(
+        r,
+        "| rows | {} ({} per tile) |",
+        g.rows.len(),
+        s.smoothing.keep
+    );
+    let short = g.short_tiles();
+    let _ = writeln!(r, "| tiles short of rows | {} |", short.len());
+    for t in short {
+        let _ = writeln!(
+            r,
+            "| &nbsp; tile ({}, {}) | {} rows: {} |",
+            t.col,
+            t.row,
+            t.kept,
+            t.shortfall.map_or("", |x| x.as_str())
+        );
+    }
+    r.push_str(&coverage_md(s, g));
+    let _ = writeln!(r, "\n### Stage times\n\n| stage | seconds |\n|---|---|");
+    let st = &g.stages;
+    for (name, v) in [
+        ("sampling", st.sampling),
+        ("smoothing", st.smoothing),
+        ("refinement", st.refinement),
+        ("selection", st.selection),
+    ] {
+        let _ = writeln!(r, "| &nbsp; {name} | {v:.3} |");
+    }
+    for (name, v) in &o.stage_seconds {
+        let _ = writeln!(r, "| {name} | {v:.3} |");
+    }
+
+    let _ = writeln!(
+        r,
+        "\n## Training (2-{}-{}, {} epochs at most)\n",
+        opts.hidden,
+        s.n_links(),
+        opts.epochs
+    );
+    let _ = writeln!(
+        r,
+        "{}\n",
+        objective_line(s, opts.position_weight, opts.position_epochs)
+    );
+    let _ = writeln!(
+        r,
+        "| method | run | epochs | final mse (rad²) | objective E_D/N | end-point rms | gamma | stop | seconds | max path error % |"
+    );
+    let _ = writeln!(r, "|---|---|---|---|---|---|---|---|---|---|");
+    for n in &o.nets {
+        let _ = writeln!(
+            r,
+            "| {} | {} | {} | {:.4e} | {:.4e} | {:.3} | {} | {} | {:.2} | {:.2} |",
+            n.method,
+            n.run,
+            n.report.epochs,
+            n.report.performance,
+            n.report.objective,
+            n.report.end_point_rms.unwrap_or(f64::NAN),
+            n.report.gamma.map_or("-".into(), |g| format!("{g:.1}")),
+            n.report.stop,
+            n.report.seconds,
+            n.summary.max_rel_pct
+        );
+    }
+
+    for &(method, i) in &o.best {
+        let n = &o.nets[i];
+        let _ = writeln!(
+            r,
+            "\n## Path errors, best {} network (run {}, by training objective)\n",
+            method.name().to_uppercase(),
+            n.run
+        );
+        let _ = writeln!(
+            r,
+            "| target | reached | ex | ey | abs | rel % | paper rel % |\n|---|---|---|---|---|---|---|"
+        );
+        for p in &n.path {
+            let paper = PAPER_TABLE_I
+                .iter()
+                .find(|t| t.0 == p.target)
+                .map_or(String::new(), |t| format!("{:.2}", t.2));
+            let _ = writeln!(
+                r,
+                "| ({}, {}) | ({:.3}, {:.3}) | {:.3} | {:.3} | {:.3} | {:.2} | {paper} |",
+                p.target[0],
+                p.target[1],
+                p.reached[0],
+                p.reached[1],
+                p.ex,
+                p.ey,
+                p.abs_error,
+                p.rel_error_pct
+            );
+        }
+        let _ = writeln!(
+            r,
+            "| **max / mean** | | | | {:.3} / {:.3} | {:.2} / {:.2} | 2.30 / 1.92 |",
+            n.summary.max_abs, n.summary.mean_abs, n.summary.max_rel_pct, n.summary.mean_rel_pct
+        );
+    }
+
+    let chosen = &o.nets[o.chosen];
+    let d = &o.dense;
+    let _ = writeln!(
+        r,
+        "\n## Dense path check ({} run {}, a pose every {} units)\n",
+        chosen.method.name().to_uppercase(),
+        chosen.run,
+        DENSE_STEP
+    );
+    let _ = writeln!(
+        r,
+        "{} poses checked; {} with a violation; {} violations in all; largest position error {:.3}.\n",
+        d.points.len(),
+        d.poses_with_violations,
+        d.violations.len(),
+        d.max_abs_error
+    );
+    if !d.violations.is_empty() {
+        let _ = writeln!(r, "| position | rule |\n|---|---|");
+        for (p, rule) in &d.violations {
+            let _ = writeln!(r, "| ({:.2}, {:.2}) | {rule} |", p[0], p[1]);
+        }
+    }
+    let _ = writeln!(r, "\n## Readjustment (exact positioning, paper 5.2)\n");
+    let _ = writeln!(
+        r,
+        "| target | method | largest angle change (deg) | remaining error | feasible after |\n|---|---|---|---|---|"
+    );
+    for (p, a) in &o.readjusted {
+        let feasible = if a.violations.is_empty() {
+            "yes".to_string()
+        } else {
+            format!(
+                "no: {}",
+                a.violations
+                    .iter()
+                    .map(|v| v.to_string())
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            )
+        };
+        let _ = writeln!(
+            r,
+            "| ({}, {}) | {} | {:.3} | {:.1e} | {feasible} |",
+            p.target[0], p.target[1], a.method, a.max_change_deg, a.error
+        );
+    }
+    let _ = writeln!(r, "\n## Figures\n");
+    for f in [
+        "tiles.png",
+        "results.png",
+        "generator.png",
+        "arm.png",
+        "arm.gif",
+    ] {
+        let _ = writeln!(r, "![{f}]({f})");
+    }
+    r
+}
