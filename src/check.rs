@@ -120,6 +120,9 @@ impl Checker {
     }
 }
 
+/// Spacing of the dense path check (paper Fig. 8).
+pub const DENSE_STEP: f64 = 2.0;
+
 /// Points every `step` units of arc length along the polyline, both ends included.
 pub fn dense_path(path: &[[f64; 2]], step: f64) -> Vec<[f64; 2]> {
     let mut out = vec![path[0]];

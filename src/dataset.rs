@@ -5,15 +5,11 @@ use crate::generate::Generated;
 use crate::scenario::Scenario;
 use std::path::{Path, PathBuf};
 
-pub use crate::io::write_atomic;
+use crate::io::write_atomic;
 
+/// The header line of `dataset.csv` (the schema is [`crate::io::dataset_columns`]).
 pub fn dataset_header(n: usize) -> String {
-    let mut h = String::from("tile_col,tile_row,x,y");
-    for i in 1..=n {
-        h.push_str(&format!(",beta_{i}"));
-    }
-    h.push_str(",fitness\n");
-    h
+    crate::io::dataset_columns(n).join(",") + "\n"
 }
 
 /// Rows per tile best first, tiles row-major; f32 printed shortest-exact.

@@ -12,18 +12,21 @@
 //! script evaluates the networks and the rules of `check.rs` itself (its self-test,
 //! `viewer.html#selftest`, is held to the Rust by `tests/viewer.rs`).
 
-use crate::check::{Checker, Rule};
-use crate::experiment::DENSE_STEP;
+use crate::check::{Checker, DENSE_STEP, Rule};
 use crate::nn::json::{self, NetworkFile};
 use crate::readjust;
 use crate::scenario::{Grid, Scenario};
 use serde::Serialize;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::str::FromStr;
 
 const TEMPLATE: &str = include_str!("viewer/viewer.html");
-const SCRIPT: &str = include_str!("viewer/viewer.js");
+/// One script in three files, joined into one scope: the model, the drawing, the interaction.
+const SCRIPT: &str = concat!(
+    include_str!("viewer/viewer-model.js"),
+    include_str!("viewer/viewer-draw.js"),
+    include_str!("viewer/viewer-ui.js"),
+);
 const STYLE: &str = include_str!("viewer/viewer.css");
 /// The tags of the template that name the three parts, each replaced by its content (the
 /// page's Content-Security-Policy then allows nothing but inline code: no request leaves it).
@@ -232,7 +235,7 @@ pub fn html(data: &ViewerData) -> String {
 pub fn write(dir: &Path, out: Option<&Path>) -> Result<PathBuf, ViewerError> {
     let page = html(&load(dir)?);
     let file = out.map_or_else(|| dir.join(FILE_NAME), Path::to_path_buf);
-    crate::dataset::write_atomic(&file, page.as_bytes()).map_err(|e| ViewerError::Write {
+    crate::io::write_atomic(&file, page.as_bytes()).map_err(|e| ViewerError::Write {
         file: file.display().to_string(),
         reason: e.to_string(),
     })?;
@@ -452,181 +455,9 @@ fn load_net(path: &Path, name: &str, s: &Scenario) -> Result<NetView, ViewerErro
     })
 }
 
-/// A CSV file read by column name, so that columns added later do not break the page.
-struct Table {
-    file: String,
-    header: Vec<String>,
-    records: Vec<csv::StringRecord>,
-}
+mod table;
 
-impl Table {
-    fn read(path: &Path) -> Result<Self, ViewerError> {
-        let file = path.display().to_string();
-        let text = std::fs::read(path).map_err(|e| ViewerError::Read {
-            file: file.clone(),
-            reason: e.to_string(),
-        })?;
-        let format = |e: csv::Error| ViewerError::Format {
-            file: file.clone(),
-            reason: e.to_string(),
-        };
-        let mut reader = csv::Reader::from_reader(text.as_slice());
-        let header = reader
-            .headers()
-            .map_err(format)?
-            .iter()
-            .map(|h| h.trim().to_string())
-            .collect();
-        let records = reader.records().collect::<Result<_, _>>().map_err(format)?;
-        Ok(Self {
-            file,
-            header,
-            records,
-        })
-    }
-
-    fn col(&self, name: &str) -> Option<usize> {
-        self.header.iter().position(|h| h == name)
-    }
-
-    fn need(&self, name: &str) -> Result<usize, ViewerError> {
-        self.col(name).ok_or_else(|| ViewerError::Format {
-            file: self.file.clone(),
-            reason: format!("no column `{name}` in its header"),
-        })
-    }
-
-    fn error(&self, rec: &csv::StringRecord, reason: String) -> ViewerError {
-        let line = rec.position().map_or(0, |p| p.line());
-        ViewerError::Format {
-            file: self.file.clone(),
-            reason: format!("line {line}: {reason}"),
-        }
-    }
-
-    fn parse<T: FromStr>(&self, rec: &csv::StringRecord, i: usize) -> Result<T, ViewerError> {
-        let v = rec[i].trim();
-        v.parse().map_err(|_| {
-            self.error(
-                rec,
-                format!("column `{}` holds `{v}`, not a count", self.header[i]),
-            )
-        })
-    }
-
-    fn number(&self, rec: &csv::StringRecord, i: usize) -> Result<f64, ViewerError> {
-        let v = rec[i].trim();
-        match v.parse::<f64>() {
-            Ok(x) if x.is_finite() => Ok(x),
-            _ => Err(self.error(
-                rec,
-                format!("column `{}` holds `{v}`, not a number", self.header[i]),
-            )),
-        }
-    }
-
-    fn raw(&self) -> RawTable {
-        RawTable {
-            columns: self.header.clone(),
-            rows: self
-                .records
-                .iter()
-                .map(|r| r.iter().map(|c| c.trim().to_string()).collect())
-                .collect(),
-        }
-    }
-}
+use table::Table;
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::scenario::builtin;
-
-    #[test]
-    fn the_template_takes_the_three_files_and_nothing_closes_a_script_early() {
-        for tag in [STYLE_TAG, SCRIPT_TAG, DATA_TAG] {
-            assert_eq!(TEMPLATE.matches(tag).count(), 1, "{tag}");
-        }
-        assert!(!SCRIPT.to_lowercase().contains("</script"));
-        assert!(!STYLE.to_lowercase().contains("</style"));
-    }
-
-    /// A small run folder: extra columns, the state, component and reference columns, a
-    /// seams file; and no networks.
-    fn folder(dir: &Path) {
-        let s = builtin("obstacle").unwrap();
-        let summary = serde_json::json!({"rows": 2, "scenario": s});
-        std::fs::write(dir.join("summary.json"), summary.to_string()).unwrap();
-        let mut pools = String::from(
-            "tile_col,tile_row,active,landed,kept,shortfall,state,component,ref_col,ref_row,\
-             repaired,new_column\n",
-        );
-        pools.push_str("4,5,1,10,10,,kept,2,5,5,0,x\n");
-        pools.push_str("5,5,1,10,3,too few compatible samples,repaired,2,5,5,3,y\n");
-        pools.push_str("0,0,0,0,0,,inactive,,,,0,z\n");
-        std::fs::write(dir.join("pools.csv"), pools).unwrap();
-        let mut data = crate::dataset::dataset_header(7);
-        data.push_str("5,5,5.5,70.5,1,0,0,0,0,0,0,3.5\n5,5,5.7,70.1,1,0,0,0,0,0,0.1,3.0\n");
-        std::fs::write(dir.join("dataset.csv"), data).unwrap();
-        std::fs::write(
-            dir.join("seams.csv"),
-            "tile_col_a,tile_row_a,tile_col_b,tile_row_b\n4,5,5,5\n",
-        )
-        .unwrap();
-    }
-
-    #[test]
-    fn coverage_columns_are_read_by_name() {
-        let dir = tempfile::tempdir().unwrap();
-        folder(dir.path());
-        let d = load(dir.path()).unwrap();
-        let t = &d.tiles;
-        assert_eq!((t[0].state.as_str(), t[0].component), ("kept", Some(2)));
-        // Tile (4, 5) names (5, 5) as its reference: that tile's best row.
-        let r0 = t[0].reference.as_ref().unwrap();
-        assert_eq!(r0.beta, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
-        assert!(r0.source.contains("tile (5, 5)"), "{}", r0.source);
-        assert_eq!(t[1].state, "repaired");
-        assert_eq!(t[2].state, "inactive");
-        assert!(t[2].reference.is_none());
-        assert_eq!(d.seams, [[[4, 5], [5, 5]]]);
-        assert!(d.pools.columns.contains(&"new_column".to_string()));
-        assert!(d.nets.is_empty());
-        let page = html(&d);
-        assert!(page.contains("\"new_column\"") && !page.contains(SCRIPT_TAG));
-    }
-
-    #[test]
-    fn an_older_file_without_state_is_derived_from_kept_and_shortfall() {
-        let s = builtin("obstacle").unwrap();
-        let keep = s.smoothing.keep;
-        assert_eq!(tile_state("", true, keep, "", &s), "kept");
-        assert_eq!(tile_state("", true, keep - 1, "", &s), "short");
-        assert_eq!(tile_state("", true, keep, "budget spent", &s), "short");
-        assert_eq!(tile_state("", false, 0, "", &s), "inactive");
-        assert_eq!(tile_state("Unreachable", true, 0, "", &s), "unreachable");
-    }
-
-    #[test]
-    fn a_broken_folder_names_the_file_and_the_problem() {
-        let dir = tempfile::tempdir().unwrap();
-        let e = load(&dir.path().join("nothing")).unwrap_err();
-        assert!(e.to_string().contains("no such folder") && e.is_bad_input());
-        folder(dir.path());
-        std::fs::remove_file(dir.path().join("pools.csv")).unwrap();
-        let e = load(dir.path()).unwrap_err().to_string();
-        assert!(e.contains("pools.csv"), "{e}");
-        folder(dir.path());
-        let pools = std::fs::read_to_string(dir.path().join("pools.csv")).unwrap();
-        std::fs::write(
-            dir.path().join("pools.csv"),
-            pools.replace("4,5,1", "99,5,1"),
-        )
-        .unwrap();
-        let e = load(dir.path()).unwrap_err().to_string();
-        assert!(
-            e.contains("pools.csv: line 2: tile (99, 5) lies outside"),
-            "{e}"
-        );
-    }
-}
+mod tests;

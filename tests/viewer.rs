@@ -18,7 +18,7 @@ use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 const TOLERANCE: f64 = 1e-9;
-/// The screenshot's size, and the two colours it must hold (`COLOURS` in viewer.js).
+/// The screenshot's size, and the two colours it must hold (`COLOURS` in viewer-model.js).
 const WINDOW: (u32, u32) = (1000, 700);
 const OBSTACLE: [u8; 3] = [0x3c, 0x3c, 0x3c];
 const ARM: [u8; 3] = [0x1e, 0x50, 0xc8];

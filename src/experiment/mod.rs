@@ -31,8 +31,7 @@ pub const PAPER_TABLE_I: [([f64; 2], [f64; 2], f64); 5] = [
     ([20.0, 80.0], [21.020, 80.852], 1.56),
 ];
 
-/// Spacing of the dense path check (paper Fig. 8).
-pub const DENSE_STEP: f64 = 2.0;
+pub use crate::check::DENSE_STEP;
 
 /// `run`'s weight of the end-point term (issue 11). Measured on obstacle-refined (training
 /// seeds 1-3 and 4-6) and free: from 10 up the best BR network's path error meets 0.2 % max
@@ -149,7 +148,7 @@ pub fn run(
         files,
     };
     let path = dir.join("report.md");
-    dataset::write_atomic(&path, report::report_md(s, &outcome, o).as_bytes())
+    crate::io::write_atomic(&path, report::report_md(s, &outcome, o).as_bytes())
         .map_err(io_error(&path))?;
     outcome.files.push(path);
     // Last, from the files just written: the same loader as `preselect view`.

@@ -8,12 +8,37 @@ use std::fmt::Write as _;
 /// Where the smoothing started, what it covered, its seams and what the path meets; every
 /// tile that is not plainly kept in the first component, and why.
 fn coverage_md(s: &Scenario, g: &Generated) -> String {
+    let mut r = String::from("\n### Coverage\n\n");
+    r += &start_md(g);
+    let _ = writeln!(
+        r,
+        "\nOrder `{}`: {:.1} % of the tiles where a feasible sample landed hold {} rows; {} component(s); {} seam(s) (`seams.csv`).\n",
+        serde_json::to_value(s.smoothing.order)
+            .ok()
+            .and_then(|v| v.as_str().map(String::from))
+            .unwrap_or_default(),
+        g.coverage_pct(),
+        s.smoothing.keep,
+        g.components(),
+        g.seams.len()
+    );
+    let lines = g.crossing_lines(&s.path);
+    if lines.is_empty() {
+        let _ = writeln!(r, "The path crosses no seam and no unfilled tile.");
+    }
+    for line in lines {
+        let _ = writeln!(r, "- **Warning:** {line}.");
+    }
+    r + &odd_tiles_md(g)
+}
+
+/// The start tile and, under `auto`, the runner-up.
+fn start_md(g: &Generated) -> String {
     let mut r = String::new();
     let at = |t: usize| {
         let (c, row) = g.grid.col_row(t);
         format!("({c}, {row})")
     };
-    let _ = writeln!(r, "\n### Coverage\n");
     match &g.start_choice {
         Some(c) => {
             let _ = writeln!(
@@ -40,25 +65,12 @@ fn coverage_md(s: &Scenario, g: &Generated) -> String {
             let _ = writeln!(r, "Start tile {}, given by the scenario.", at(g.start));
         }
     }
-    let _ = writeln!(
-        r,
-        "\nOrder `{}`: {:.1} % of the tiles where a feasible sample landed hold {} rows; {} component(s); {} seam(s) (`seams.csv`).\n",
-        serde_json::to_value(s.smoothing.order)
-            .ok()
-            .and_then(|v| v.as_str().map(String::from))
-            .unwrap_or_default(),
-        g.coverage_pct(),
-        s.smoothing.keep,
-        g.components(),
-        g.seams.len()
-    );
-    let lines = g.crossing_lines(&s.path);
-    if lines.is_empty() {
-        let _ = writeln!(r, "The path crosses no seam and no unfilled tile.");
-    }
-    for line in lines {
-        let _ = writeln!(r, "- **Warning:** {line}.");
-    }
+    r
+}
+
+/// Every active tile that is not plainly kept in the first component, and why.
+fn odd_tiles_md(g: &Generated) -> String {
+    let mut r = String::new();
     let odd: Vec<_> = g
         .tiles
         .iter()
@@ -106,6 +118,7 @@ fn objective_line(s: &Scenario, w: f64, epochs: usize) -> String {
     )
 }
 
+/// The whole report, section by section.
 pub(super) fn report_md(s: &Scenario, o: &Outcome, opts: &RunOptions) -> String {
     let g = &o.generated;
     let mut r = String::new();
@@ -113,6 +126,20 @@ pub(super) fn report_md(s: &Scenario, o: &Outcome, opts: &RunOptions) -> String 
     if !s.description.is_empty() {
         let _ = writeln!(r, "{}\n", s.description);
     }
+    r += &generation_md(s, g);
+    r += &coverage_md(s, g);
+    r += &stage_times_md(g, o);
+    r += &training_md(s, o, opts);
+    r += &path_errors_md(o);
+    r += &dense_md(o);
+    r += &readjustment_md(o);
+    r += &figures_md();
+    r
+}
+
+/// Samples, survival and rows, and the tiles short of rows.
+fn generation_md(s: &Scenario, g: &Generated) -> String {
+    let mut r = String::new();
     let _ = writeln!(r, "## Generation\n");
     let _ = writeln!(r, "| quantity | value |\n|---|---|");
     let _ = writeln!(r, "| executor | {} |", g.backend);
@@ -162,7 +189,11 @@ pub(super) fn report_md(s: &Scenario, o: &Outcome, opts: &RunOptions) -> String 
             t.shortfall.map_or("", |x| x.as_str())
         );
     }
-    r.push_str(&coverage_md(s, g));
+    r
+}
+
+fn stage_times_md(g: &Generated, o: &Outcome) -> String {
+    let mut r = String::new();
     let _ = writeln!(r, "\n### Stage times\n\n| stage | seconds |\n|---|---|");
     let st = &g.stages;
     for (name, v) in [
@@ -177,6 +208,12 @@ pub(super) fn report_md(s: &Scenario, o: &Outcome, opts: &RunOptions) -> String 
         let _ = writeln!(r, "| {name} | {v:.3} |");
     }
 
+    r
+}
+
+/// The objective and every run of every method.
+fn training_md(s: &Scenario, o: &Outcome, opts: &RunOptions) -> String {
+    let mut r = String::new();
     let _ = writeln!(
         r,
         "\n## Training (2-{}-{}, {} epochs at most)\n",
@@ -211,6 +248,12 @@ pub(super) fn report_md(s: &Scenario, o: &Outcome, opts: &RunOptions) -> String 
         );
     }
 
+    r
+}
+
+/// The table-I style path errors of the best network of each method.
+fn path_errors_md(o: &Outcome) -> String {
+    let mut r = String::new();
     for &(method, i) in &o.best {
         let n = &o.nets[i];
         let _ = writeln!(
@@ -248,6 +291,11 @@ pub(super) fn report_md(s: &Scenario, o: &Outcome, opts: &RunOptions) -> String 
         );
     }
 
+    r
+}
+
+fn dense_md(o: &Outcome) -> String {
+    let mut r = String::new();
     let chosen = &o.nets[o.chosen];
     let d = &o.dense;
     let _ = writeln!(
@@ -271,6 +319,11 @@ pub(super) fn report_md(s: &Scenario, o: &Outcome, opts: &RunOptions) -> String 
             let _ = writeln!(r, "| ({:.2}, {:.2}) | {rule} |", p[0], p[1]);
         }
     }
+    r
+}
+
+fn readjustment_md(o: &Outcome) -> String {
+    let mut r = String::new();
     let _ = writeln!(r, "\n## Readjustment (exact positioning, paper 5.2)\n");
     let _ = writeln!(
         r,
@@ -295,6 +348,11 @@ pub(super) fn report_md(s: &Scenario, o: &Outcome, opts: &RunOptions) -> String 
             p.target[0], p.target[1], a.method, a.max_change_deg, a.error
         );
     }
+    r
+}
+
+fn figures_md() -> String {
+    let mut r = String::new();
     let _ = writeln!(r, "\n## Figures\n");
     for f in [
         "tiles.png",

@@ -12,7 +12,7 @@ use crate::smoothing::{
     self, Angles, Bounds, EMPTY_BOX, Repair, Rules, Smoothed, StartChoice, StartPose, joint_boxes,
     path_tiles,
 };
-use crate::tiles::{Pool, Pools, REPAIR_STREAM, Sample};
+use crate::tiles::{Pools, REPAIR_STREAM, Sample};
 use std::time::Instant;
 
 pub(super) struct Refined {
@@ -173,6 +173,55 @@ impl Repair for BackendRepair<'_> {
     }
 }
 
+/// What the passes' [`Rules`] borrow, built once per generation.
+struct RuleTables {
+    limits: Vec<f32>,
+    path: Vec<usize>,
+    reachable: Vec<bool>,
+}
+
+impl RuleTables {
+    fn new(s: &Scenario, grid: &Grid, params: &Params) -> Self {
+        Self {
+            limits: (0..s.n_links()).map(|i| params.limit(i)).collect(),
+            path: path_tiles(grid, &s.path),
+            reachable: grid.within_reach(s.reach()),
+        }
+    }
+
+    fn rules<'a>(&'a self, s: &Scenario, grid: &'a Grid) -> Rules<'a> {
+        Rules {
+            grid,
+            n: s.n_links(),
+            delta: s.smoothing.delta,
+            keep: s.smoothing.keep,
+            limits: &self.limits,
+            order: s.smoothing.order,
+            path: &self.path,
+            repair: s.smoothing.repair,
+            reachable: &self.reachable,
+        }
+    }
+}
+
+impl<'a> BackendRepair<'a> {
+    fn new(backend: &'a mut Backend, s: &Scenario, grid: &'a Grid, params: Params) -> Self {
+        Self {
+            backend,
+            params,
+            active: grid.active.iter().map(|&a| a as u32).collect(),
+            grid,
+            links: s.arm.links.clone(),
+            next_stream: REPAIR_STREAM,
+            drawn: 0,
+            limit: s.sampling.budget,
+            feasible: vec![0; grid.len()],
+            drawn_per_tile: vec![0; grid.len()],
+            seconds: 0.0,
+        }
+    }
+}
+
 pub(super) fn smooth_and_refine(
     s: &Scenario,
     grid: &Grid,
@@ -181,39 +230,14 @@ pub(super) fn smooth_and_refine(
     progress: &dyn Progress,
 ) -> Result<Refined, GenerateError> {
     let t1 = Instant::now();
-    let n = s.n_links();
     let mut params = Params::new(s, grid, s.sampling.seed);
     params.flags |= kernel::FLAG_F6;
-    let limits: Vec<f32> = (0..n).map(|i| params.limit(i)).collect();
-    let path = path_tiles(grid, &s.path);
-    let reachable = grid.within_reach(s.reach());
-    let rules = Rules {
-        grid,
-        n,
-        delta: s.smoothing.delta,
-        keep: s.smoothing.keep,
-        limits: &limits,
-        order: s.smoothing.order,
-        path: &path,
-        repair: s.smoothing.repair,
-        reachable: &reachable,
-    };
+    let tables = RuleTables::new(s, grid, &params);
+    let rules = tables.rules(s, grid);
     let sorted = filled.sorted();
     let pooled_total: usize = filled.pooled().iter().sum();
     let (start, start_choice) = choose(s, &rules, &sorted, filled.drawn)?;
-    let mut repair = BackendRepair {
-        backend,
-        params,
-        active: grid.active.iter().map(|&a| a as u32).collect(),
-        grid,
-        links: s.arm.links.clone(),
-        next_stream: REPAIR_STREAM,
-        drawn: 0,
-        limit: s.sampling.budget,
-        feasible: vec![0; grid.len()],
-        drawn_per_tile: vec![0; grid.len()],
-        seconds: 0.0,
-    };
+    let mut repair = BackendRepair::new(backend, s, grid, params);
     let mut smoothed = smoothing::smooth(&rules, sorted, start, &mut repair)?.ok_or_else(|| {
         let (col, row) = grid.col_row(start.tile);
         GenerateError::EmptyStart {
@@ -226,44 +250,15 @@ pub(super) fn smooth_and_refine(
     let smoothing_seconds = t1.elapsed().as_secs_f64();
 
     let t2 = Instant::now();
-    let mut refinement_samples = 0u64;
-    let mut refinement_seconds = 0.0;
+    let (mut refinement_samples, mut refinement_seconds) = (0u64, 0.0);
     let mut merged_total = pooled_total;
     for round in 0..s.refinement.rounds {
-        let boxes = smoothing::allowed_boxes(&smoothed.bounds, n);
-        let sources: Vec<u32> = (0..grid.len())
-            .filter(|&t| smoothed.bounds[t].is_some())
-            .map(|t| t as u32)
-            .collect();
-        let mut merged = Pools::new(&grid.active, s.sampling.pool);
-        merged.merge(smoothed.tiles.clone());
-        let thresholds = merged.thresholds();
-        let tables = Tables {
-            params: &repair.params,
-            active: &repair.active,
-            boxes: &boxes,
-            thresholds: &thresholds,
-        };
-        let batch = SampleBatch {
-            stream: round + 1,
-            draw: Draw::Boxes {
-                sources: &sources,
-                per_tile: s.refinement.per_tile,
-            },
-        };
-        progress.start(&format!("refine {}", round + 1), "samples", batch.samples());
         let t = Instant::now();
-        let r = repair.backend.run(&tables, &batch)?;
+        let (merged, samples) = refinement_round(s, &smoothed, &mut repair, round, progress)?;
         refinement_seconds += t.elapsed().as_secs_f64();
-        progress.finish();
-        refinement_samples += r.samples;
-        for (f, &g) in repair.feasible.iter_mut().zip(&r.feasible) {
-            *f += g;
-        }
-        merged.file(&r);
-        merged_total = merged.pools.iter().map(Pool::len).sum();
-        let sorted: Vec<Vec<Sample>> = merged.pools.iter().map(|p| p.sorted().to_vec()).collect();
-        smoothed = smoothing::smooth(&rules, sorted, start, &mut repair)?
+        refinement_samples += samples;
+        merged_total = merged.iter().map(Vec::len).sum();
+        smoothed = smoothing::smooth(&rules, merged, start, &mut repair)?
             .expect("the start tile kept its samples");
     }
     Ok(Refined {
@@ -279,6 +274,49 @@ pub(super) fn smooth_and_refine(
         smoothing_seconds,
         refinement_seconds: t2.elapsed().as_secs_f64(),
     })
+}
+
+/// One refinement round (SPEC 7): `per_tile` samples inside every reached tile's allowed
+/// box, each filed in the tile it lands in if it passes that tile's F6, merged with the
+/// survivors. Returns the merged pools, best first, and the samples drawn.
+fn refinement_round(
+    s: &Scenario,
+    smoothed: &Smoothed,
+    repair: &mut BackendRepair,
+    round: u32,
+    progress: &dyn Progress,
+) -> Result<(Vec<Vec<Sample>>, u64), GenerateError> {
+    let grid = repair.grid;
+    let boxes = smoothing::allowed_boxes(&smoothed.bounds, s.n_links());
+    let sources: Vec<u32> = (0..grid.len())
+        .filter(|&t| smoothed.bounds[t].is_some())
+        .map(|t| t as u32)
+        .collect();
+    let mut merged = Pools::new(&grid.active, s.sampling.pool);
+    merged.merge(smoothed.tiles.clone());
+    let thresholds = merged.thresholds();
+    let tables = Tables {
+        params: &repair.params,
+        active: &repair.active,
+        boxes: &boxes,
+        thresholds: &thresholds,
+    };
+    let batch = SampleBatch {
+        stream: round + 1,
+        draw: Draw::Boxes {
+            sources: &sources,
+            per_tile: s.refinement.per_tile,
+        },
+    };
+    progress.start(&format!("refine {}", round + 1), "samples", batch.samples());
+    let r = repair.backend.run(&tables, &batch)?;
+    progress.finish();
+    for (f, &g) in repair.feasible.iter_mut().zip(&r.feasible) {
+        *f += g;
+    }
+    merged.file(&r);
+    let sorted = merged.pools.iter().map(|p| p.sorted().to_vec()).collect();
+    Ok((sorted, r.samples))
 }
 
 /// The start: the scenario's point (its tile's best pose), or the best candidate under

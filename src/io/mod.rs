@@ -10,6 +10,17 @@ pub use staging::{Staging, StagingError, check_replaceable, clear_stale};
 use std::io::Write;
 use std::path::Path;
 
+/// The columns of `dataset.csv` for an arm of `n` links, written by [`crate::dataset`] and
+/// read by [`crate::nn::data`]: tile, end point, angles (radians), fitness.
+pub fn dataset_columns(n: usize) -> Vec<String> {
+    let mut h: Vec<String> = ["tile_col", "tile_row", "x", "y"]
+        .map(String::from)
+        .to_vec();
+    h.extend((1..=n).map(|i| format!("beta_{i}")));
+    h.push("fitness".into());
+    h
+}
+
 /// Writes `bytes` to `path` through a temporary file in the same directory.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let name = path

@@ -89,14 +89,9 @@ pub struct Dataset {
     pub fitness: Vec<f64>,
 }
 
-/// The header a dataset with `n` angles must have.
+/// The header a dataset with `n` angles must have (one schema for writer and reader).
 pub fn expected_header(n: usize) -> Vec<String> {
-    let mut h: Vec<String> = ["tile_col", "tile_row", "x", "y"]
-        .map(String::from)
-        .to_vec();
-    h.extend((1..=n).map(|i| format!("beta_{i}")));
-    h.push("fitness".into());
-    h
+    crate::io::dataset_columns(n)
 }
 
 impl Dataset {

@@ -209,7 +209,7 @@ fn save_png(path: &Path, img: image::RgbaImage) -> Result<(), RenderError> {
 }
 
 fn write_file(path: &Path, bytes: &[u8]) -> Result<(), RenderError> {
-    crate::dataset::write_atomic(path, bytes).map_err(|source| RenderError::Io {
+    crate::io::write_atomic(path, bytes).map_err(|source| RenderError::Io {
         path: path.into(),
         source,
     })

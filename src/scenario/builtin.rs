@@ -51,19 +51,42 @@ fn paper_arm() -> Arm {
     }
 }
 
-fn paper_area(tile: f64) -> Area {
-    Area {
-        x: [-90.0, 90.0],
-        y: [20.0, 120.0],
-        tile,
+/// SPEC 10's `free`: no obstacle, least bending, start at (0, 70).
+fn free() -> Scenario {
+    Scenario {
+        name: "free".into(),
+        description: "No obstacle; all 180 tiles of side 10; least bending".into(),
+        arm: paper_arm(),
+        area: paper_area(10.0),
+        active: None,
+        obstacles: vec![],
+        path: PAPER_PATH.to_vec(),
+        feasibility: Feasibility {
+            approach_from_above: false,
+            ..Feasibility::default()
+        },
+        fitness: Some(Fitness {
+            least_bending: 1.0,
+            ..Fitness::default()
+        }),
+        sampling: Sampling::default(),
+        smoothing: Smoothing {
+            delta: 0.5,
+            keep: 3,
+            start: Start::Point([0.0, 70.0]),
+            order: Order::default(),
+            repair: default_repair(),
+        },
+        refinement: Refinement {
+            rounds: 1,
+            per_tile: 20_000,
+        },
     }
 }
 
-pub fn builtin(name: &str) -> Option<Scenario> {
-    if let Some((_, text)) = USER_SCENARIOS.iter().find(|(n, _)| *n == name) {
-        return Some(Scenario::from_toml_str(text).expect("a built-in scenario is valid"));
-    }
-    let obstacle = |name: &str, description: &str, tile: f64, keep: usize, rounds: u32| Scenario {
+/// SPEC 10's obstacle scenarios: the rectangle on the bottom edge, start above it.
+fn obstacle(name: &str, description: &str, tile: f64, keep: usize, rounds: u32) -> Scenario {
+    Scenario {
         name: name.into(),
         description: description.into(),
         arm: paper_arm(),
@@ -91,53 +114,39 @@ pub fn builtin(name: &str) -> Option<Scenario> {
             rounds,
             per_tile: 20_000,
         },
-    };
+    }
+}
+
+fn paper_area(tile: f64) -> Area {
+    Area {
+        x: [-90.0, 90.0],
+        y: [20.0, 120.0],
+        tile,
+    }
+}
+
+pub fn builtin(name: &str) -> Option<Scenario> {
+    if let Some((_, text)) = USER_SCENARIOS.iter().find(|(n, _)| *n == name) {
+        return Some(Scenario::from_toml_str(text).expect("a built-in scenario is valid"));
+    }
     let s = match name {
-        "free" => Scenario {
-            name: name.into(),
-            description: "No obstacle; all 180 tiles of side 10; least bending".into(),
-            arm: paper_arm(),
-            area: paper_area(10.0),
-            active: None,
-            obstacles: vec![],
-            path: PAPER_PATH.to_vec(),
-            feasibility: Feasibility {
-                approach_from_above: false,
-                ..Feasibility::default()
-            },
-            fitness: Some(Fitness {
-                least_bending: 1.0,
-                ..Fitness::default()
-            }),
-            sampling: Sampling::default(),
-            smoothing: Smoothing {
-                delta: 0.5,
-                keep: 3,
-                start: Start::Point([0.0, 70.0]),
-                order: Order::default(),
-                repair: default_repair(),
-            },
-            refinement: Refinement {
-                rounds: 1,
-                per_tile: 20_000,
-            },
-        },
+        "free" => free(),
         "obstacle" => obstacle(
-            name,
+            "obstacle",
             "Rectangle obstacle on the bottom edge; 60 tiles of side 10; clearance sum",
             10.0,
             10,
             0,
         ),
         "obstacle-fine" => obstacle(
-            name,
+            "obstacle-fine",
             "The obstacle scenario with tiles of side 5: 240 tiles, keep 7",
             5.0,
             7,
             0,
         ),
         "obstacle-refined" => obstacle(
-            name,
+            "obstacle-refined",
             "obstacle-fine plus 2 refinement rounds (the paper's final network)",
             5.0,
             7,
