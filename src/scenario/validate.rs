@@ -181,6 +181,14 @@ impl Scenario {
             magnitude(&format!("{field}[{}]", i % 2), *v)?;
         }
         positive("area.tile", a.tile)?;
+        let (w, h) = (a.x[1] - a.x[0], a.y[1] - a.y[0]);
+        if a.tile > w || a.tile > h {
+            return Err(bad(
+                "area.tile",
+                a.tile,
+                &format!("is larger than the working area ({w} x {h}); use a tile at most {}", w.min(h)),
+            ));
+        }
         let tiles = ((a.x[1] - a.x[0]) / a.tile).ceil() * ((a.y[1] - a.y[0]) / a.tile).ceil();
         if tiles > 1_000_000.0 {
             return Err(bad("area.tile", a.tile, "gives more than 1 000 000 tiles"));

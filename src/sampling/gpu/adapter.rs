@@ -62,6 +62,13 @@ pub fn instance() -> wgpu::Instance {
 /// software adapter is refused. Never wgpu's `noop` backend, which runs no compute. The
 /// error says what was found.
 pub fn find_adapter(hardware_only: bool) -> Result<wgpu::Adapter, String> {
+    if let Ok(v) = std::env::var("WGPU_BACKEND")
+        && wgpu::Backends::from_comma_list(&v).is_empty()
+    {
+        return Err(format!(
+            "WGPU_BACKEND={v:?} names no backend wgpu knows: give a comma-separated list of vulkan, metal, dx12, gl, or unset it"
+        ));
+    }
     let instance = instance();
     let adapters: Vec<wgpu::Adapter> =
         pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()))
