@@ -111,95 +111,48 @@ impl Dataset {
 
     /// Parses CSV text; `file` only names the source in errors.
     pub fn parse(text: &[u8], file: &str) -> Result<Self, DataError> {
-        let file = file.to_string();
         let mut reader = csv::ReaderBuilder::new().flexible(true).from_reader(text);
-        let csv_err = |e: csv::Error, file: &str| DataError::Csv {
+        let (header, outputs) = read_header(&mut reader, file)?;
+        let mut data = Dataset::empty(file, outputs);
+        let mut record = csv::StringRecord::new();
+        while reader
+            .read_record(&mut record)
+            .map_err(|e| csv_error(e, file))?
+        {
+            let cells = Cells::new(&record, &header, file)?;
+            data.push_record(&cells)?;
+        }
+        Ok(data)
+    }
+
+    /// No rows yet, `outputs` angles per row.
+    fn empty(file: &str, outputs: usize) -> Self {
+        Dataset {
             file: file.to_string(),
-            line: e.position().map_or(1, |p| p.line()),
-            reason: e.to_string(),
-        };
-        let header: Vec<String> = reader
-            .headers()
-            .map_err(|e| csv_err(e, &file))?
-            .iter()
-            .map(|s| s.trim().to_string())
-            .collect();
-        let outputs = check_header(&header).map_err(|why| DataError::Header {
-            file: file.clone(),
-            found: header.join(","),
-            expected: "tile_col,tile_row,x,y,beta_1,...,beta_n,fitness".into(),
-            why,
-        })?;
-        let mut data = Dataset {
-            file: file.clone(),
             outputs,
             tiles: vec![],
             inputs: vec![],
             targets: vec![],
             fitness: vec![],
-        };
-        let mut record = csv::StringRecord::new();
-        loop {
-            match reader.read_record(&mut record) {
-                Ok(false) => break,
-                Ok(true) => {}
-                Err(e) => return Err(csv_err(e, &file)),
-            }
-            let line = record.position().map_or(0, |p| p.line());
-            if record.len() != header.len() {
-                return Err(DataError::Columns {
-                    file,
-                    line,
-                    found: record.len(),
-                    expected: header.len(),
-                });
-            }
-            let cell = |i: usize| record[i].trim();
-            let tile = |i: usize| {
-                cell(i).parse::<usize>().map_err(|_| DataError::Tile {
-                    file: file.clone(),
-                    line,
-                    column: header[i].clone(),
-                    value: cell(i).to_string(),
-                })
-            };
-            let number = |i: usize| match cell(i).parse::<f64>() {
-                Ok(v) if v.is_finite() => Ok(v),
-                _ => Err(DataError::Value {
-                    file: file.clone(),
-                    line,
-                    column: header[i].clone(),
-                    value: cell(i).to_string(),
-                }),
-            };
-            let within = |i: usize, bound: f64, rule: &str| {
-                let v = number(i)?;
-                if v.abs() > bound {
-                    return Err(DataError::Range {
-                        file: file.clone(),
-                        line,
-                        column: header[i].clone(),
-                        value: v,
-                        rule: rule.into(),
-                    });
-                }
-                Ok(v)
-            };
-            const COORDINATE: &str = "is no end point (|x|, |y| at most 1e6)";
-            data.tiles.push([tile(0)?, tile(1)?]);
-            data.inputs
-                .push([within(2, 1e6, COORDINATE)?, within(3, 1e6, COORDINATE)?]);
-            for i in 0..outputs {
-                let angle = within(
-                    4 + i,
-                    std::f64::consts::PI,
-                    "is no joint angle (radians in [-pi, pi])",
-                );
-                data.targets.push(angle?);
-            }
-            data.fitness.push(number(4 + outputs)?);
         }
-        Ok(data)
+    }
+
+    /// Appends one record, checking its cells column by column, left to right (so an
+    /// error names the first bad cell).
+    fn push_record(&mut self, cells: &Cells) -> Result<(), DataError> {
+        const COORDINATE: &str = "is no end point (|x|, |y| at most 1e6)";
+        const ANGLE: &str = "is no joint angle (radians in [-pi, pi])";
+        self.tiles.push([cells.tile(0)?, cells.tile(1)?]);
+        self.inputs.push([
+            cells.within(2, 1e6, COORDINATE)?,
+            cells.within(3, 1e6, COORDINATE)?,
+        ]);
+        for i in 0..self.outputs {
+            self.targets
+                .push(cells.within(4 + i, std::f64::consts::PI, ANGLE)?);
+        }
+        self.fitness.push(cells.number(4 + self.outputs)?);
+        Ok(())
     }
 
     pub fn rows(&self) -> usize {
@@ -273,14 +226,7 @@ pub fn synthetic(rows: usize, links: &[f64], seed: u64) -> Dataset {
     use rand::{RngExt, SeedableRng};
     let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(seed);
     let n = links.len();
-    let mut d = Dataset {
-        file: "synthetic".into(),
-        outputs: n,
-        tiles: vec![],
-        inputs: vec![],
-        targets: vec![],
-        fitness: vec![],
-    };
+    let mut d = Dataset::empty("synthetic", n);
     while d.rows() < rows {
         let u: f64 = rng.random_range(0.2..2.0);
         let v: f64 = rng.random_range(0.1..0.6);
@@ -304,6 +250,111 @@ pub fn synthetic(rows: usize, links: &[f64], seed: u64) -> Dataset {
         d.targets.extend(beta);
     }
     d
+}
+
+/// A CSV error at its line (1 where the reader gives none).
+fn csv_error(e: csv::Error, file: &str) -> DataError {
+    DataError::Csv {
+        file: file.to_string(),
+        line: e.position().map_or(1, |p| p.line()),
+        reason: e.to_string(),
+    }
+}
+
+/// The header's column names, trimmed, and its number of angle columns, once they are
+/// those of [`expected_header`].
+fn read_header(
+    reader: &mut csv::Reader<&[u8]>,
+    file: &str,
+) -> Result<(Vec<String>, usize), DataError> {
+    let header: Vec<String> = reader
+        .headers()
+        .map_err(|e| csv_error(e, file))?
+        .iter()
+        .map(|s| s.trim().to_string())
+        .collect();
+    let outputs = check_header(&header).map_err(|why| DataError::Header {
+        file: file.to_string(),
+        found: header.join(","),
+        expected: "tile_col,tile_row,x,y,beta_1,...,beta_n,fitness".into(),
+        why,
+    })?;
+    Ok((header, outputs))
+}
+
+/// One record with what its errors name: the file, the line and the header.
+struct Cells<'a> {
+    record: &'a csv::StringRecord,
+    header: &'a [String],
+    file: &'a str,
+    line: u64,
+}
+
+impl<'a> Cells<'a> {
+    /// The record, once it has as many cells as the header has columns.
+    fn new(
+        record: &'a csv::StringRecord,
+        header: &'a [String],
+        file: &'a str,
+    ) -> Result<Self, DataError> {
+        let line = record.position().map_or(0, |p| p.line());
+        if record.len() != header.len() {
+            return Err(DataError::Columns {
+                file: file.to_string(),
+                line,
+                found: record.len(),
+                expected: header.len(),
+            });
+        }
+        Ok(Self {
+            record,
+            header,
+            file,
+            line,
+        })
+    }
+
+    fn cell(&self, i: usize) -> &str {
+        self.record[i].trim()
+    }
+
+    /// Cell `i` as a tile index.
+    fn tile(&self, i: usize) -> Result<usize, DataError> {
+        self.cell(i).parse::<usize>().map_err(|_| DataError::Tile {
+            file: self.file.to_string(),
+            line: self.line,
+            column: self.header[i].clone(),
+            value: self.cell(i).to_string(),
+        })
+    }
+
+    /// Cell `i` as a finite number.
+    fn number(&self, i: usize) -> Result<f64, DataError> {
+        match self.cell(i).parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            _ => Err(DataError::Value {
+                file: self.file.to_string(),
+                line: self.line,
+                column: self.header[i].clone(),
+                value: self.cell(i).to_string(),
+            }),
+        }
+    }
+
+    /// Cell `i` as a number of magnitude at most `bound`; `rule` says what it is otherwise.
+    fn within(&self, i: usize, bound: f64, rule: &str) -> Result<f64, DataError> {
+        let v = self.number(i)?;
+        if v.abs() > bound {
+            return Err(DataError::Range {
+                file: self.file.to_string(),
+                line: self.line,
+                column: self.header[i].clone(),
+                value: v,
+                rule: rule.into(),
+            });
+        }
+        Ok(v)
+    }
 }
 
 /// The number of angle columns, or why the header is wrong.

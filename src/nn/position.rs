@@ -401,10 +401,10 @@ impl EndGaussNewton {
 }
 
 /// acc += (the first `len` rows of a)ᵀ (the first `len` rows of b), through a transposed
-/// view as in `mlp::cross_columns`. nalgebra 0.35's `gemm_uninit` hands a product to
-/// matrixmultiply (which honours the view's strides) exactly when every dimension exceeds
-/// its SMALL_DIM = 5, and otherwise to the loop that writes past its output: there the
-/// operand is copied. (The six columns of ũ_c ũ_c' are the smallest dimension here.)
+/// view as in `mlp::gauss_newton::cross_columns`. nalgebra 0.35's `gemm_uninit` hands a
+/// product to matrixmultiply (which honours the view's strides) exactly when every dimension
+/// exceeds its SMALL_DIM = 5, and otherwise to the loop that writes past its output: there
+/// the operand is copied. (The six columns of ũ_c ũ_c' are the smallest dimension here.)
 fn add_cross(acc: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>, len: usize) {
     const VIEW_MIN: usize = 6;
     let (r, na) = (a.nrows(), a.ncols());
