@@ -175,6 +175,22 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_network_without_a_finite_pose_fails_naming_the_point() {
+        let s = crate::scenario::builtin("obstacle").expect("built-in");
+        let scaling = |n: usize| crate::nn::Scaling {
+            min: vec![-1.0; n],
+            max: vec![1.0; n],
+        };
+        let mut net = Mlp::nguyen_widrow(3, scaling(2), scaling(7), 1);
+        assert!(path_errors(&net, &s).is_ok());
+        net.w2[(2, 0)] = f64::NAN;
+        match path_errors(&net, &s) {
+            Err(NnError::NonFiniteOutput { target, .. }) => assert_eq!(target, s.path[0]),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
     fn relative_error_reproduces_table_one() {
         let e = PathError::new([-10.0, 80.0], [-9.115, 81.660], vec![]);
         assert!(

@@ -178,3 +178,495 @@ fn item_6_refinement_is_bounded_by_rounds_and_the_budget() {
         &["refinement.per_tile", "exceeds sampling.budget"],
     );
 }
+
+// ---- the output folder: replaced as a set, never half-written, one writer at a time ----
+
+/// `obstacle` with small pools: `run` end to end in about two seconds.
+fn small(dir: &Path) -> std::path::PathBuf {
+    let f = dir.join("small.toml");
+    std::fs::write(&f, show("obstacle").replace("pool = 5000", "pool = 300")).unwrap();
+    f
+}
+
+fn run_into(scenario: &Path, out: &Path, extra: &[&str]) -> Command {
+    let mut c = bin();
+    c.args([
+        "run",
+        "-q",
+        "--backend",
+        "cpu",
+        "--epochs",
+        "30",
+        "--scenario",
+    ])
+    .arg(scenario)
+    .args(extra)
+    .arg("--out")
+    .arg(out);
+    c
+}
+
+/// Every file of a folder with its bytes.
+fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let e = e.unwrap();
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                std::fs::read(e.path()).unwrap(),
+            )
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+/// What lies beside `out` in its parent, but the lock file: no staging folder, no temp file.
+fn siblings(out: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(out.parent().unwrap())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| !n.ends_with(".preselect-lock"))
+        .collect();
+    v.sort();
+    v
+}
+
+/// 1 (a), (b): a run refused for its options changes nothing; (c) a rerun's folder holds only
+/// its own files.
+#[test]
+fn item_1_the_output_folder_is_replaced_as_a_set() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = small(dir.path());
+    let out = dir.path().join("out");
+    let first = run_into(&s, &out, &["--runs", "3"]).output().unwrap();
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    assert!(out.join("net-br-3.json").exists());
+    let before = snapshot(&out);
+    // 60 tiles x keep 10 = 600 rows at most, fewer than 2007 parameters: refused before work.
+    let refused = run_into(&s, &out, &["--runs", "1", "--seed", "5", "--hidden", "200"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert_eq!(refused.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--hidden 200") && err.contains("2007 parameters"),
+        "{err}"
+    );
+    assert!(
+        snapshot(&out) == before,
+        "the refused run touched the folder"
+    );
+    // A rerun with fewer runs: its folder has no net-br-3.json from the first.
+    let rerun = run_into(&s, &out, &["--runs", "2"]).output().unwrap();
+    assert!(
+        rerun.status.success(),
+        "{}",
+        String::from_utf8_lossy(&rerun.stderr)
+    );
+    assert!(
+        !out.join("net-br-3.json").exists(),
+        "a stale network survived"
+    );
+    assert!(out.join("net-br-2.json").exists());
+    assert_eq!(siblings(&out), ["out", "small.toml"]);
+}
+
+/// 1, 2: an interrupt at any stage of `run` leaves the previous complete folder, no staging
+/// folder and no temporary file; SIGINT exits 130, SIGTERM 143.
+#[test]
+fn item_2_an_interrupt_at_any_stage_leaves_the_previous_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = small(dir.path());
+    let out = dir.path().join("out");
+    let first = run_into(&s, &out, &["--runs", "1"]).output().unwrap();
+    assert!(first.status.success());
+    let before = snapshot(&out);
+    for (stage, signal, code) in [
+        ("generation", "INT", 130),
+        ("training", "INT", 130),
+        ("figures", "TERM", 143),
+        ("commit", "INT", 130),
+    ] {
+        let mut child = run_into(&s, &out, &["--runs", "1", "--seed", "9"])
+            .env("PRESELECT_PAUSE_AT", stage)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut stderr = std::io::BufReader::new(child.stderr.take().unwrap());
+        let mut line = String::new();
+        std::io::BufRead::read_line(&mut stderr, &mut line).unwrap();
+        assert_eq!(line.trim(), format!("paused at {stage}"));
+        // The staging folder exists while the run is held.
+        assert!(
+            siblings(&out)
+                .iter()
+                .any(|n| n.contains("preselect-staging"))
+        );
+        let kill = Command::new("kill")
+            .arg(format!("-{signal}"))
+            .arg(child.id().to_string())
+            .status()
+            .unwrap();
+        assert!(kill.success());
+        let status = child.wait().unwrap();
+        let mut rest = String::new();
+        std::io::Read::read_to_string(&mut stderr, &mut rest).unwrap();
+        assert_eq!(status.code(), Some(code), "{stage}: {rest}");
+        assert!(
+            rest.contains("interrupted") && rest.contains("as it was"),
+            "{rest}"
+        );
+        assert!(snapshot(&out) == before, "{stage}: the folder changed");
+        assert_eq!(siblings(&out), ["out", "small.toml"], "{stage}");
+    }
+}
+
+/// 3: a second writer into the same folder is refused at once, naming the first.
+#[test]
+fn item_3_a_second_writer_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let mut first = bin()
+        .args([
+            "generate",
+            "-q",
+            "--backend",
+            "cpu",
+            "-s",
+            "obstacle",
+            "--out",
+        ])
+        .arg(&out)
+        .env("PRESELECT_PAUSE_AT", "commit")
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stderr = std::io::BufReader::new(first.stderr.take().unwrap());
+    let mut line = String::new();
+    std::io::BufRead::read_line(&mut stderr, &mut line).unwrap();
+    assert_eq!(line.trim(), "paused at commit");
+    let second = bin()
+        .args([
+            "generate",
+            "-q",
+            "--backend",
+            "cpu",
+            "-s",
+            "obstacle",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert_eq!(second.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("is being written by another preselect")
+            && err.contains(&format!("(pid {})", first.id())),
+        "{err}"
+    );
+    Command::new("kill")
+        .args(["-TERM", &first.id().to_string()])
+        .status()
+        .unwrap();
+    assert_eq!(first.wait().unwrap().code(), Some(143));
+    assert!(!out.exists(), "the interrupted first writer left nothing");
+}
+
+/// A folder preselect did not write is never replaced.
+#[test]
+fn a_users_folder_is_not_replaced() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("thesis.tex"), "mine").unwrap();
+    let out = bin()
+        .args([
+            "generate",
+            "-q",
+            "--backend",
+            "cpu",
+            "-s",
+            "obstacle",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("did not write"), "{err}");
+    assert!(dir.path().join("thesis.tex").exists());
+}
+
+// ---- limits and values that were accepted ----
+
+/// 5: thousands of threads are refused, naming the limit.
+#[test]
+fn item_5_threads_are_capped() {
+    let out = bin()
+        .args([
+            "generate",
+            "-q",
+            "--backend",
+            "cpu",
+            "--threads",
+            "10000",
+            "-s",
+            "obstacle",
+            "--out",
+            "/nonexistent/never",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--threads 10000") && err.contains("per core"),
+        "{err}"
+    );
+}
+
+/// A dataset as `generate` writes it for `obstacle`, and a place to train into.
+fn dataset(dir: &Path) -> std::path::PathBuf {
+    let out = dir.join("gen");
+    let g = bin()
+        .args(["generate", "-q", "--backend", "cpu", "-s"])
+        .arg(small(dir))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
+    out.join("dataset.csv")
+}
+
+fn train(data: &Path, out: &Path, extra: &[&str]) -> Output {
+    bin()
+        .args([
+            "train", "-q", "--runs", "1", "--epochs", "3", "--hidden", "3", "--data",
+        ])
+        .arg(data)
+        .arg("--out")
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+/// 10: huge values, angles that are no angles and rows outside the scenario's area are
+/// refused, naming the line and the column; nothing is written.
+#[test]
+fn item_10_train_refuses_values_out_of_range() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dataset(dir.path());
+    let text = std::fs::read_to_string(&data).unwrap();
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let row = |line: &str, col: usize, v: &str| {
+        let mut c: Vec<&str> = line.split(',').collect();
+        c[col] = v;
+        c.join(",")
+    };
+    for (col, value, needles) in [
+        (4, "1e300", vec!["line 3", "beta_1", "[-pi, pi]"]),
+        (2, "1e300", vec!["line 3", "column x", "1e6"]),
+    ] {
+        let mut l = lines.clone();
+        l[2] = row(&lines[2], col, value);
+        let bad = dir.path().join("bad.csv");
+        std::fs::write(&bad, l.join("\n") + "\n").unwrap();
+        let out_dir = dir.path().join("t");
+        let out = train(&bad, &out_dir, &[]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        for n in needles {
+            assert!(err.contains(n), "{n:?} not in {err}");
+        }
+        assert!(!out_dir.exists());
+    }
+    // x = 95 lies in no tile of obstacle's area x in [-90, 90].
+    lines[2] = row(&lines[2], 2, "95");
+    let bad = dir.path().join("bad.csv");
+    std::fs::write(&bad, lines.join("\n") + "\n").unwrap();
+    let out = train(&bad, &dir.path().join("t"), &["--scenario", "obstacle"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("line 3") && err.contains("outside the scenario's working area"),
+        "{err}"
+    );
+}
+
+/// 11: a network whose scaling is absurd (the way outputs of NaN got in) is refused when
+/// read, and no eval.csv is written.
+#[test]
+fn item_11_eval_refuses_non_finite_networks() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dataset(dir.path());
+    let nets = dir.path().join("nets");
+    assert!(train(&data, &nets, &[]).status.success());
+    let net: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(nets.join("net-br-1.json")).unwrap())
+            .unwrap();
+    let eval = |v: &serde_json::Value| {
+        let f = dir.path().join("n.json");
+        std::fs::write(&f, v.to_string()).unwrap();
+        bin()
+            .args(["eval", "--scenario", "obstacle", "--out"])
+            .arg(dir.path().join("e"))
+            .arg("--net")
+            .arg(&f)
+            .output()
+            .unwrap()
+    };
+    let mut wide = net.clone();
+    wide["output_scaling"]["min"][0] = (-1e308).into();
+    wide["output_scaling"]["max"][0] = 1e308.into();
+    let out = eval(&wide);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("output_scaling") && err.contains("at most 1e6"),
+        "{err}"
+    );
+    // A network whose outputs are not finite fails eval with exit 1, naming the point:
+    // `eval::tests::a_network_without_a_finite_pose_fails_naming_the_point` (JSON cannot
+    // carry one; the scaling above was how one got in).
+}
+
+/// 12: a method named twice and zero repeats are refused.
+#[test]
+fn item_12_duplicates_and_zero_repeats() {
+    let out = bin()
+        .args([
+            "run",
+            "-q",
+            "--methods",
+            "br,br",
+            "--out",
+            "/nonexistent/never",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("--methods names br twice"), "{err}");
+    let out = bin().args(["bench", "--repeats", "0"]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("--repeats must be at least 1"), "{err}");
+    assert!(out.stdout.is_empty(), "no table");
+}
+
+/// 13: an output folder that cannot be made is bad input for every command, found before
+/// any training.
+#[test]
+fn item_13_unwritable_output_is_bad_input_everywhere() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dataset(dir.path());
+    let blocker = dir.path().join("file");
+    std::fs::write(&blocker, "").unwrap();
+    let started = std::time::Instant::now();
+    let t = train(&data, &blocker.join("out"), &[]);
+    assert_eq!(
+        t.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&t.stderr)
+    );
+    assert!(String::from_utf8_lossy(&t.stderr).contains("cannot create output folder"));
+    assert!(
+        started.elapsed().as_secs() < 20,
+        "found only after training"
+    );
+    let nets = dir.path().join("nets");
+    assert!(train(&data, &nets, &[]).status.success());
+    let e = bin()
+        .args(["eval", "--scenario", "obstacle", "--net"])
+        .arg(nets.join("net-br-1.json"))
+        .arg("--out")
+        .arg(blocker.join("out"))
+        .output()
+        .unwrap();
+    assert_eq!(
+        e.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&e.stderr)
+    );
+}
+
+/// 14: each message names its option or field and says what to do.
+#[test]
+fn item_14_messages_name_the_option_or_field() {
+    for (opt, args) in [
+        ("--runs", vec!["run", "--runs", "0"]),
+        ("--hidden", vec!["run", "--hidden", "0"]),
+        ("--epochs", vec!["run", "--epochs", "0"]),
+    ] {
+        let out = bin()
+            .args(&args)
+            .args(["-q", "--out", "/nonexistent/never"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains(&format!("{opt} must be at least 1")), "{err}");
+    }
+    assert_refused(
+        &with("tile = 10.0", "tile = 500.0"),
+        &["area.tile", "larger than the working area"],
+    );
+    let out = bin()
+        .env("WGPU_BACKEND", "bogus")
+        .args([
+            "generate",
+            "-q",
+            "--backend",
+            "gpu",
+            "-s",
+            "obstacle",
+            "--out",
+        ])
+        .arg(tempfile::tempdir().unwrap().path().join("o"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("WGPU_BACKEND=\"bogus\"") && err.contains("unset it"),
+        "{err}"
+    );
+    // A budget too small for the CPU is no GPU failure.
+    let tiny = tempfile::tempdir().unwrap();
+    let f = tiny.path().join("s.toml");
+    std::fs::write(
+        &f,
+        with("start = [20.0, 72.0]", "start = [20.0, 72.0]").replacen(
+            "budget = 1000000000",
+            "budget = 1000",
+            1,
+        ),
+    )
+    .unwrap();
+    let out = bin()
+        .args([
+            "bench",
+            "--backend",
+            "cpu",
+            "--seconds",
+            "0.05",
+            "--repeats",
+            "1",
+            "-q",
+            "-s",
+        ])
+        .arg(&f)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("GPU sampling failed"), "{err}");
+}

@@ -219,3 +219,33 @@ pub fn load(path: &Path) -> Result<(Mlp, TrainingInfo), NnError> {
         .map_err(|reason| NnError::NetFormat { file, reason })?;
     Ok((net, parsed.training))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// JSON has no NaN: serde would write `null`, which no reader takes back.
+    #[test]
+    fn a_non_finite_weight_is_never_written() {
+        let s = |n: usize| Scaling {
+            min: vec![-1.0; n],
+            max: vec![1.0; n],
+        };
+        let mut net = Mlp::nguyen_widrow(3, s(2), s(2), 1);
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("n.json");
+        let info = || {
+            serde_json::from_value::<TrainingInfo>(serde_json::json!({
+                "method": "br", "run": 1, "seed": 1, "epochs": 1, "final_performance": 0.5,
+                "gamma": null, "stop_reason": "goal met", "seconds": 0.0
+            }))
+            .expect("a minimal record")
+        };
+        save(&path, &net, info()).unwrap();
+        assert!(load(&path).is_ok());
+        net.b1[0] = f64::NAN;
+        let other = dir.path().join("m.json");
+        assert!(save(&other, &net, info()).is_err());
+        assert!(!other.exists());
+    }
+}

@@ -186,7 +186,10 @@ impl Scenario {
             return Err(bad(
                 "area.tile",
                 a.tile,
-                &format!("is larger than the working area ({w} x {h}); use a tile at most {}", w.min(h)),
+                &format!(
+                    "is larger than the working area ({w} x {h}); use a tile at most {}",
+                    w.min(h)
+                ),
             ));
         }
         let tiles = ((a.x[1] - a.x[0]) / a.tile).ceil() * ((a.y[1] - a.y[0]) / a.tile).ceil();
