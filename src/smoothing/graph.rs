@@ -6,9 +6,7 @@
 //! on; one that no neighbour can fill waits, and if none ever can it seeds a new component
 //! from its own best sample once the current component has grown as far as it can.
 
-use super::{
-    Angles, Repair, Rules, Smoothed, StartPose, TilePass, filter_and_repair, neighbours, seeds,
-};
+use super::{Angles, Pass, Repair, Rules, Smoothed, StartPose, TilePass, neighbours, seeds};
 use crate::scenario::{Grid, Order};
 use crate::tiles::Sample;
 use std::cmp::Reverse;
@@ -98,12 +96,7 @@ pub(super) fn smooth<R: Repair>(
     let first = start.reference(&pools);
     let start = start.tile;
     let keys = keys(rules, start);
-    let mut p = Pass {
-        rules,
-        candidates: pools,
-        out: Smoothed::new(grid, vec![Vec::new(); grid.len()], start),
-        repair,
-    };
+    let mut p = Pass::new(rules, pools, start, repair);
     let mut filled = vec![false; grid.len()];
     let mut seed = Some(start);
     let mut component = 0;
@@ -124,14 +117,6 @@ pub(super) fn smooth<R: Repair>(
             .min_by_key(|&t| keys[t]);
     }
     Ok(p.out)
-}
-
-struct Pass<'a, 'r, R> {
-    rules: &'a Rules<'a>,
-    /// Per tile: its pool, best first, plus what repair added.
-    candidates: Vec<Vec<Sample>>,
-    out: Smoothed,
-    repair: &'r mut R,
 }
 
 impl<R: Repair> Pass<'_, '_, R> {
@@ -179,15 +164,7 @@ impl<R: Repair> Pass<'_, '_, R> {
         from: &[Angles],
         always: bool,
     ) -> Result<bool, R::Error> {
-        let (survivors, bounds) = filter_and_repair(
-            self.rules,
-            &mut self.candidates[t],
-            t,
-            refs,
-            from,
-            self.repair,
-            &mut self.out.repair_drawn[t],
-        )?;
+        let (survivors, bounds) = self.filter(t, refs, from)?;
         let ok = survivors.len() >= self.rules.keep;
         if ok || always {
             self.out.bounds[t] = bounds;

@@ -254,41 +254,62 @@ pub fn smooth<R: Repair>(
     }
 }
 
-/// Keeps the samples compatible with every reference, best first; tops a short tile up
-/// by repair inside the references' common range, near `seeds`. Returns the survivors and
-/// that range.
-fn filter_and_repair<R: Repair>(
-    rules: &Rules,
-    candidates: &mut Vec<Sample>,
-    t: usize,
-    refs: &[Angles],
-    seeds: &[Angles],
-    repair: &mut R,
-    drawn: &mut u64,
-) -> Result<(Vec<Sample>, Option<Bounds>), R::Error> {
-    let (n, delta) = (rules.n, rules.delta);
-    let keep = |c: &[Sample]| -> Vec<Sample> {
-        c.iter()
-            .filter(|s| compatible_all(s, refs, n, delta))
-            .copied()
-            .collect()
-    };
-    let bounds = bounds_of(refs, rules.limits, delta);
-    let mut survivors = keep(candidates);
-    if survivors.len() < rules.keep
-        && rules.repair > 0
-        && rules.reachable[t]
-        && let Some(b) = &bounds
-    {
-        let (new, d) = repair.repair(t, b, seeds, rules.keep - survivors.len(), rules.repair)?;
-        *drawn += d;
-        if !new.is_empty() {
-            candidates.extend(new);
-            candidates.sort_unstable_by(Sample::rank);
-            survivors = keep(candidates);
+/// What a pass owns while it runs, whatever its order: every tile's candidates (its pool,
+/// best first, plus what repair added), the result so far, and the repairer.
+struct Pass<'a, 'r, R> {
+    rules: &'a Rules<'a>,
+    candidates: Vec<Vec<Sample>>,
+    out: Smoothed,
+    repair: &'r mut R,
+}
+
+impl<'a, 'r, R: Repair> Pass<'a, 'r, R> {
+    fn new(rules: &'a Rules<'a>, pools: Vec<Vec<Sample>>, start: usize, repair: &'r mut R) -> Self {
+        let tiles = vec![Vec::new(); rules.grid.len()];
+        Self {
+            out: Smoothed::new(rules.grid, tiles, start),
+            rules,
+            candidates: pools,
+            repair,
         }
     }
-    Ok((survivors, bounds))
+
+    /// Keeps tile t's samples compatible with every reference, best first; tops a short tile
+    /// up by repair inside the references' common range, near `seeds`. Returns the survivors
+    /// and that range.
+    fn filter(
+        &mut self,
+        t: usize,
+        refs: &[Angles],
+        seeds: &[Angles],
+    ) -> Result<(Vec<Sample>, Option<Bounds>), R::Error> {
+        let rules = self.rules;
+        let (n, delta) = (rules.n, rules.delta);
+        let keep = |c: &[Sample]| -> Vec<Sample> {
+            c.iter()
+                .filter(|s| compatible_all(s, refs, n, delta))
+                .copied()
+                .collect()
+        };
+        let bounds = bounds_of(refs, rules.limits, delta);
+        let candidates = &mut self.candidates[t];
+        let mut survivors = keep(candidates);
+        if survivors.len() < rules.keep
+            && rules.repair > 0
+            && rules.reachable[t]
+            && let Some(b) = &bounds
+        {
+            let need = rules.keep - survivors.len();
+            let (new, d) = self.repair.repair(t, b, seeds, need, rules.repair)?;
+            self.out.repair_drawn[t] += d;
+            if !new.is_empty() {
+                candidates.extend(new);
+                candidates.sort_unstable_by(Sample::rank);
+                survivors = keep(candidates);
+            }
+        }
+        Ok((survivors, bounds))
+    }
 }
 
 /// The angles of the first `keep` samples: where repair aims from.

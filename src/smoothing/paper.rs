@@ -2,7 +2,7 @@
 //! column from the reference that column's tile had after the row pass. Inactive and
 //! emptied tiles are skipped: the reference stays the last non-empty processed tile.
 
-use super::{Angles, Repair, Rules, Smoothed, StartPose, TilePass, filter_and_repair, seeds};
+use super::{Angles, Pass, Repair, Rules, Smoothed, StartPose, TilePass, seeds};
 use crate::tiles::Sample;
 
 /// The reference: the best survivor of a tile, and which tile.
@@ -17,13 +17,7 @@ pub(super) fn smooth<R: Repair>(
     let grid = rules.grid;
     let ref0 = (start.reference(&pools), start.tile);
     let start = start.tile;
-    let mut p = Pass {
-        rules,
-        candidates: pools,
-        out: Smoothed::new(grid, Vec::new(), start),
-        repair,
-    };
-    p.out.tiles = vec![Vec::new(); grid.len()];
+    let mut p = Pass::new(rules, pools, start, repair);
     let (c0, r0) = grid.col_row(start);
     p.process(start, ref0)?;
     let mut row_ref = vec![ref0; grid.cols];
@@ -50,13 +44,6 @@ pub(super) fn smooth<R: Repair>(
     Ok(p.out)
 }
 
-struct Pass<'a, 'r, R> {
-    rules: &'a Rules<'a>,
-    candidates: Vec<Vec<Sample>>,
-    out: Smoothed,
-    repair: &'r mut R,
-}
-
 impl<R: Repair> Pass<'_, '_, R> {
     /// Filters tile t against `r` (repairing it if short); the new reference if the tile
     /// kept anything.
@@ -69,15 +56,7 @@ impl<R: Repair> Pass<'_, '_, R> {
             rows if !rows.is_empty() => seeds(rows, self.rules.keep),
             _ => seeds(&self.candidates[r.1], self.rules.keep),
         };
-        let (survivors, bounds) = filter_and_repair(
-            self.rules,
-            &mut self.candidates[t],
-            t,
-            &[r.0],
-            &from,
-            self.repair,
-            &mut self.out.repair_drawn[t],
-        )?;
+        let (survivors, bounds) = self.filter(t, &[r.0], &from)?;
         let o = &mut self.out;
         o.bounds[t] = bounds;
         o.parent[t] = Some(r.1);
