@@ -1,6 +1,6 @@
 //! What the commands print on stdout (results) and, for warnings about the data, stderr.
 
-use preselect::experiment::Outcome;
+use preselect::experiment::RunOutcome;
 use preselect::generate::Generated;
 use preselect::scenario::Scenario;
 use std::path::Path;
@@ -68,7 +68,7 @@ fn short_tiles(g: &Generated, s: &Scenario) {
 }
 
 /// The networks, the dense check and where the files went.
-pub fn run(o: &Outcome, out: &Path, seconds: f64) {
+pub fn run(o: &RunOutcome, out: &Path, seconds: f64) {
     for &(method, i) in &o.best {
         let n = &o.nets[i];
         println!(

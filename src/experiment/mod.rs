@@ -53,7 +53,7 @@ pub struct RunOptions {
     pub position_epochs: usize,
 }
 
-pub struct Outcome {
+pub struct RunOutcome {
     pub generated: Generated,
     pub nets: Vec<TrainedNet>,
     /// Index into `nets` of the best of each method by training objective.
@@ -97,7 +97,7 @@ pub fn run(
     o: &RunOptions,
     dir: &Path,
     progress: &dyn Progress,
-) -> Result<Outcome, RunError> {
+) -> Result<RunOutcome, RunError> {
     let mut stages = Vec::new();
     let timed =
         |stages: &mut Vec<_>, name, t: Instant| stages.push((name, t.elapsed().as_secs_f64()));
@@ -137,7 +137,7 @@ pub fn run(
     let t = Instant::now();
     files.extend(figures::draw(s, &g, &nets, chosen, &dense, dir)?);
     timed(&mut stages, "rendering", t);
-    let mut outcome = Outcome {
+    let mut outcome = RunOutcome {
         generated: g,
         nets,
         best,

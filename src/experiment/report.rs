@@ -1,6 +1,6 @@
 //! `report.md`: what a run did, one function per section, in the order a reader wants it.
 
-use super::{DENSE_STEP, Outcome, PAPER_TABLE_I, RunOptions};
+use super::{DENSE_STEP, PAPER_TABLE_I, RunOptions, RunOutcome};
 use crate::generate::{Generated, TileState};
 use crate::scenario::Scenario;
 use std::fmt::Write as _;
@@ -119,7 +119,7 @@ fn objective_line(s: &Scenario, w: f64, epochs: usize) -> String {
 }
 
 /// The whole report, section by section.
-pub(super) fn report_md(s: &Scenario, o: &Outcome, opts: &RunOptions) -> String {
+pub(super) fn report_md(s: &Scenario, o: &RunOutcome, opts: &RunOptions) -> String {
     let g = &o.generated;
     let mut r = String::new();
     let _ = writeln!(r, "# preselect run: `{}`\n", s.name);
@@ -192,7 +192,7 @@ fn generation_md(s: &Scenario, g: &Generated) -> String {
     r
 }
 
-fn stage_times_md(g: &Generated, o: &Outcome) -> String {
+fn stage_times_md(g: &Generated, o: &RunOutcome) -> String {
     let mut r = String::new();
     let _ = writeln!(r, "\n### Stage times\n\n| stage | seconds |\n|---|---|");
     let st = &g.stages;
@@ -212,7 +212,7 @@ fn stage_times_md(g: &Generated, o: &Outcome) -> String {
 }
 
 /// The objective and every run of every method.
-fn training_md(s: &Scenario, o: &Outcome, opts: &RunOptions) -> String {
+fn training_md(s: &Scenario, o: &RunOutcome, opts: &RunOptions) -> String {
     let mut r = String::new();
     let _ = writeln!(
         r,
@@ -252,7 +252,7 @@ fn training_md(s: &Scenario, o: &Outcome, opts: &RunOptions) -> String {
 }
 
 /// The table-I style path errors of the best network of each method.
-fn path_errors_md(o: &Outcome) -> String {
+fn path_errors_md(o: &RunOutcome) -> String {
     let mut r = String::new();
     for &(method, i) in &o.best {
         let n = &o.nets[i];
@@ -294,7 +294,7 @@ fn path_errors_md(o: &Outcome) -> String {
     r
 }
 
-fn dense_md(o: &Outcome) -> String {
+fn dense_md(o: &RunOutcome) -> String {
     let mut r = String::new();
     let chosen = &o.nets[o.chosen];
     let d = &o.dense;
@@ -322,7 +322,7 @@ fn dense_md(o: &Outcome) -> String {
     r
 }
 
-fn readjustment_md(o: &Outcome) -> String {
+fn readjustment_md(o: &RunOutcome) -> String {
     let mut r = String::new();
     let _ = writeln!(r, "\n## Readjustment (exact positioning, paper 5.2)\n");
     let _ = writeln!(

@@ -3,7 +3,7 @@
 
 use super::br::Bayes;
 use super::mlp::{Batch, Forward, GaussNewton, Mlp};
-use super::{EpochRecord, Outcome, StopReason, Watch};
+use super::{EpochRecord, StopReason, TrainingOutcome, Watch};
 use nalgebra::{DMatrix, DVector};
 
 /// trainlm / trainbr parameters (Matlab's names and defaults).
@@ -55,7 +55,7 @@ pub(crate) fn levenberg_marquardt(
     s: &LmSettings,
     bayes: bool,
     on_epoch: &mut dyn FnMut(&EpochRecord),
-) -> Outcome {
+) -> TrainingOutcome {
     debug_assert!(!(bayes && val.is_some()), "trainbr uses no validation set");
     let n_res = train.residuals() as f64;
     let mut lm = Iterate::new(net, train, s, bayes);
@@ -83,7 +83,7 @@ pub(crate) fn levenberg_marquardt(
             v.observe(epoch, net);
         }
     };
-    Outcome::finish(net, watch, epoch, stop, lm.gamma())
+    TrainingOutcome::finish(net, watch, epoch, stop, lm.gamma())
 }
 
 /// Matlab's stopping tests, in its order (the first that holds names the stop): `fails` is

@@ -211,16 +211,16 @@ pub struct TrainReport {
 }
 
 /// What a training loop hands back to [`train`].
-pub(crate) struct Outcome {
+pub(crate) struct TrainingOutcome {
     pub epochs: usize,
     pub stop: StopReason,
     pub gamma: Option<f64>,
     pub best_epoch: Option<usize>,
 }
 
-impl Outcome {
+impl TrainingOutcome {
     /// The outcome of this training continued by `next`.
-    fn then(self, next: Outcome) -> Self {
+    fn then(self, next: TrainingOutcome) -> Self {
         Self {
             epochs: self.epochs + next.epochs,
             stop: next.stop,
@@ -455,7 +455,7 @@ fn run_method(
     method: Method,
     epochs: usize,
     on_epoch: &mut dyn FnMut(&EpochRecord),
-) -> Outcome {
+) -> TrainingOutcome {
     let val = b.val.as_ref();
     match method {
         Method::Lm => {

@@ -4,7 +4,7 @@
 //! solve; the price is many more epochs to the same error.
 
 use super::mlp::{Batch, Forward, Mlp};
-use super::{EpochRecord, Outcome, StopReason, Watch};
+use super::{EpochRecord, StopReason, TrainingOutcome, Watch};
 use nalgebra::DVector;
 
 /// trainscg parameters (Matlab's names and defaults).
@@ -45,7 +45,7 @@ pub(crate) fn scaled_conjugate_gradient(
     val: Option<&Batch>,
     s: &ScgSettings,
     on_epoch: &mut dyn FnMut(&EpochRecord),
-) -> Outcome {
+) -> TrainingOutcome {
     let mut scg = Iterate::new(net, train, s);
     let mut watch = val.map(|v| Watch::new(net, v));
     let mut epoch = 0;
@@ -69,7 +69,7 @@ pub(crate) fn scaled_conjugate_gradient(
             v.observe(epoch, net);
         }
     };
-    Outcome::finish(net, watch, epoch, stop, None)
+    TrainingOutcome::finish(net, watch, epoch, stop, None)
 }
 
 /// Matlab's stopping tests, in its order (the first that holds names the stop): `fails` is
