@@ -643,15 +643,7 @@ fn item_14_messages_name_the_option_or_field() {
     // A budget too small for the CPU is no GPU failure.
     let tiny = tempfile::tempdir().unwrap();
     let f = tiny.path().join("s.toml");
-    std::fs::write(
-        &f,
-        with("start = [20.0, 72.0]", "start = [20.0, 72.0]").replacen(
-            "budget = 1000000000",
-            "budget = 1000",
-            1,
-        ),
-    )
-    .unwrap();
+    std::fs::write(&f, with("budget = 1000000000", "budget = 1000")).unwrap();
     let out = bin()
         .args([
             "bench",
