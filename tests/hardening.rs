@@ -660,5 +660,9 @@ fn item_14_messages_name_the_option_or_field() {
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!err.contains("GPU sampling failed"), "{err}");
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        !err.contains("GPU sampling failed") && err.contains("raise sampling.budget"),
+        "{err}"
+    );
 }
