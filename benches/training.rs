@@ -1,11 +1,11 @@
 //! Bayesian regularization at the paper's size: 2-19-7, 1680 rows, 1000 epochs (target: under
-//! 2 s on the 2-core development machine), on the angles alone and with the end-point term
+//! 2 s on the 2-core development machine), on the angles alone, with the end-point term
 //! at `run`'s default weight (its 80 more epochs on both residual kinds: target at most
-//! twice the first). `PRESELECT_BENCH_DATA=path/to/dataset.csv` times a real dataset of the
+//! twice the first), and with `run`'s clearance term too, on obstacle-refined's obstacle. `PRESELECT_BENCH_DATA=path/to/dataset.csv` times a real dataset of the
 //! paper's arm (7 links of 25); otherwise a smooth synthetic one of 1680 rows.
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
-use preselect::experiment::DEFAULT_POSITION_WEIGHT;
+use preselect::experiment::{DEFAULT_CLEARANCE_WEIGHT, DEFAULT_POSITION_WEIGHT, clearance_term};
 use preselect::nn::{
     Dataset, Method, PositionTerm, TrainOptions, data, new_network, position, train,
 };
@@ -35,9 +35,15 @@ fn training(c: &mut Criterion) {
             weight: DEFAULT_POSITION_WEIGHT,
             links: LINKS.to_vec(),
             epochs: position::DEFAULT_EPOCHS,
+            clearance: None,
         }),
         ..angles.clone()
     };
+    let scenario = preselect::scenario::builtin("obstacle-refined").expect("a built-in");
+    let mut clear = both.clone();
+    if let Some(p) = clear.position.as_mut() {
+        p.clearance = clearance_term(&scenario, DEFAULT_CLEARANCE_WEIGHT, None);
+    }
     let size = format!("2-19-{}_{}_rows_1000_epochs", data.outputs, data.rows());
     let mut group = c.benchmark_group("training");
     group
@@ -48,6 +54,12 @@ fn training(c: &mut Criterion) {
         (
             format!("br_{size}_position_{DEFAULT_POSITION_WEIGHT}"),
             &both,
+        ),
+        (
+            format!(
+                "br_{size}_position_{DEFAULT_POSITION_WEIGHT}_clearance_{DEFAULT_CLEARANCE_WEIGHT}"
+            ),
+            &clear,
         ),
     ] {
         group.bench_function(name, |b| {

@@ -2,6 +2,7 @@
 //! known function, reproducibility, the network file, bad input, evaluation, fine-tuning.
 
 use preselect::eval;
+use preselect::nn::clearance::{ClearanceTerm, link_clearance};
 use preselect::nn::json::{self, NetworkFile};
 use preselect::nn::{
     DataError, Dataset, Method, Mlp, PositionTerm, Scaling, TrainOptions, new_network,
@@ -250,6 +251,7 @@ fn position_weight_zero_trains_exactly_as_without_the_term() {
             weight: 0.0,
             links: TWO_LINKS.to_vec(),
             epochs: 30,
+            clearance: None,
         }));
         assert_eq!(legacy, zero, "{method}");
         assert_eq!(with_links.epochs, plain.epochs, "{method}: no second stage");
@@ -301,6 +303,7 @@ fn the_end_point_term_lowers_the_end_point_error() {
                     weight,
                     links: links.clone(),
                     epochs: 100,
+                    clearance: None,
                 }),
                 ..options(method, 150)
             };
@@ -371,6 +374,8 @@ fn saved_network_loads_back_bit_for_bit() {
         epochs: 5,
         final_performance: 0.1,
         position_weight: 0.0,
+        clearance_weight: 0.0,
+        clearance_margin: None,
         end_point_rms: None,
         gamma: Some(100.0),
         stop_reason: "maximum epoch reached".into(),
@@ -418,6 +423,8 @@ fn network_file_has_exactly_the_documented_fields() {
         epochs: 0,
         final_performance: 0.0,
         position_weight: 0.0,
+        clearance_weight: 0.0,
+        clearance_margin: None,
         end_point_rms: None,
         gamma: None,
         stop_reason: "x".into(),
@@ -509,6 +516,8 @@ fn malformed_network_files_are_refused() {
         epochs: 0,
         final_performance: 0.0,
         position_weight: 0.0,
+        clearance_weight: 0.0,
+        clearance_margin: None,
         end_point_rms: None,
         gamma: None,
         stop_reason: "x".into(),
@@ -543,6 +552,8 @@ fn files_without_a_position_weight_read_as_weight_zero() {
         epochs: 0,
         final_performance: 0.0,
         position_weight: 2.5,
+        clearance_weight: 10.0,
+        clearance_margin: Some(1.0),
         end_point_rms: Some(0.1),
         gamma: None,
         stop_reason: "x".into(),
@@ -561,10 +572,13 @@ fn files_without_a_position_weight_read_as_weight_zero() {
     let training = v["training"].as_object_mut().unwrap();
     assert!(training.remove("position_weight").is_some());
     assert!(training.remove("end_point_rms").is_some());
+    assert!(training.remove("clearance_weight").is_some());
+    assert!(training.remove("clearance_margin").is_some());
     std::fs::write(&path, v.to_string()).unwrap();
     let (loaded, old) = json::load(&path).unwrap();
     assert_eq!(loaded, net);
     assert_eq!((old.position_weight, old.end_point_rms), (0.0, None));
+    assert_eq!((old.clearance_weight, old.clearance_margin), (0.0, None));
 }
 
 fn parse(text: &str) -> Result<Dataset, DataError> {
@@ -959,4 +973,203 @@ fn cli_bad_input_exits_with_code_2() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("7 links"));
     let o = preselect(&["eval", "--net", "missing.json", "--scenario", "obstacle"]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+/// Poses of a 7-link arm with every angle moved by up to ±`noise` rad: neighbouring rows
+/// that pass an obstacle on either side, whose mean pose may cut it.
+fn noisy_seven_link(rows: usize, links: &[f64], noise: f64) -> Dataset {
+    use rand::{RngExt, SeedableRng};
+    let mut d = preselect::nn::data::synthetic(rows, links, 5);
+    let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(105);
+    for r in 0..d.rows() {
+        let beta = &mut d.targets[r * 7..(r + 1) * 7];
+        for b in beta.iter_mut() {
+            *b += rng.random_range(-noise..=noise);
+        }
+        d.inputs[r] = preselect::arm::end_point(links, beta);
+    }
+    d
+}
+
+/// The rows of `data` whose poses keep `margin` from `rect` (counter-clockwise).
+fn clear_of(data: &Dataset, links: &[f64], rect: &[[f64; 2]], margin: f64) -> Dataset {
+    let n = links.len();
+    let keep: Vec<usize> = (0..data.rows())
+        .filter(|&r| {
+            let p = preselect::arm::forward(links, &data.targets[r * n..(r + 1) * n]);
+            (1..=n).all(|i| link_clearance(rect, p[i - 1], p[i]).0 >= margin)
+        })
+        .collect();
+    data.subset(&keep)
+}
+
+/// Σ (margin - clearance)² over the rows' network poses and links short of `margin`: what
+/// the clearance term minimizes, in length units.
+fn shortfall(net: &Mlp, data: &Dataset, links: &[f64], rect: &[[f64; 2]], margin: f64) -> f64 {
+    let term = ClearanceTerm {
+        weight: 1.0,
+        margin,
+        obstacles: vec![rect.to_vec()],
+        above: Vec::new(),
+    };
+    let mut hinges = Vec::new();
+    for (s, &x) in data.inputs.iter().enumerate() {
+        term.hinges(links, 1.0, s, x, &net.predict(x), &mut hinges);
+    }
+    hinges.iter().map(|h| h.r * h.r).sum()
+}
+
+/// Rows at whose end points the network's pose has a link through `rect`.
+fn crossing_rows(net: &Mlp, data: &Dataset, links: &[f64], rect: &[[f64; 2]]) -> usize {
+    data.inputs
+        .iter()
+        .filter(|&&x| {
+            let p = preselect::arm::forward(links, &net.predict(x));
+            (1..=links.len()).any(|i| link_clearance(rect, p[i - 1], p[i]).0 < 0.0)
+        })
+        .count()
+}
+
+/// Rows that all clear a rectangle, and a fit of them that cuts it at many rows: the
+/// clearance term cuts the shortfall and those rows by stated factors and keeps the fit of
+/// the angles. Measured (654 rows): crossing rows lm 33 -> 11, br 27 -> 15; shortfall
+/// Σ (1 - clearance)² 1040 -> 56 and 979 -> 147; angle mse 0.027 -> 0.037 and 0.026 -> 0.035.
+#[test]
+fn the_clearance_term_keeps_the_networks_poses_clear() {
+    let links = vec![25.0; 7];
+    let rect = vec![[0.0, 30.0], [20.0, 30.0], [20.0, 50.0], [0.0, 50.0]];
+    let data = clear_of(&noisy_seven_link(1500, &links, 0.3), &links, &rect, 0.5);
+    for method in [Method::Lm, Method::Br] {
+        let train_with = |weight: f64| {
+            let mut net = new_network(&data, 12, 1).unwrap();
+            let above = preselect::geometry::AboveBox::of(&rect);
+            let opts = TrainOptions {
+                position: Some(PositionTerm {
+                    weight: 10.0,
+                    links: links.clone(),
+                    epochs: 100,
+                    clearance: Some(ClearanceTerm {
+                        weight,
+                        margin: 1.0,
+                        obstacles: vec![rect.clone()],
+                        above: vec![above],
+                    }),
+                }),
+                ..options(method, 150)
+            };
+            let r = train(&mut net, &data, &opts, &mut |_| {}).unwrap();
+            let short = shortfall(&net, &data, &links, &rect, 1.0);
+            (crossing_rows(&net, &data, &links, &rect), short, r)
+        };
+        let (without, sa, a) = train_with(0.0);
+        let (with, sb, b) = train_with(10.0);
+        assert_eq!((a.clearance, b.clearance), (None, Some((10.0, 1.0))));
+        assert!(
+            without >= 20,
+            "{method}: the fit cuts the rectangle at {without} rows"
+        );
+        assert!(sb < sa / 4.0, "{method}: shortfall {sa} -> {sb}");
+        assert!(
+            3 * with < 2 * without,
+            "{method}: crossing rows {without} -> {with}"
+        );
+        assert!(
+            b.performance < 1.6 * a.performance,
+            "{method}: the angles still fit: {} -> {}",
+            a.performance,
+            b.performance
+        );
+    }
+}
+
+#[test]
+fn cli_trains_with_the_clearance_term_on_the_obstacles_of_a_scenario() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = preselect::nn::data::synthetic(300, &[25.0; 7], 6);
+    let csv = write_dataset(dir.path(), &data);
+    let out = dir.path().join("out");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "train",
+            "--data",
+            &csv,
+            "--method",
+            "lm",
+            "--hidden",
+            "6",
+            "--runs",
+            "1",
+            "--epochs",
+            "10",
+            "--position-epochs",
+            "5",
+            "--out",
+        ];
+        args.push(out.to_str().unwrap());
+        args.extend(extra);
+        preselect(&args)
+    };
+    let refused = |extra: &[&str], says: &[&str]| {
+        let o = run(extra);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(says.iter().all(|s| err.contains(s)), "{extra:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    };
+    refused(
+        &["--clearance-weight", "5"],
+        &["--clearance-weight 5", "--scenario"],
+    );
+    refused(
+        &["--scenario", "obstacle", "--clearance-weight", "5"],
+        &["--clearance-weight 5", "--position-weight > 0"],
+    );
+    for bad in ["-1", "NaN"] {
+        refused(
+            &[
+                "--scenario",
+                "obstacle",
+                "--position-weight",
+                "3",
+                "--clearance-weight",
+                bad,
+            ],
+            &["--clearance-weight must be"],
+        );
+    }
+    refused(
+        &[
+            "--scenario",
+            "obstacle",
+            "--position-weight",
+            "3",
+            "--clearance-weight",
+            "5",
+            "--clearance-margin",
+            "0",
+        ],
+        &["--clearance-margin must be a finite length > 0, not 0"],
+    );
+    let o = run(&[
+        "--scenario",
+        "obstacle",
+        "--position-weight",
+        "3",
+        "--clearance-weight",
+        "5",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (_, info) = json::load(&out.join("net-lm-1.json")).unwrap();
+    // The default margin: 0.04 of the mean link of 25.
+    assert_eq!(
+        (info.clearance_weight, info.clearance_margin),
+        (5.0, Some(1.0))
+    );
+
+    let o = preselect(&["run", "--help"]);
+    let help = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        help.contains("--clearance-weight <W>") && help.contains("[default: 10]"),
+        "{help}"
+    );
 }

@@ -192,3 +192,59 @@ fn a_network_for_another_arm_is_refused() {
     assert_one_line_bad_input(&e, "6 outputs");
     assert!(!out_dir.join("eval.csv").exists());
 }
+
+/// The numbers of `run`'s "dense path: N poses, K with a violation (A of B at the dataset
+/// rows)" line.
+fn dense_line(stdout: &str) -> [usize; 4] {
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("dense path: "))
+        .unwrap_or_else(|| panic!("no dense path line in {stdout}"));
+    let numbers: Vec<usize> = line
+        .split(|c: char| !c.is_ascii_digit())
+        .filter(|w| !w.is_empty())
+        .take(4)
+        .map(|w| w.parse().unwrap())
+        .collect();
+    numbers.try_into().unwrap()
+}
+
+/// The coverage scenario with an obstacle in the middle, as shipped, with `run`'s defaults
+/// (issues 10 and 11): the path crosses no seam, so the chosen network's poses along it must
+/// all be feasible, and those at the dataset rows mostly (718 of 2030 break a rule without
+/// the clearance term, 177 with it).
+#[test]
+fn mid_obstacle_with_defaults_keeps_the_dense_path_feasible() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = bin()
+        .args([
+            "run",
+            "-q",
+            "--scenario",
+            "mid-obstacle",
+            "--backend",
+            "cpu",
+            "--out",
+        ])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let [poses, violating, bad_rows, rows] = dense_line(&stdout);
+    assert_eq!((poses, violating), (59, 0), "{stdout}");
+    assert_eq!(rows, 2030);
+    assert!(
+        bad_rows * 8 < rows,
+        "{bad_rows} of {rows} dataset rows: {stdout}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["path_crosses_seam"], false);
+    assert_eq!(summary["coverage_pct"], 100.0);
+}

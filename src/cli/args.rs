@@ -2,7 +2,7 @@
 //! Checks clap cannot express live in [`super::config`].
 
 use clap::{Parser, Subcommand, ValueEnum};
-use preselect::experiment::DEFAULT_POSITION_WEIGHT;
+use preselect::experiment::{DEFAULT_CLEARANCE_WEIGHT, DEFAULT_POSITION_WEIGHT};
 use preselect::nn::Method;
 use preselect::nn::position::DEFAULT_EPOCHS;
 use preselect::sampling::BackendChoice;
@@ -178,6 +178,23 @@ pub struct RunArgs {
     /// continues for this many epochs on both residual kinds.
     #[arg(long, value_name = "N", default_value_t = DEFAULT_EPOCHS)]
     pub position_epochs: usize,
+    /// Weight w of the clearance term, in the same epochs as the end-point term: where the
+    /// network's pose at a training row brings a link within --clearance-margin of an
+    /// obstacle (or through it), or over an obstacle lets the last link drop less than the
+    /// margin, a residual w (margin - clearance) / L. The rows are feasible but a fit of
+    /// them need not be; this keeps the network's own poses clear. 0 leaves it out; no
+    /// effect without obstacles.
+    #[arg(
+        long,
+        value_name = "W",
+        allow_negative_numbers = true,
+        default_value_t = DEFAULT_CLEARANCE_WEIGHT
+    )]
+    pub clearance_weight: f64,
+    /// The clearance term's margin in length units. Default: 0.04 of the mean link length
+    /// (1 for links of 25).
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    pub clearance_margin: Option<f64>,
 }
 
 #[derive(clap::Args, Clone, Debug)]
@@ -268,6 +285,17 @@ pub struct TrainArgs {
     /// this many epochs on both residual kinds.
     #[arg(long, value_name = "N", default_value_t = DEFAULT_EPOCHS)]
     pub position_epochs: usize,
+
+    /// Weight w of the clearance term (see `preselect run --help`), which needs --scenario
+    /// (its obstacles) and --position-weight > 0. Default 0; with --finetune, the network's
+    /// own. `preselect run` uses 10.
+    #[arg(long, value_name = "W", allow_negative_numbers = true)]
+    pub clearance_weight: Option<f64>,
+
+    /// The clearance term's margin in length units. Default: 0.04 of the mean link length;
+    /// with --finetune, the network's own.
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    pub clearance_margin: Option<f64>,
 
     /// No progress on stderr.
     #[arg(long, short)]

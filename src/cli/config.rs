@@ -106,6 +106,7 @@ pub fn run(a: &RunArgs) -> Result<Run> {
     at_least_one("--epochs", a.epochs)?;
     at_least_one("--position-epochs", a.position_epochs)?;
     check_weight(a.position_weight)?;
+    check_clearance(a.clearance_weight, a.clearance_margin, a.position_weight)?;
     let methods = methods(&a.methods)?;
     let sampling = sampling(&a.sampling)?;
     let s = &sampling.scenario;
@@ -132,6 +133,8 @@ pub fn run(a: &RunArgs) -> Result<Run> {
             train_seed: a.train_seed,
             position_weight: a.position_weight,
             position_epochs: a.position_epochs,
+            clearance_weight: a.clearance_weight,
+            clearance_margin: a.clearance_margin,
         },
         sampling,
     })
@@ -154,6 +157,16 @@ pub fn train(a: &TrainArgs) -> Result<Option<Scenario>> {
             return bad(format!(
                 "--position-weight {w} needs the arm's link lengths, which dataset.csv does not hold: give --scenario NAME|FILE, the scenario the dataset was generated for"
             ));
+        }
+    }
+    if let Some(w) = a.clearance_weight {
+        if w > 0.0 && a.scenario.is_none() {
+            return bad(format!(
+                "--clearance-weight {w} needs the scenario's obstacles and links, which dataset.csv does not hold: give --scenario NAME|FILE, the scenario the dataset was generated for"
+            ));
+        }
+        if a.finetune.is_none() {
+            check_clearance(w, a.clearance_margin, a.position_weight.unwrap_or(0.0))?;
         }
     }
     a.scenario
@@ -198,4 +211,15 @@ pub fn bench(a: &BenchArgs) -> Result<Bench> {
         },
         quiet: a.quiet,
     })
+}
+
+/// The clearance options as [`preselect::nn::clearance::check`] sees them, before any work.
+fn check_clearance(weight: f64, margin: Option<f64>, position_weight: f64) -> Result<()> {
+    let term = preselect::nn::clearance::ClearanceTerm {
+        weight,
+        margin: margin.unwrap_or(1.0),
+        obstacles: Vec::new(),
+        above: Vec::new(),
+    };
+    preselect::nn::clearance::check(&term, position_weight).or_else(|e| bad(e.to_string()))
 }

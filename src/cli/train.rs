@@ -8,13 +8,13 @@ use super::exit::{DONE, bad};
 use super::interrupt::Output;
 use super::progress::Bars;
 use anyhow::{Context, Result};
-use preselect::eval;
 use preselect::nn::runs::{RunPlan, summary_line, train_runs};
 use preselect::nn::{
     self, Dataset, History, Method, NnError, PositionTerm, TrainOptions, json, rows_near_path,
 };
 use preselect::progress::Progress;
 use preselect::scenario::Scenario;
+use preselect::{eval, experiment};
 use std::io::Write;
 use std::path::Path;
 
@@ -34,12 +34,19 @@ pub fn train(a: &TrainArgs) -> Result<u8> {
     }
 }
 
-/// The end-point term of a training: `weight` on the links of `scenario`, if there is one.
-fn position_term(a: &TrainArgs, scenario: Option<&Scenario>, weight: f64) -> Option<PositionTerm> {
+/// The end-point term of a training: `weight` on the links of `scenario`, if there is one,
+/// with the clearance term of `clearance` (weight, margin) on its obstacles.
+fn position_term(
+    a: &TrainArgs,
+    scenario: Option<&Scenario>,
+    weight: f64,
+    clearance: (f64, Option<f64>),
+) -> Option<PositionTerm> {
     scenario.map(|s| PositionTerm {
         weight,
         links: s.arm.links.clone(),
         epochs: a.position_epochs,
+        clearance: experiment::clearance_term(s, clearance.0, clearance.1),
     })
 }
 
@@ -53,7 +60,12 @@ fn runs(a: &TrainArgs, data: &Dataset, s: Option<&Scenario>, progress: &Bars) ->
         seed: a.seed,
         epochs: a.epochs,
         validation: a.validation,
-        position: position_term(a, s, a.position_weight.unwrap_or(0.0)),
+        position: position_term(
+            a,
+            s,
+            a.position_weight.unwrap_or(0.0),
+            (a.clearance_weight.unwrap_or(0.0), a.clearance_margin),
+        ),
     };
     plan.options(a.seed).check()?;
     let output = Output::begin(&a.out)?;
@@ -104,7 +116,15 @@ fn finetune(
         epochs: a.epochs,
         validation: a.validation,
         seed: source.seed,
-        position: position_term(a, Some(scenario), weight),
+        position: position_term(
+            a,
+            Some(scenario),
+            weight,
+            (
+                a.clearance_weight.unwrap_or(source.clearance_weight),
+                a.clearance_margin.or(source.clearance_margin),
+            ),
+        ),
     };
     opts.check()?;
     let output = Output::begin(&a.out)?;

@@ -15,6 +15,10 @@ pub struct DenseCheck {
     pub violations: Vec<([f64; 2], Rule)>,
     pub poses_with_violations: usize,
     pub max_abs_error: f64,
+    /// The network's poses at the dataset's rows (their end points): how many, and how many
+    /// break a rule. The rows are feasible; their fit, away from the path too, need not be.
+    pub rows_checked: usize,
+    pub rows_with_violations: usize,
 }
 
 /// Of the best networks of each method, the one with the lowest path error.
@@ -30,7 +34,7 @@ pub(super) fn choose(nets: &[TrainedNet], best: &[(Method, usize)]) -> usize {
         .expect("a best network")
 }
 
-pub(super) fn dense(s: &Scenario, net: &Mlp) -> DenseCheck {
+pub(super) fn dense(s: &Scenario, net: &Mlp, rows: &[[f64; 2]]) -> DenseCheck {
     let checker = Checker::new(s);
     let points = dense_path(&s.path, DENSE_STEP);
     let limits = s.limits_rad();
@@ -49,12 +53,19 @@ pub(super) fn dense(s: &Scenario, net: &Mlp) -> DenseCheck {
         }
         violations.extend(v.into_iter().map(|r| (p, r)));
     }
+    let limits = s.limits_rad();
+    let rows_with_violations = rows
+        .iter()
+        .filter(|&&p| !checker.violations(&net.pose(p, &limits)).is_empty())
+        .count();
     DenseCheck {
         points,
         reached,
         violations,
         poses_with_violations,
         max_abs_error,
+        rows_checked: rows.len(),
+        rows_with_violations,
     }
 }
 

@@ -9,7 +9,7 @@ mod report;
 mod train;
 
 pub use check::DenseCheck;
-pub use train::TrainedNet;
+pub use train::{TrainedNet, clearance_term};
 
 use crate::dataset;
 use crate::eval::PathError;
@@ -39,6 +39,16 @@ pub use crate::check::DENSE_STEP;
 /// costs the angles 4 % of their mse, and is where LM also stays within 0.2 % on free.
 pub const DEFAULT_POSITION_WEIGHT: f64 = 20.0;
 
+/// `run`'s clearance weight ([`crate::nn::clearance`]). Measured with the default margin
+/// (dense-path poses with a violation, best BR max path error): mid-obstacle 18 and 0.38 %
+/// at 0, 0 and 0.74 % at 10, 0 and 1.29 % at 20; the paper's scenarios and five-link keep
+/// their errors (obstacle-refined 0.11 %) and their 0 violations.
+pub const DEFAULT_CLEARANCE_WEIGHT: f64 = 10.0;
+
+/// The default clearance margin as a fraction of the mean link length: 1 unit for the
+/// paper's arm (links of 25), a twentieth of a tile-wide miss.
+pub const DEFAULT_CLEARANCE_MARGIN: f64 = 0.04;
+
 #[derive(Clone, Debug)]
 pub struct RunOptions {
     pub methods: Vec<Method>,
@@ -51,6 +61,10 @@ pub struct RunOptions {
     pub position_weight: f64,
     /// Epochs of training on both residual kinds after the angles alone.
     pub position_epochs: usize,
+    /// Weight of the clearance term ([`crate::nn::clearance`]); 0 leaves it out.
+    pub clearance_weight: f64,
+    /// Its margin in length units; None: [`DEFAULT_CLEARANCE_MARGIN`] of the mean link.
+    pub clearance_margin: Option<f64>,
 }
 
 pub struct RunOutcome {
@@ -127,7 +141,8 @@ pub fn run(
     ));
     let t = Instant::now();
     let chosen = check::choose(&nets, &best);
-    let dense = check::dense(s, &nets[chosen].net);
+    let ends: Vec<[f64; 2]> = g.rows.iter().map(|r| r.sample.end.map(f64::from)).collect();
+    let dense = check::dense(s, &nets[chosen].net, &ends);
     timed(&mut stages, "dense check", t);
     progress.note("[4/5] readjusting the path points exactly");
     let t = Instant::now();

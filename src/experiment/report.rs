@@ -118,6 +118,22 @@ fn objective_line(s: &Scenario, w: f64, epochs: usize) -> String {
     )
 }
 
+/// The clearance term's sentence, empty when it is off.
+fn clearance_line(s: &Scenario, opts: &RunOptions) -> String {
+    if opts.position_weight == 0.0 {
+        return String::new();
+    }
+    match super::clearance_term(s, opts.clearance_weight, opts.clearance_margin) {
+        None => String::new(),
+        Some(c) => format!(
+            " In those epochs the clearance term (weight {}, margin {}) adds c (margin - \
+             clearance) wherever the network's pose at a row brings a link that close to an \
+             obstacle, or, over one (or within a tile of it), drops the last link less.",
+            c.weight, c.margin
+        ),
+    }
+}
+
 /// The whole report, section by section.
 pub(super) fn report_md(s: &Scenario, o: &RunOutcome, opts: &RunOptions) -> String {
     let g = &o.generated;
@@ -224,7 +240,7 @@ fn training_md(s: &Scenario, o: &RunOutcome, opts: &RunOptions) -> String {
     let _ = writeln!(
         r,
         "{}\n",
-        objective_line(s, opts.position_weight, opts.position_epochs)
+        objective_line(s, opts.position_weight, opts.position_epochs) + &clearance_line(s, opts)
     );
     let _ = writeln!(
         r,
@@ -307,11 +323,14 @@ fn dense_md(o: &RunOutcome) -> String {
     );
     let _ = writeln!(
         r,
-        "{} poses checked; {} with a violation; {} violations in all; largest position error {:.3}.\n",
+        "{} poses checked; {} with a violation; {} violations in all; largest position error {:.3}. \
+         Off the path, at the end points of the {} dataset rows, the same network's poses break a rule at {}.\n",
         d.points.len(),
         d.poses_with_violations,
         d.violations.len(),
-        d.max_abs_error
+        d.max_abs_error,
+        d.rows_checked,
+        d.rows_with_violations
     );
     if !d.violations.is_empty() {
         let _ = writeln!(r, "| position | rule |\n|---|---|");

@@ -49,6 +49,12 @@ pub struct TrainingInfo {
     /// term have none and read as 0).
     #[serde(default)]
     pub position_weight: f64,
+    /// Weight and margin (length units) of the clearance term (0 and none: trained without
+    /// it; files from before the term read so).
+    #[serde(default)]
+    pub clearance_weight: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clearance_margin: Option<f64>,
     /// Root mean square end-point miss on the training rows, length units (when the arm's
     /// links were known).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -87,6 +93,8 @@ impl TrainingInfo {
             epochs: r.epochs,
             final_performance: r.performance,
             position_weight: r.position_weight,
+            clearance_weight: r.clearance.map_or(0.0, |c| c.0),
+            clearance_margin: r.clearance.map(|c| c.1),
             end_point_rms: r.end_point_rms,
             gamma: r.gamma,
             stop_reason: r.stop.to_string(),

@@ -3,6 +3,7 @@
 //! the tiles around a path.
 
 pub mod br;
+pub mod clearance;
 pub mod data;
 pub mod history;
 pub mod json;
@@ -169,6 +170,9 @@ impl TrainOptions {
         }
         if let Some(p) = &self.position {
             position::check_weight(p.weight)?;
+            if let Some(c) = &p.clearance {
+                clearance::check(c, p.weight)?;
+            }
             if p.links.is_empty() || p.links.iter().any(|a| !(a.is_finite() && *a > 0.0)) {
                 return Err(NnError::Options(format!(
                     "the end-point term needs positive link lengths, not {:?}",
@@ -198,6 +202,8 @@ pub struct TrainReport {
     pub objective: f64,
     /// The end-point term's weight (0: angles only).
     pub position_weight: f64,
+    /// The clearance term's weight and margin, when it was on.
+    pub clearance: Option<(f64, f64)>,
     /// Root mean square distance from FK(net(x, y)) to (x, y) over the training rows, in
     /// length units; with the links of [`TrainOptions::position`].
     pub end_point_rms: Option<f64>,
@@ -410,6 +416,10 @@ pub fn train(
         performance,
         objective: mse(net, &batches.train),
         position_weight: position.map_or(0.0, |p| p.weight),
+        clearance: position
+            .and_then(|p| p.clearance.as_ref())
+            .filter(|c| c.weight > 0.0)
+            .map(|c| (c.weight, c.margin)),
         end_point_rms: opts
             .position
             .as_ref()

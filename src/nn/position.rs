@@ -26,6 +26,7 @@
 //!   per-row weights and the distinct products of ũ and h̃. The outputs are now coupled:
 //!   JᵀJ is dense, no longer the arrow of [`super::mlp`].
 
+use super::clearance::{ClearanceTerm, Hinge};
 use super::mlp::{Batch, Forward, Mlp, dot, pair_block};
 use nalgebra::{DMatrix, Dyn, MatrixView};
 
@@ -40,6 +41,8 @@ pub struct PositionTerm {
     /// Epochs of the second stage, on both residual kinds, after the training on the
     /// angles alone.
     pub epochs: usize,
+    /// The clearance residuals of [`super::clearance`], added in the second stage.
+    pub clearance: Option<ClearanceTerm>,
 }
 
 /// `--position-epochs` of `train` and `run`. Measured on obstacle-refined at w = 20 (best BR
@@ -81,6 +84,11 @@ pub(crate) struct EndPoints {
     /// rows x n: the angle targets in original units; an output is its target minus its
     /// residual.
     angles: DMatrix<f64>,
+    /// The rows' end points, for the clearance term's F4 test.
+    inputs: Vec<[f64; 2]>,
+    links: Vec<f64>,
+    length_scale: f64,
+    clearance: Option<ClearanceTerm>,
 }
 
 impl EndPoints {
@@ -90,6 +98,10 @@ impl EndPoints {
             scaled_links: term.links.iter().map(|a| c * a).collect(),
             target: DMatrix::from_fn(inputs.len(), 2, |s, d| c * inputs[s][d]),
             angles: DMatrix::from_fn(inputs.len(), n, |s, k| targets[s * n + k]),
+            inputs: inputs.to_vec(),
+            links: term.links.clone(),
+            length_scale: term.length_scale(),
+            clearance: term.clearance.clone().filter(|c| c.weight > 0.0),
         }
     }
 }
@@ -106,6 +118,8 @@ pub(crate) struct EndForward {
     pub eff: DMatrix<f64>,
     /// Σ e² of the angles alone.
     pub angle_sse: f64,
+    /// The active clearance residuals.
+    pub hinges: Vec<Hinge>,
 }
 
 impl EndForward {
@@ -116,6 +130,7 @@ impl EndForward {
             py: DMatrix::zeros(rows, n),
             eff: DMatrix::zeros(rows, n),
             angle_sse: 0.0,
+            hinges: Vec::new(),
         }
     }
 
@@ -169,7 +184,34 @@ impl EndForward {
             }
         }
         self.angle_sse = angle_sse;
-        dot(rho, rho)
+        dot(rho, rho) + self.add_clearance(ep, e)
+    }
+
+    /// The clearance residuals at the outputs (targets minus `e`), into `hinges` and the
+    /// gradient residual; returns their Σ r².
+    fn add_clearance(&mut self, ep: &EndPoints, e: &[f64]) -> f64 {
+        self.hinges.clear();
+        let Some(term) = &ep.clearance else {
+            return 0.0;
+        };
+        let (rows, n) = self.eff.shape();
+        let t = ep.angles.as_slice();
+        let mut beta = vec![0.0; n];
+        for s in 0..rows {
+            for (k, b) in beta.iter_mut().enumerate() {
+                *b = t[k * rows + s] - e[k * rows + s];
+            }
+            let x = ep.inputs[s];
+            term.hinges(&ep.links, ep.length_scale, s, x, &beta, &mut self.hinges);
+        }
+        let mut sse = 0.0;
+        for h in &self.hinges {
+            sse += h.r * h.r;
+            for (k, q) in h.q.iter().enumerate() {
+                self.eff[(h.row, k)] += q * h.r;
+            }
+        }
+        sse
     }
 }
 
@@ -276,6 +318,7 @@ impl EndGaussNewton {
             add_cross(&mut self.mixed, &self.ab, &self.uh, len);
         }
         self.scatter(net, jj);
+        add_hinges(net, batch, f, &end.hinges, jj);
     }
 
     /// The sums into their places in JᵀJ.
@@ -400,6 +443,37 @@ impl EndGaussNewton {
     }
 }
 
+/// The clearance residuals' part of JᵀJ: for each, the row q G_s of J (hidden weight
+/// (j, c): (Σ_k q_k g_k w2_kj) d_sj ũ_sc; output weight (k, m): q_k g_k h̃_sm), then AᵀA.
+fn add_hinges(net: &Mlp, batch: &Batch, f: &Forward, hinges: &[Hinge], jj: &mut DMatrix<f64>) {
+    if hinges.is_empty() {
+        return;
+    }
+    let (h, n) = (net.hidden(), net.outputs());
+    let mut a = DMatrix::zeros(hinges.len(), net.n_params());
+    for (i, hg) in hinges.iter().enumerate() {
+        let s = hg.row;
+        for j in 0..h {
+            let w: f64 = (0..n)
+                .map(|k| hg.q[k] * batch.gain[k] * net.w2[(k, j)])
+                .sum();
+            let hv = f.ht[(s, j)];
+            let d = w * (1.0 - hv * hv);
+            for c in 0..3 {
+                a[(i, 3 * j + c)] = d * batch.u[(s, c)];
+            }
+        }
+        for k in 0..n {
+            let o = 3 * h + k * (h + 1);
+            let qg = hg.q[k] * batch.gain[k];
+            for m in 0..=h {
+                a[(i, o + m)] = qg * f.ht[(s, m)];
+            }
+        }
+    }
+    jj.gemm(1.0, &a.transpose(), &a, 1.0);
+}
+
 /// acc += (the first `len` rows of a)ᵀ (the first `len` rows of b), through a transposed
 /// view as in `mlp::gauss_newton::cross_columns`. nalgebra 0.35's `gemm_uninit` hands a
 /// product to matrixmultiply (which honours the view's strides) exactly when every dimension
@@ -452,6 +526,32 @@ mod tests {
             r[o + n] = c * (p[0] - e[0]);
             r[o + n + 1] = c * (p[1] - e[1]);
         }
+        let Some(clear) = &term.clearance else {
+            return (j, r);
+        };
+        // The clearance residuals: value r, Jacobian row q G_s (dr/dw = -q G_s).
+        let mut hinges = Vec::new();
+        for (s, &p) in inputs.iter().enumerate() {
+            clear.hinges(
+                &term.links,
+                term.length_scale(),
+                s,
+                p,
+                &net.predict(p),
+                &mut hinges,
+            );
+        }
+        let rows = j.nrows();
+        let (mut j, mut r) = (
+            j.resize_vertically(rows + hinges.len(), 0.0),
+            r.resize_vertically(rows + hinges.len(), 0.0),
+        );
+        for (i, h) in hinges.iter().enumerate() {
+            let q = nalgebra::RowDVector::from_row_slice(&h.q);
+            j.row_mut(rows + i)
+                .copy_from(&(q * net.jacobian(inputs[h.row])));
+            r[rows + i] = h.r;
+        }
         (j, r)
     }
 
@@ -459,7 +559,8 @@ mod tests {
         let batch = Batch::with_position(net, inputs, targets, term);
         let f = net.forward(&batch);
         let (j, r) = dense(net, inputs, targets, term);
-        assert_eq!(batch.residuals(), r.len());
+        let hinges = f.end.as_ref().map_or(0, |e| e.hinges.len());
+        assert_eq!(batch.residuals() + hinges, r.len());
         assert!(
             (f.sse - r.norm_squared()).abs() <= 1e-12 * f.sse,
             "{} vs {}",
@@ -495,6 +596,7 @@ mod tests {
             weight: 2.0,
             links: vec![3.0, 2.0, 1.5],
             epochs: 0,
+            clearance: None,
         };
         check(&net, &inputs, &targets, &term);
     }
@@ -510,7 +612,37 @@ mod tests {
             weight: 3.0,
             links: links.to_vec(),
             epochs: 0,
+            clearance: None,
         };
+        check(&net, &data.inputs, &data.targets, &term);
+    }
+
+    /// With clearance residuals active at some rows (a rectangle the untrained network's
+    /// poses cross, and its region over it for F4) the products still match.
+    #[test]
+    fn clearance_products_match_the_dense_jacobian() {
+        let links = [25.0, 20.0, 25.0, 30.0, 25.0, 20.0, 15.0];
+        let data = crate::nn::data::synthetic(2 * CHUNK + 22, &links, 3);
+        let net = crate::nn::new_network(&data, 16, 5).unwrap();
+        let rect = vec![[-30.0, 40.0], [30.0, 40.0], [30.0, 70.0], [-30.0, 70.0]];
+        let above = crate::geometry::AboveBox::of(&rect);
+        let term = PositionTerm {
+            weight: 3.0,
+            links: links.to_vec(),
+            epochs: 0,
+            clearance: Some(ClearanceTerm {
+                weight: 4.0,
+                margin: 2.0,
+                obstacles: vec![rect],
+                above: vec![above],
+            }),
+        };
+        let batch = Batch::with_position(&net, &data.inputs, &data.targets, &term);
+        let active = net.forward(&batch).end.expect("end points").hinges.len();
+        assert!(
+            active > 10 && active < 7 * data.rows(),
+            "{active} active residuals"
+        );
         check(&net, &data.inputs, &data.targets, &term);
     }
 }

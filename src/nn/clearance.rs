@@ -1,0 +1,432 @@
+//! The clearance term of the training objective: hinge residuals that keep the network's
+//! own poses at the training rows a margin clear of every obstacle and, over one, pointing
+//! down (SPEC F3, F4). The preselected rows are feasible, but the network fits a compromise
+//! of neighbouring rows, and around an obstacle a compromise of feasible poses need not be
+//! feasible: on `mid-obstacle` the rows left of the obstacle pass its corner 0 to 2 units
+//! away, and without this term the fitted poses cut the obstacle at 518 of the 2030 rows;
+//! over it the rows' last links are nearly level and the fit tipped them up. The angle and
+//! end-point residuals see neither.
+//!
+//! For a row with target x_s and network pose beta_s, with c = w / L (L the mean link
+//! length, as for the end-point term):
+//! - each link i against each obstacle: r = c (m - d) when the signed clearance d of
+//!   [`link_clearance`] is under the margin m (the distance apart, minus the separating
+//!   depth when crossing: continuous through contact);
+//! - F4, where x_s lies over an obstacle (its region as the caller gives it, which may be
+//!   wider than the obstacle): r = c (m - drop) when the drop p_{n-1}.y - p_n.y is under m.
+//!
+//! A residual is zero at a pose that keeps the margin, so the term changes nothing where
+//! the fit already does. With dr/dbeta = -q (q = c grad d, or c grad drop), a residual adds
+//! q r to its row's gradient residual and (q G_s)ᵀ(q G_s) to JᵀJ, G_s the row's output
+//! Jacobian ([`super::position`]): dense rank-one updates, for the residuals that are active.
+//! Trainbr's N counts the angle and end-point residuals only: these are zero at most rows,
+//! and an N that followed the active set would move beta from epoch to epoch.
+
+use crate::geometry::AboveBox;
+
+/// The clearance term: its weight, margin and the scenario's obstacles.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ClearanceTerm {
+    /// w >= 0, as the end-point weight: a margin short by one mean link length weighs like
+    /// an angle error of w radians.
+    pub weight: f64,
+    /// m, length units.
+    pub margin: f64,
+    /// Convex polygons, counter-clockwise.
+    pub obstacles: Vec<Vec<[f64; 2]>>,
+    /// F4's regions, empty when approach from above is off.
+    pub above: Vec<AboveBox>,
+}
+
+/// A weight is finite and >= 0, a margin finite and > 0; the residuals join the end-point
+/// stage, so a weight > 0 needs an end-point weight > 0.
+pub fn check(c: &ClearanceTerm, position_weight: f64) -> Result<(), super::NnError> {
+    let fail = |m: String| Err(super::NnError::Options(m));
+    if !(c.weight.is_finite() && c.weight >= 0.0) {
+        return fail(format!(
+            "--clearance-weight must be a finite number >= 0, not {}",
+            c.weight
+        ));
+    }
+    if !(c.margin.is_finite() && c.margin > 0.0) {
+        return fail(format!(
+            "--clearance-margin must be a finite length > 0, not {}",
+            c.margin
+        ));
+    }
+    if c.weight > 0.0 && position_weight == 0.0 {
+        return fail(format!(
+            "--clearance-weight {} needs --position-weight > 0: its residuals join the end-point stage of training",
+            c.weight
+        ));
+    }
+    Ok(())
+}
+
+/// One active residual of one row: its value and q (dr/dbeta = -q).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Hinge {
+    pub row: usize,
+    pub r: f64,
+    pub q: Vec<f64>,
+}
+
+/// Signed distance from `q` to a convex counter-clockwise polygon and its gradient (unit).
+pub fn signed_distance(poly: &[[f64; 2]], q: [f64; 2]) -> (f64, [f64; 2]) {
+    let n = poly.len();
+    let (mut best_in, mut normal_in) = (f64::NEG_INFINITY, [0.0, 0.0]);
+    let (mut best_out, mut dir_out) = (f64::INFINITY, [0.0, 0.0]);
+    let mut inside = true;
+    for i in 0..n {
+        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+        let len = ex.hypot(ey);
+        let normal = [ey / len, -ex / len];
+        let o = normal[0] * (q[0] - a[0]) + normal[1] * (q[1] - a[1]);
+        if o > 0.0 {
+            inside = false;
+        }
+        if o > best_in {
+            (best_in, normal_in) = (o, normal);
+        }
+        let t = (((q[0] - a[0]) * ex + (q[1] - a[1]) * ey) / (len * len)).clamp(0.0, 1.0);
+        let (dx, dy) = (q[0] - a[0] - t * ex, q[1] - a[1] - t * ey);
+        let d = dx.hypot(dy);
+        if d < best_out {
+            best_out = d;
+            dir_out = if d > 0.0 { [dx / d, dy / d] } else { normal };
+        }
+    }
+    if inside {
+        (best_in, normal_in)
+    } else {
+        (best_out, dir_out)
+    }
+}
+
+/// Signed clearance of link ab from a convex polygon, the link's point that attains it and
+/// the unit direction in which moving that point gains clearance. Apart, the distance: the
+/// least of the ends' distances to the polygon and the vertices' to the link. Crossing,
+/// minus the depth, the shortest translation that separates them (separating axes: each
+/// edge's outward normal, and the link's normal either way). Both reach 0 at touching, so
+/// the residual is continuous.
+pub fn link_clearance(poly: &[[f64; 2]], a: [f64; 2], b: [f64; 2]) -> (f64, [f64; 2], [f64; 2]) {
+    let (da, ga) = signed_distance(poly, a);
+    let (db, gb) = signed_distance(poly, b);
+    let n = poly.len();
+    let crossing =
+        da <= 0.0 || db <= 0.0 || (0..n).any(|i| segments_cross(a, b, poly[i], poly[(i + 1) % n]));
+    if crossing {
+        return depth(poly, a, b);
+    }
+    let mut best = if da <= db { (da, a, ga) } else { (db, b, gb) };
+    let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+    let len2 = ex * ex + ey * ey;
+    for v in poly {
+        let t = (((v[0] - a[0]) * ex + (v[1] - a[1]) * ey) / len2).clamp(0.0, 1.0);
+        let q = [a[0] + t * ex, a[1] + t * ey];
+        let (dx, dy) = (q[0] - v[0], q[1] - v[1]);
+        let d = dx.hypot(dy);
+        if d < best.0 {
+            best = (d, q, [dx / d, dy / d]);
+        }
+    }
+    best
+}
+
+/// Minus the separating depth of a link that crosses the polygon (see [`link_clearance`]).
+fn depth(poly: &[[f64; 2]], a: [f64; 2], b: [f64; 2]) -> (f64, [f64; 2], [f64; 2]) {
+    let n = poly.len();
+    let dot = |u: [f64; 2], v: [f64; 2]| u[0] * v[0] + u[1] * v[1];
+    let mut best = (f64::INFINITY, a, [0.0, 0.0]);
+    for i in 0..n {
+        let (p, q) = (poly[i], poly[(i + 1) % n]);
+        let len = (q[0] - p[0]).hypot(q[1] - p[1]);
+        let normal = [(q[1] - p[1]) / len, -(q[0] - p[0]) / len];
+        // Move the link out along the normal until its lower end clears the edge's line.
+        let (low, end) = if dot(normal, a) <= dot(normal, b) {
+            (dot(normal, a), a)
+        } else {
+            (dot(normal, b), b)
+        };
+        let d = dot(normal, p) - low;
+        if d < best.0 {
+            best = (d, end, normal);
+        }
+    }
+    let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+    let len = ex.hypot(ey);
+    for m in [[-ey / len, ex / len], [ey / len, -ex / len]] {
+        // Move the link along m until every vertex lies behind its line; the point that
+        // moves is the foot of the last vertex to pass.
+        let v = poly
+            .iter()
+            .copied()
+            .max_by(|u, w| dot(m, *u).total_cmp(&dot(m, *w)))
+            .expect("a polygon has vertices");
+        let d = dot(m, v) - dot(m, a);
+        if d < best.0 {
+            let t = ((v[0] - a[0]) * ex + (v[1] - a[1]) * ey) / (len * len);
+            best = (d, [a[0] + t * ex, a[1] + t * ey], m);
+        }
+    }
+    (-best.0, best.1, best.2)
+}
+
+/// Segments ab and cd cross or touch.
+fn segments_cross(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
+    let orient = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| {
+        (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+    };
+    let (d1, d2) = (orient(c, d, a), orient(c, d, b));
+    let (d3, d4) = (orient(a, b, c), orient(a, b, d));
+    d1 * d2 <= 0.0 && d3 * d4 <= 0.0
+}
+
+/// The link's and the polygon's bounding boxes are more than `margin` apart: most links,
+/// skipped before the exact test.
+fn apart(poly: &[[f64; 2]], a: [f64; 2], b: [f64; 2], margin: f64) -> bool {
+    (0..2).any(|d| {
+        let (lo, hi) = (a[d].min(b[d]), a[d].max(b[d]));
+        let plo = poly.iter().map(|v| v[d]).fold(f64::INFINITY, f64::min);
+        let phi = poly.iter().map(|v| v[d]).fold(f64::NEG_INFINITY, f64::max);
+        lo > phi + margin || hi < plo - margin
+    })
+}
+
+impl ClearanceTerm {
+    /// The active residuals of one row (index `row`) with pose `beta` for target `x`, each
+    /// scaled by c = weight / `length_scale`, appended to `out`.
+    pub fn hinges(
+        &self,
+        links: &[f64],
+        length_scale: f64,
+        row: usize,
+        x: [f64; 2],
+        beta: &[f64],
+        out: &mut Vec<Hinge>,
+    ) {
+        let c = self.weight / length_scale;
+        let p = crate::arm::forward(links, beta);
+        let n = links.len();
+        for i in 1..=n {
+            for poly in &self.obstacles {
+                if apart(poly, p[i - 1], p[i], self.margin) {
+                    continue;
+                }
+                let (d, point, dir) = link_clearance(poly, p[i - 1], p[i]);
+                if d < self.margin {
+                    // Rotating joint j (j <= i) swings the link's nearest point about p_{j-1}.
+                    let grad = (0..n).map(|j| {
+                        if j < i {
+                            let v = [point[0] - p[j][0], point[1] - p[j][1]];
+                            c * (dir[0] * -v[1] + dir[1] * v[0])
+                        } else {
+                            0.0
+                        }
+                    });
+                    out.push(Hinge {
+                        row,
+                        r: c * (self.margin - d),
+                        q: grad.collect(),
+                    });
+                }
+            }
+        }
+        self.approach_hinge(c, row, x, &p, out);
+    }
+
+    /// F4's residual of a row whose target lies over an obstacle: the drop is
+    /// a_n sin(-alpha_n), and turning any joint turns the last link, so every joint's
+    /// derivative is -a_n cos(alpha_n) = p_{n-1}.x - p_n.x.
+    fn approach_hinge(
+        &self,
+        c: f64,
+        row: usize,
+        x: [f64; 2],
+        p: &[[f64; 2]],
+        out: &mut Vec<Hinge>,
+    ) {
+        let over = self
+            .above
+            .iter()
+            .any(|a| x[0] >= a.x_lo && x[0] <= a.x_hi && x[1] > a.top);
+        let n = p.len() - 1;
+        let drop = p[n - 1][1] - p[n][1];
+        if over && drop < self.margin {
+            out.push(Hinge {
+                row,
+                r: c * (self.margin - drop),
+                q: vec![c * (p[n - 1][0] - p[n][0]); n],
+            });
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    const RECT: [[f64; 2]; 4] = [[2.0, 1.0], [4.0, 1.0], [4.0, 2.5], [2.0, 2.5]];
+
+    /// Distance from q to the rectangle RECT, closed form: the independent reference.
+    fn rect_distance(q: [f64; 2]) -> f64 {
+        let dx = (2.0 - q[0]).max(0.0).max(q[0] - 4.0);
+        let dy = (1.0 - q[1]).max(0.0).max(q[1] - 2.5);
+        dx.hypot(dy)
+    }
+
+    /// Fine samples of ab: the least distance to RECT and whether one lies strictly inside.
+    fn sampled(a: [f64; 2], b: [f64; 2]) -> (f64, bool) {
+        let (mut least, mut inside) = (f64::INFINITY, false);
+        for k in 0..=20_000 {
+            let t = k as f64 / 20_000.0;
+            let q = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+            least = least.min(rect_distance(q));
+            inside |= q[0] > 2.0 && q[0] < 4.0 && q[1] > 1.0 && q[1] < 2.5;
+        }
+        (least, inside)
+    }
+
+    fn moved(a: [f64; 2], b: [f64; 2], v: [f64; 2], by: f64) -> ([f64; 2], [f64; 2]) {
+        (
+            [a[0] + by * v[0], a[1] + by * v[1]],
+            [b[0] + by * v[0], b[1] + by * v[1]],
+        )
+    }
+
+    #[test]
+    fn signed_distance_inside_outside_and_corner() {
+        let (d, g) = signed_distance(&RECT, [3.0, 2.0]);
+        assert!((d + 0.5).abs() < 1e-12 && g == [0.0, 1.0], "{d} {g:?}");
+        let (d, g) = signed_distance(&RECT, [5.0, 2.0]);
+        assert!(
+            (d - 1.0).abs() < 1e-12 && (g[0] - 1.0).abs() < 1e-12,
+            "{d} {g:?}"
+        );
+        let (d, _) = signed_distance(&RECT, [5.0, 3.5]);
+        assert!((d - 2f64.sqrt()).abs() < 1e-12);
+    }
+
+    proptest! {
+        /// Apart, the clearance is the distance (against fine sampling); crossing, it is
+        /// minus a depth: moving the link that far along the returned direction clears the
+        /// rectangle, and 1 % less in any of 16 directions does not.
+        #[test]
+        fn link_clearance_is_distance_or_separating_depth(
+            ax in -1.0f64..7.0, ay in -2.0f64..5.0, bx in -1.0f64..7.0, by in -2.0f64..5.0,
+        ) {
+            let (a, b) = ([ax, ay], [bx, by]);
+            prop_assume!((bx - ax).hypot(by - ay) > 1e-3);
+            let (d, point, dir) = link_clearance(&RECT, a, b);
+            let (least, inside) = sampled(a, b);
+            prop_assert!((dir[0].hypot(dir[1]) - 1.0).abs() < 1e-9);
+            if least > 1e-6 {
+                prop_assert!((d - least).abs() < 1e-6, "d {} sampled {}", d, least);
+                prop_assert!((rect_distance(point) - d).abs() < 1e-9);
+            } else if inside {
+                prop_assert!(d < 0.0, "crossing, d {}", d);
+                let (a2, b2) = moved(a, b, dir, -d + 1e-9);
+                prop_assert!(sampled(a2, b2).0 >= 0.0 && !sampled(a2, b2).1);
+                for k in 0..16 {
+                    let t = k as f64 * std::f64::consts::TAU / 16.0;
+                    let (a3, b3) = moved(a, b, [t.cos(), t.sin()], -0.99 * d);
+                    prop_assert!(link_clearance(&RECT, a3, b3).0 < 0.0 || sampled(a3, b3).1,
+                        "moved {} along {}, clear", -0.99 * d, t);
+                }
+            }
+        }
+    }
+
+    fn term() -> ClearanceTerm {
+        ClearanceTerm {
+            weight: 2.0,
+            margin: 0.8,
+            obstacles: vec![RECT.to_vec()],
+            above: vec![AboveBox {
+                x_lo: 2.0,
+                x_hi: 4.0,
+                top: 2.5,
+            }],
+        }
+    }
+
+    /// Each active residual's q against central differences of its value, over poses of a
+    /// 4-link arm that put links beside, near and through the rectangle, and a target over
+    /// it; a derivative is compared where the active set is the same on both sides.
+    #[test]
+    fn hinge_gradients_match_finite_differences() {
+        let links = [3.0, 2.5, 2.0, 1.5];
+        let t = term();
+        let hinges = |beta: &[f64]| {
+            let mut v = Vec::new();
+            t.hinges(&links, 2.25, 0, [3.0, 3.0], beta, &mut v);
+            v
+        };
+        let (mut checked, mut kinds) = (0, [0usize; 2]);
+        for k in 0..200 {
+            let beta: Vec<f64> = (0..4)
+                .map(|j| ((k * 7 + j * 13) as f64 * 0.618).sin() * 1.4)
+                .collect();
+            let hs = hinges(&beta);
+            for (idx, h) in hs.iter().enumerate() {
+                for j in 0..links.len() {
+                    let eps = 1e-6;
+                    let (mut up, mut down) = (beta.clone(), beta.clone());
+                    up[j] += eps;
+                    down[j] -= eps;
+                    let (hu, hd) = (hinges(&up), hinges(&down));
+                    if hu.len() != hs.len() || hd.len() != hs.len() {
+                        continue;
+                    }
+                    let fd = (hu[idx].r - hd[idx].r) / (2.0 * eps);
+                    assert!(
+                        (fd + h.q[j]).abs() < 1e-5 * (1.0 + fd.abs()),
+                        "pose {beta:?} residual {idx} joint {j}: fd {fd}, -q {}",
+                        -h.q[j]
+                    );
+                    checked += 1;
+                }
+                kinds[usize::from(h.r > t.weight / 2.25 * t.margin)] += 1;
+            }
+        }
+        assert!(checked >= 500, "only {checked} derivatives checked");
+        assert!(kinds[0] > 0 && kinds[1] > 0, "near and crossing: {kinds:?}");
+    }
+
+    /// A pose that keeps the margin everywhere has no residual; over the obstacle a last
+    /// link pointing up has one.
+    #[test]
+    fn hinges_only_where_the_margin_is_broken() {
+        let t = term();
+        let links = [1.0, 1.0];
+        let mut v = Vec::new();
+        // Straight along -x: far from the rectangle, target not over it.
+        t.hinges(
+            &links,
+            1.0,
+            3,
+            [-2.0, 0.0],
+            &[std::f64::consts::PI, 0.0],
+            &mut v,
+        );
+        assert!(v.is_empty(), "{v:?}");
+        // Up the y axis to (0, 2), then along +x to (1, 2)... the target given as over it.
+        t.hinges(
+            &links,
+            1.0,
+            3,
+            [3.0, 3.0],
+            &[std::f64::consts::FRAC_PI_2, -std::f64::consts::FRAC_PI_2],
+            &mut v,
+        );
+        assert_eq!(v.len(), 1, "{v:?}");
+        assert_eq!(v[0].row, 3);
+        assert!(
+            (v[0].r - 2.0 * 0.8).abs() < 1e-12,
+            "drop 0 under margin 0.8: {}",
+            v[0].r
+        );
+    }
+}
