@@ -22,7 +22,9 @@
 //! Trainbr's N counts the angle and end-point residuals only: these are zero at most rows,
 //! and an N that followed the active set would move beta from epoch to epoch.
 
+use super::mlp::{Batch, Forward, Mlp};
 use crate::geometry::AboveBox;
+use nalgebra::DMatrix;
 
 /// The clearance term: its weight, margin and the scenario's obstacles.
 #[derive(Clone, Debug, PartialEq)]
@@ -261,6 +263,43 @@ impl ClearanceTerm {
             });
         }
     }
+}
+
+/// The clearance residuals' part of JᵀJ: for each, the row q G_s of J (hidden weight
+/// (j, c): (Σ_k q_k g_k w2_kj) d_sj ũ_sc; output weight (k, m): q_k g_k h̃_sm), then AᵀA.
+pub(crate) fn add_to_gauss_newton(
+    net: &Mlp,
+    batch: &Batch,
+    f: &Forward,
+    hinges: &[Hinge],
+    jj: &mut DMatrix<f64>,
+) {
+    if hinges.is_empty() {
+        return;
+    }
+    let (h, n) = (net.hidden(), net.outputs());
+    let mut a = DMatrix::zeros(hinges.len(), net.n_params());
+    for (i, hg) in hinges.iter().enumerate() {
+        let s = hg.row;
+        for j in 0..h {
+            let w: f64 = (0..n)
+                .map(|k| hg.q[k] * batch.gain[k] * net.w2[(k, j)])
+                .sum();
+            let hv = f.ht[(s, j)];
+            let d = w * (1.0 - hv * hv);
+            for c in 0..3 {
+                a[(i, 3 * j + c)] = d * batch.u[(s, c)];
+            }
+        }
+        for k in 0..n {
+            let o = 3 * h + k * (h + 1);
+            let qg = hg.q[k] * batch.gain[k];
+            for m in 0..=h {
+                a[(i, o + m)] = qg * f.ht[(s, m)];
+            }
+        }
+    }
+    jj.gemm(1.0, &a.transpose(), &a, 1.0);
 }
 
 #[cfg(test)]

@@ -318,7 +318,7 @@ impl EndGaussNewton {
             add_cross(&mut self.mixed, &self.ab, &self.uh, len);
         }
         self.scatter(net, jj);
-        add_hinges(net, batch, f, &end.hinges, jj);
+        super::clearance::add_to_gauss_newton(net, batch, f, &end.hinges, jj);
     }
 
     /// The sums into their places in JᵀJ.
@@ -441,37 +441,6 @@ impl EndGaussNewton {
             }
         }
     }
-}
-
-/// The clearance residuals' part of JᵀJ: for each, the row q G_s of J (hidden weight
-/// (j, c): (Σ_k q_k g_k w2_kj) d_sj ũ_sc; output weight (k, m): q_k g_k h̃_sm), then AᵀA.
-fn add_hinges(net: &Mlp, batch: &Batch, f: &Forward, hinges: &[Hinge], jj: &mut DMatrix<f64>) {
-    if hinges.is_empty() {
-        return;
-    }
-    let (h, n) = (net.hidden(), net.outputs());
-    let mut a = DMatrix::zeros(hinges.len(), net.n_params());
-    for (i, hg) in hinges.iter().enumerate() {
-        let s = hg.row;
-        for j in 0..h {
-            let w: f64 = (0..n)
-                .map(|k| hg.q[k] * batch.gain[k] * net.w2[(k, j)])
-                .sum();
-            let hv = f.ht[(s, j)];
-            let d = w * (1.0 - hv * hv);
-            for c in 0..3 {
-                a[(i, 3 * j + c)] = d * batch.u[(s, c)];
-            }
-        }
-        for k in 0..n {
-            let o = 3 * h + k * (h + 1);
-            let qg = hg.q[k] * batch.gain[k];
-            for m in 0..=h {
-                a[(i, o + m)] = qg * f.ht[(s, m)];
-            }
-        }
-    }
-    jj.gemm(1.0, &a.transpose(), &a, 1.0);
 }
 
 /// acc += (the first `len` rows of a)ᵀ (the first `len` rows of b), through a transposed
