@@ -248,3 +248,49 @@ fn mid_obstacle_with_defaults_keeps_the_dense_path_feasible() {
     assert_eq!(summary["path_crosses_seam"], false);
     assert_eq!(summary["coverage_pct"], 100.0);
 }
+
+/// The clearance options are refused before any work; its default follows the end-point
+/// term, which it needs, so `--position-weight 0` alone is not refused.
+#[test]
+fn clearance_options_are_checked_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = small_scenario(dir.path());
+    let out_dir = dir.path().join("out");
+    let out = run(
+        &["-q", "--position-weight", "0", "--clearance-weight", "5"],
+        &f,
+        &out_dir,
+    );
+    assert_one_line_bad_input(&out, "--clearance-weight 5 needs --position-weight > 0");
+    let out = run(&["-q", "--clearance-margin", "-1"], &f, &out_dir);
+    assert_one_line_bad_input(
+        &out,
+        "--clearance-margin must be a finite length > 0, not -1",
+    );
+    let out = run(&["-q", "--clearance-weight", "inf"], &f, &out_dir);
+    assert_one_line_bad_input(
+        &out,
+        "--clearance-weight must be a finite number >= 0, not inf",
+    );
+    assert!(!out_dir.exists());
+    let out = run(
+        &[
+            "-q",
+            "--position-weight",
+            "0",
+            "--runs",
+            "1",
+            "--methods",
+            "br",
+        ],
+        &f,
+        &out_dir,
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (_, info) = preselect::nn::json::load(&out_dir.join("best-br.json")).unwrap();
+    assert_eq!((info.position_weight, info.clearance_weight), (0.0, 0.0));
+}

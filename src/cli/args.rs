@@ -2,7 +2,7 @@
 //! Checks clap cannot express live in [`super::config`].
 
 use clap::{Parser, Subcommand, ValueEnum};
-use preselect::experiment::{DEFAULT_CLEARANCE_WEIGHT, DEFAULT_POSITION_WEIGHT};
+use preselect::experiment::DEFAULT_POSITION_WEIGHT;
 use preselect::nn::Method;
 use preselect::nn::position::DEFAULT_EPOCHS;
 use preselect::sampling::BackendChoice;
@@ -183,14 +183,10 @@ pub struct RunArgs {
     /// obstacle (or through it), or over an obstacle lets the last link drop less than the
     /// margin, a residual w (margin - clearance) / L. The rows are feasible but a fit of
     /// them need not be; this keeps the network's own poses clear. 0 leaves it out; no
-    /// effect without obstacles.
-    #[arg(
-        long,
-        value_name = "W",
-        allow_negative_numbers = true,
-        default_value_t = DEFAULT_CLEARANCE_WEIGHT
-    )]
-    pub clearance_weight: f64,
+    /// effect without obstacles. Default: 10 with the end-point term, 0 with
+    /// --position-weight 0 (the term needs it).
+    #[arg(long, value_name = "W", allow_negative_numbers = true)]
+    pub clearance_weight: Option<f64>,
     /// The clearance term's margin in length units. Default: 0.04 of the mean link length
     /// (1 for links of 25).
     #[arg(long, value_name = "M", allow_negative_numbers = true)]

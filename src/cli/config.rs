@@ -5,7 +5,7 @@ use super::args::{BenchArgs, EvalArgs, GenerateArgs, MethodArg, RunArgs, Samplin
 use super::exit::bad;
 use anyhow::Result;
 use preselect::bench::BenchOptions;
-use preselect::experiment::RunOptions;
+use preselect::experiment::{DEFAULT_CLEARANCE_WEIGHT, RunOptions};
 use preselect::nn::position::check_weight;
 use preselect::nn::{Method, Mlp};
 use preselect::sampling::BackendChoice;
@@ -106,7 +106,12 @@ pub fn run(a: &RunArgs) -> Result<Run> {
     at_least_one("--epochs", a.epochs)?;
     at_least_one("--position-epochs", a.position_epochs)?;
     check_weight(a.position_weight)?;
-    check_clearance(a.clearance_weight, a.clearance_margin, a.position_weight)?;
+    let clearance_weight = a.clearance_weight.unwrap_or(if a.position_weight > 0.0 {
+        DEFAULT_CLEARANCE_WEIGHT
+    } else {
+        0.0
+    });
+    check_clearance(clearance_weight, a.clearance_margin, a.position_weight)?;
     let methods = methods(&a.methods)?;
     let sampling = sampling(&a.sampling)?;
     let s = &sampling.scenario;
@@ -133,7 +138,7 @@ pub fn run(a: &RunArgs) -> Result<Run> {
             train_seed: a.train_seed,
             position_weight: a.position_weight,
             position_epochs: a.position_epochs,
-            clearance_weight: a.clearance_weight,
+            clearance_weight,
             clearance_margin: a.clearance_margin,
         },
         sampling,
