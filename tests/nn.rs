@@ -1169,7 +1169,8 @@ fn cli_trains_with_the_clearance_term_on_the_obstacles_of_a_scenario() {
     let o = preselect(&["run", "--help"]);
     let help = String::from_utf8_lossy(&o.stdout);
     assert!(
-        help.contains("--clearance-weight <W>") && help.contains("[default: 10]"),
+        help.contains("--clearance-weight <W>")
+            && help.contains("Default: 10 with the end-point term"),
         "{help}"
     );
 }
