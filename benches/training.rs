@@ -1,7 +1,8 @@
 //! Bayesian regularization at the paper's size: 2-19-7, 1680 rows, 1000 epochs (target: under
 //! 2 s on the 2-core development machine), on the angles alone, with the end-point term
 //! at `run`'s default weight (its 80 more epochs on both residual kinds: target at most
-//! twice the first), and with `run`'s clearance term too, on obstacle-refined's obstacle. `PRESELECT_BENCH_DATA=path/to/dataset.csv` times a real dataset of the
+//! twice the first), and with `run`'s clearance term too, on obstacle-refined's obstacle.
+//! `PRESELECT_BENCH_DATA=path/to/dataset.csv` times a real dataset of the
 //! paper's arm (7 links of 25); otherwise a smooth synthetic one of 1680 rows.
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};

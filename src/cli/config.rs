@@ -218,13 +218,8 @@ pub fn bench(a: &BenchArgs) -> Result<Bench> {
     })
 }
 
-/// The clearance options as [`preselect::nn::clearance::check`] sees them, before any work.
+/// The clearance options, refused before any work.
 fn check_clearance(weight: f64, margin: Option<f64>, position_weight: f64) -> Result<()> {
-    let term = preselect::nn::clearance::ClearanceTerm {
-        weight,
-        margin: margin.unwrap_or(1.0),
-        obstacles: Vec::new(),
-        above: Vec::new(),
-    };
-    preselect::nn::clearance::check(&term, position_weight).or_else(|e| bad(e.to_string()))
+    preselect::nn::clearance::check_options(weight, margin, position_weight)
+        .or_else(|e| bad(e.to_string()))
 }

@@ -23,7 +23,7 @@
 //! and an N that followed the active set would move beta from epoch to epoch.
 
 use super::mlp::{Batch, Forward, Mlp};
-use crate::geometry::AboveBox;
+use crate::geometry::{AboveBox, segments_intersect};
 use nalgebra::DMatrix;
 
 /// The clearance term: its weight, margin and the scenario's obstacles.
@@ -43,23 +43,29 @@ pub struct ClearanceTerm {
 /// A weight is finite and >= 0, a margin finite and > 0; the residuals join the end-point
 /// stage, so a weight > 0 needs an end-point weight > 0.
 pub fn check(c: &ClearanceTerm, position_weight: f64) -> Result<(), super::NnError> {
+    check_options(c.weight, Some(c.margin), position_weight)
+}
+
+/// [`check`] on the options as given, before a term is built (`margin` None: the default).
+pub fn check_options(
+    weight: f64,
+    margin: Option<f64>,
+    position_weight: f64,
+) -> Result<(), super::NnError> {
     let fail = |m: String| Err(super::NnError::Options(m));
-    if !(c.weight.is_finite() && c.weight >= 0.0) {
+    if !(weight.is_finite() && weight >= 0.0) {
         return fail(format!(
-            "--clearance-weight must be a finite number >= 0, not {}",
-            c.weight
+            "--clearance-weight must be a finite number >= 0, not {weight}"
         ));
     }
-    if !(c.margin.is_finite() && c.margin > 0.0) {
+    if let Some(m) = margin.filter(|m| !(m.is_finite() && *m > 0.0)) {
         return fail(format!(
-            "--clearance-margin must be a finite length > 0, not {}",
-            c.margin
+            "--clearance-margin must be a finite length > 0, not {m}"
         ));
     }
-    if c.weight > 0.0 && position_weight == 0.0 {
+    if weight > 0.0 && position_weight == 0.0 {
         return fail(format!(
-            "--clearance-weight {} needs --position-weight > 0: its residuals join the end-point stage of training",
-            c.weight
+            "--clearance-weight {weight} needs --position-weight > 0: its residuals join the end-point stage of training"
         ));
     }
     Ok(())
@@ -117,7 +123,7 @@ pub fn link_clearance(poly: &[[f64; 2]], a: [f64; 2], b: [f64; 2]) -> (f64, [f64
     let (db, gb) = signed_distance(poly, b);
     let n = poly.len();
     let crossing =
-        da <= 0.0 || db <= 0.0 || (0..n).any(|i| segments_cross(a, b, poly[i], poly[(i + 1) % n]));
+        da <= 0.0 || db <= 0.0 || (0..n).any(|i| meets(a, b, poly[i], poly[(i + 1) % n]));
     if crossing {
         return depth(poly, a, b);
     }
@@ -134,6 +140,13 @@ pub fn link_clearance(poly: &[[f64; 2]], a: [f64; 2], b: [f64; 2]) -> (f64, [f64
         }
     }
     best
+}
+
+/// The sampler's own test of a link meeting an edge (`geometry::segments_intersect`, exact
+/// on f32), so that crossing means what it means to F3.
+fn meets(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
+    let f = |p: [f64; 2]| [p[0] as f32, p[1] as f32];
+    segments_intersect(f(a), f(b), f(c), f(d), 0.0)
 }
 
 /// Minus the separating depth of a link that crosses the polygon (see [`link_clearance`]).
@@ -173,16 +186,6 @@ fn depth(poly: &[[f64; 2]], a: [f64; 2], b: [f64; 2]) -> (f64, [f64; 2], [f64; 2
         }
     }
     (-best.0, best.1, best.2)
-}
-
-/// Segments ab and cd cross or touch.
-fn segments_cross(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
-    let orient = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| {
-        (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
-    };
-    let (d1, d2) = (orient(c, d, a), orient(c, d, b));
-    let (d3, d4) = (orient(a, b, c), orient(a, b, d));
-    d1 * d2 <= 0.0 && d3 * d4 <= 0.0
 }
 
 /// The link's and the polygon's bounding boxes are more than `margin` apart: most links,
@@ -349,7 +352,7 @@ mod tests {
     }
 
     proptest! {
-        /// Apart, the clearance is the distance (against fine sampling); crossing, it is
+        /// Apart, the clearance is the distance (against fine sampling, within its resolution); crossing, it is
         /// minus a depth: moving the link that far along the returned direction clears the
         /// rectangle, and 1 % less in any of 16 directions does not.
         #[test]
@@ -362,7 +365,12 @@ mod tests {
             let (least, inside) = sampled(a, b);
             prop_assert!((dir[0].hypot(dir[1]) - 1.0).abs() < 1e-9);
             if least > 1e-6 {
-                prop_assert!((d - least).abs() < 1e-6, "d {} sampled {}", d, least);
+                // Samples h apart overstate the distance by at most sqrt(d² + (h/2)²) - d
+                // (a nearest point halfway between two), and never understate it.
+                let h = (bx - ax).hypot(by - ay) / 20_000.0;
+                let slack = (d * d + h * h / 4.0).sqrt() - d;
+                prop_assert!(d <= least + 1e-12 && least - d <= slack + 1e-12,
+                    "d {} sampled {} slack {}", d, least, slack);
                 prop_assert!((rect_distance(point) - d).abs() < 1e-9);
             } else if inside {
                 prop_assert!(d < 0.0, "crossing, d {}", d);
