@@ -5,7 +5,7 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use preselect::generate::generate;
-use preselect::sampling::cpu::CpuSampler;
+use preselect::sampling::cpu::{CpuSampler, Kernel};
 use preselect::sampling::{Backend, Draw, Params, SampleBatch, Tables};
 use preselect::scenario::{Grid, builtin};
 use std::hint::black_box;
@@ -29,10 +29,12 @@ fn sampler(c: &mut Criterion) {
     let mut g = c.benchmark_group("cpu_sampler_obstacle");
     g.throughput(Throughput::Elements(BATCH));
     g.sample_size(20).measurement_time(Duration::from_secs(8));
-    for (threads, lanes) in [(1, 16), (2, 16), (1, 8), (2, 8)] {
-        let cpu = CpuSampler::new(threads).with_lanes(lanes);
+    // Every kernel this CPU runs (chosen at run time), on one and two threads.
+    let kernels = Kernel::ALL.into_iter().filter(|k| k.supported());
+    for (kernel, threads) in kernels.flat_map(|k| [(k, 1), (k, 2)]) {
+        let cpu = CpuSampler::new(threads).with_lanes(kernel.lanes());
         let mut first = 0u64;
-        g.bench_function(format!("{threads}_threads_{}_lanes", cpu.lanes()), |b| {
+        g.bench_function(format!("{threads}_threads_{}", cpu.kernel().name()), |b| {
             b.iter(|| {
                 let r = cpu.run(
                     &tables,

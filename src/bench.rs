@@ -3,6 +3,7 @@
 
 use crate::generate::{self, GenerateError, Generated};
 use crate::progress::{Progress, Silent};
+use crate::sampling::cpu::Kernel;
 use crate::sampling::{
     Backend, BackendChoice, Draw, Params, SampleBatch, SamplingError, Tables, kernel,
 };
@@ -39,6 +40,11 @@ pub struct BenchRow {
 #[derive(Clone, Debug)]
 pub struct BenchReport {
     pub scenario: String,
+    /// The CPU's model name, where the system tells it.
+    pub cpu: Option<String>,
+    /// The CPU sampler's kernel, and the kernels this CPU can run, widest first.
+    pub kernel: Kernel,
+    pub kernels: Vec<Kernel>,
     pub rows: Vec<BenchRow>,
     /// Nanoseconds to re-derive one candidate's angles on the CPU, and to read them back
     /// from the GPU instead (at the measured readback bandwidth).
@@ -171,10 +177,22 @@ pub fn bench(
     }
     Ok(BenchReport {
         scenario: s.name.clone(),
+        cpu: cpu_model(),
+        kernel: Kernel::detect(),
+        kernels: Kernel::ALL.into_iter().filter(|k| k.supported()).collect(),
         rows,
         rederive_ns: rederive_ns(&params),
         readback_ns,
     })
+}
+
+/// The first "model name" of /proc/cpuinfo (Linux).
+fn cpu_model() -> Option<String> {
+    let info = std::fs::read_to_string("/proc/cpuinfo").ok()?;
+    info.lines()
+        .find_map(|l| l.strip_prefix("model name"))
+        .and_then(|l| l.split_once(':'))
+        .map(|(_, m)| m.trim().to_string())
 }
 
 /// Nanoseconds to re-derive a candidate's angles from its key with the CPU stream.
@@ -197,6 +215,13 @@ fn rederive_ns(p: &Params) -> f64 {
 impl BenchReport {
     pub fn table(&self) -> String {
         let mut out = format!("preselect bench: {}\n", self.scenario);
+        let runs: Vec<&str> = self.kernels.iter().map(|k| k.name()).collect();
+        out.push_str(&format!(
+            "  cpu: {}; sampler kernel {} (this CPU runs: {})\n",
+            self.cpu.as_deref().unwrap_or("unknown model"),
+            self.kernel.name(),
+            runs.join(", ")
+        ));
         for r in &self.rows {
             out.push_str(&format!("  {}\n", r.executor));
         }

@@ -122,6 +122,7 @@ pub fn summary_json(g: &Generated, s: &Scenario, write_seconds: f64) -> serde_js
         "stage_seconds": stages,
         "seed": g.seed,
         "backend": g.backend,
+        "cpu_kernel": g.cpu_kernel,
         "adapter": g.adapter,
         "scenario": scenario,
     })

@@ -51,6 +51,8 @@ pub enum ViewerError {
     Format { file: String, reason: String },
     #[error("cannot write {file}: {reason}")]
     Write { file: String, reason: String },
+    #[error("--out {file}: {reason}")]
+    BadOut { file: String, reason: String },
 }
 
 impl ViewerError {
@@ -233,13 +235,71 @@ pub fn html(data: &ViewerData) -> String {
 
 /// Loads `dir` and writes its page to `out` (default `dir/viewer.html`); returns the path.
 pub fn write(dir: &Path, out: Option<&Path>) -> Result<PathBuf, ViewerError> {
+    if let Some(out) = out {
+        check_out(dir, out)?;
+    }
     let page = html(&load(dir)?);
     let file = out.map_or_else(|| dir.join(FILE_NAME), Path::to_path_buf);
-    crate::io::write_atomic(&file, page.as_bytes()).map_err(|e| ViewerError::Write {
+    let write_error = |e: std::io::Error| ViewerError::Write {
         file: file.display().to_string(),
         reason: e.to_string(),
-    })?;
+    };
+    crate::io::write_atomic(&file, page.as_bytes()).map_err(write_error)?;
+    if out.is_none() {
+        // The run folder stays one preselect may replace.
+        crate::io::record_in_manifest(dir).map_err(write_error)?;
+    }
     Ok(file)
+}
+
+/// A page file that can be written, found before any work: a file in an existing, writable
+/// folder, not a folder, and not a file of the run folder other than its page (which would
+/// replace the run's own data with HTML).
+fn check_out(dir: &Path, out: &Path) -> Result<(), ViewerError> {
+    let bad = |reason: String| ViewerError::BadOut {
+        file: out.display().to_string(),
+        reason,
+    };
+    if out.is_dir() {
+        return Err(bad(
+            "a folder; name the page's file, e.g. DIR/viewer.html".into()
+        ));
+    }
+    let Some(name) = out.file_name() else {
+        return Err(bad("names no file".into()));
+    };
+    let parent = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let parent = std::fs::canonicalize(parent).map_err(|e| {
+        bad(format!(
+            "its folder {} cannot be used: {e}",
+            parent.display()
+        ))
+    })?;
+    if !parent.is_dir() {
+        return Err(bad(format!("{} is not a folder", parent.display())));
+    }
+    if let Ok(run) = std::fs::canonicalize(dir)
+        && parent.starts_with(&run)
+        && (parent != run || name != FILE_NAME)
+    {
+        return Err(bad(format!(
+            "inside the run folder {}, whose files it would replace; only {FILE_NAME} may be written there (leave out --out)",
+            dir.display()
+        )));
+    }
+    tempfile::Builder::new()
+        .prefix(".preselect-write-test.")
+        .tempfile_in(&parent)
+        .map(drop)
+        .map_err(|e| {
+            bad(format!(
+                "its folder {} is not writable: {e}",
+                parent.display()
+            ))
+        })
 }
 
 /// The resolved scenario `run` recorded in `summary.json`.

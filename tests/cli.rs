@@ -375,7 +375,13 @@ fn generate_writes_the_four_files_and_no_temporaries() {
     names.sort();
     assert_eq!(
         names,
-        ["dataset.csv", "pools.csv", "seams.csv", "summary.json"]
+        [
+            ".preselect-manifest.json",
+            "dataset.csv",
+            "pools.csv",
+            "seams.csv",
+            "summary.json"
+        ]
     );
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(

@@ -666,3 +666,235 @@ fn item_14_messages_name_the_option_or_field() {
         "{err}"
     );
 }
+
+// ---- the second catalogue (issue 24): links, foreign folders, targets checked up front ----
+
+fn generate_into(out: &Path) -> Output {
+    bin()
+        .args([
+            "generate",
+            "-q",
+            "--backend",
+            "cpu",
+            "-s",
+            "obstacle",
+            "--out",
+        ])
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
+fn assert_exit_2(out: &Output, needles: &[&str]) -> String {
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    for n in needles {
+        assert!(err.contains(n), "stderr lacks {n:?}: {err}");
+    }
+    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+    err
+}
+
+/// 24.1: a folder is preselect's by its manifest, not by a file named `summary.json`; one
+/// `train` wrote is recognised too.
+#[test]
+fn second_1_a_foreign_folder_with_a_summary_json_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let other = dir.path().join("other");
+    std::fs::create_dir_all(other.join("src")).unwrap();
+    std::fs::write(
+        other.join("summary.json"),
+        r#"{"project": "my other tool"}"#,
+    )
+    .unwrap();
+    std::fs::write(other.join("notes.txt"), "mine").unwrap();
+    std::fs::write(other.join("src/main.c"), "int main;").unwrap();
+    let listing = |d: &Path| {
+        let mut v: Vec<_> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        v.sort();
+        v
+    };
+    let before = listing(&other);
+    assert_exit_2(&generate_into(&other), &["did not write", "manifest"]);
+    assert_eq!(listing(&other), before);
+    assert!(other.join("src/main.c").exists());
+
+    // A folder preselect wrote, with one file of the user's added, is refused too.
+    let ours = dir.path().join("ours");
+    assert!(generate_into(&ours).status.success());
+    std::fs::write(ours.join("notes.txt"), "mine").unwrap();
+    assert_exit_2(&generate_into(&ours), &["did not write", "notes.txt"]);
+    assert!(ours.join("notes.txt").exists());
+    std::fs::remove_file(ours.join("notes.txt")).unwrap();
+    assert!(generate_into(&ours).status.success());
+
+    // `train`'s folder is preselect's: another `train` and a `generate` may replace it.
+    let data = ours.join("dataset.csv");
+    let nets = dir.path().join("nets");
+    let t = train(&data, &nets, &[]);
+    assert!(t.status.success(), "{}", String::from_utf8_lossy(&t.stderr));
+    let t = train(&data, &nets, &["--method", "lm"]);
+    assert!(t.status.success(), "{}", String::from_utf8_lossy(&t.stderr));
+    assert!(nets.join("net-br-1.json").exists() && nets.join("net-lm-1.json").exists());
+    let g = generate_into(&nets);
+    assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
+    assert!(!nets.join("net-br-1.json").exists(), "replaced as a set");
+}
+
+/// 24.2: no temporary, probe or lock file is written through a link someone planted.
+#[cfg(unix)]
+#[test]
+fn second_2_planted_links_are_never_written_through() {
+    use std::os::unix::fs::symlink;
+    let dir = tempfile::tempdir().unwrap();
+    let victim = dir.path().join("victim.txt");
+    let precious = "the victim's bytes";
+    std::fs::write(&victim, precious).unwrap();
+    let intact = || assert_eq!(std::fs::read_to_string(&victim).unwrap(), precious);
+
+    // The lock beside the folder.
+    let out = dir.path().join("out");
+    symlink(&victim, dir.path().join(".out.preselect-lock")).unwrap();
+    assert_exit_2(&generate_into(&out), &["lock", "symbolic link"]);
+    intact();
+    assert!(!out.exists());
+
+    // eval's temporary and the writability probe, in its --out folder.
+    let run = dir.path().join("gen");
+    assert!(generate_into(&run).status.success());
+    let nets = dir.path().join("nets");
+    assert!(train(&run.join("dataset.csv"), &nets, &[]).status.success());
+    let evald = dir.path().join("evald");
+    std::fs::create_dir(&evald).unwrap();
+    symlink(&victim, evald.join(".eval.csv.tmp")).unwrap();
+    symlink(&victim, evald.join(".preselect-write-test")).unwrap();
+    let e = bin()
+        .args(["eval", "--scenario", "obstacle", "--net"])
+        .arg(nets.join("net-br-1.json"))
+        .arg("--out")
+        .arg(&evald)
+        .output()
+        .unwrap();
+    assert!(e.status.success(), "{}", String::from_utf8_lossy(&e.stderr));
+    assert!(evald.join("eval.csv").is_file());
+    intact();
+
+    // view's temporary beside its --out file.
+    symlink(&victim, dir.path().join(".page.html.tmp")).unwrap();
+    let page = dir.path().join("page.html");
+    let v = bin().arg("view").arg(&run).arg("--out").arg(&page).output();
+    let v = v.unwrap();
+    assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stderr));
+    assert!(std::fs::read_to_string(&page).unwrap().contains("<html"));
+    intact();
+}
+
+/// 24.3, 24.7: `--out` that is a link is followed once (the output goes where it points, the
+/// link stays); a dangling link, a loop, `.` and a mount point are refused before any work.
+#[cfg(unix)]
+#[test]
+fn second_3_7_links_and_impossible_targets_are_settled_up_front() {
+    use std::os::unix::fs::symlink;
+    let dir = tempfile::tempdir().unwrap();
+    let real = dir.path().join("real");
+    assert!(generate_into(&real).status.success());
+    let link = dir.path().join("link");
+    symlink(&real, &link).unwrap();
+    let g = generate_into(&link);
+    assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
+    assert!(
+        std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    assert!(real.join("dataset.csv").is_file());
+    assert!(
+        !siblings(&real)
+            .iter()
+            .any(|n| n.contains("staging") || n.contains("-old"))
+    );
+
+    symlink(dir.path().join("nowhere"), dir.path().join("dangling")).unwrap();
+    symlink(dir.path().join("loop"), dir.path().join("loop")).unwrap();
+    for (out, needle) in [
+        (dir.path().join("dangling"), "leads to no folder"),
+        (dir.path().join("loop"), "leads to no folder"),
+        (real.join("."), "no folder of its own"),
+        (real.join(".."), "no folder of its own"),
+        (Path::new("/proc").to_path_buf(), "mount point"),
+    ] {
+        let started = std::time::Instant::now();
+        assert_exit_2(&generate_into(&out), &[needle]);
+        assert!(
+            started.elapsed().as_secs() < 5,
+            "{out:?}: refused only after work"
+        );
+    }
+    assert!(
+        real.join("dataset.csv").is_file(),
+        "the folder is untouched"
+    );
+}
+
+/// 24.4: `view --out` never replaces a file of the run folder but its page.
+#[test]
+fn second_4_view_never_overwrites_the_runs_own_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("gen");
+    assert!(generate_into(&run).status.success());
+    let before = snapshot(&run);
+    for name in ["summary.json", "dataset.csv", "page.html"] {
+        let v = bin()
+            .arg("view")
+            .arg(&run)
+            .arg("--out")
+            .arg(run.join(name))
+            .output()
+            .unwrap();
+        assert_exit_2(&v, &["inside the run folder"]);
+    }
+    assert_eq!(snapshot(&run), before);
+    // Its own page may be written there, and the folder stays preselect's.
+    let v = bin()
+        .arg("view")
+        .arg(&run)
+        .arg("--out")
+        .arg(run.join("viewer.html"))
+        .output()
+        .unwrap();
+    assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stderr));
+    let v = bin().arg("view").arg(&run).output().unwrap();
+    assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stderr));
+    assert!(
+        generate_into(&run).status.success(),
+        "still preselect's folder"
+    );
+}
+
+/// 24.9: `view` refuses an impossible `--out` with exit 2, before any work.
+#[test]
+fn second_9_view_refuses_an_impossible_out_with_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("gen");
+    assert!(generate_into(&run).status.success());
+    let file = dir.path().join("file");
+    std::fs::write(&file, "").unwrap();
+    for out in [
+        dir.path().to_path_buf(),
+        dir.path().join("missing/page.html"),
+        file.join("page.html"),
+    ] {
+        let v = bin()
+            .arg("view")
+            .arg(&run)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert_exit_2(&v, &["--out"]);
+    }
+}

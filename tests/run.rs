@@ -64,6 +64,7 @@ fn run_writes_every_output_and_a_readable_report() {
         .collect();
     names.sort();
     let want = [
+        ".preselect-manifest.json",
         "arm.gif",
         "arm.png",
         "best-br.json",
@@ -84,6 +85,23 @@ fn run_writes_every_output_and_a_readable_report() {
         "viewer.html",
     ];
     assert_eq!(names, want, "exactly these files, no temporaries");
+    // The manifest by which preselect knows the folder as its own lists every other file.
+    let manifest: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out_dir.join(".preselect-manifest.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(manifest["written_by"], "preselect");
+    let listed: Vec<&str> = manifest["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert_eq!(
+        listed,
+        want[1..],
+        "the manifest lists every file but itself"
+    );
     let report = std::fs::read_to_string(out_dir.join("report.md")).unwrap();
     for section in [
         "## Generation",

@@ -14,11 +14,12 @@ use preselect::{dataset, experiment, io};
 use std::path::Path;
 use std::time::Instant;
 
-/// The output folder of `run` and `generate`: refused unless it may be replaced, locked,
-/// and staged before any work.
-fn replaced_output(out: &Path) -> Result<Output> {
-    io::check_replaceable(out)?;
-    Ok(Output::begin(out)?)
+/// The output folder of `run`, `generate` and `train`: resolved (a link followed once),
+/// refused unless it may be replaced, locked, and staged before any work.
+pub fn replaced_output(out: &Path) -> Result<Output> {
+    let target = io::resolve_out(out)?;
+    io::check_replaceable(&target)?;
+    Ok(Output::begin(&target)?)
 }
 
 /// Says, once, that sampling continued on the CPU after the GPU failed.
@@ -109,13 +110,15 @@ pub fn writable(dir: &Path) -> Result<()> {
             dir.display()
         ))
     })?;
-    let probe = dir.join(".preselect-write-test");
-    std::fs::write(&probe, b"").map_err(|e| {
-        BadInput(format!(
-            "output folder {} is not writable: {e}",
-            dir.display()
-        ))
-    })?;
-    let _ = std::fs::remove_file(probe);
+    // A new file of an unpredictable name (removed on drop), never a planted link.
+    tempfile::Builder::new()
+        .prefix(".preselect-write-test.")
+        .tempfile_in(dir)
+        .map_err(|e| {
+            BadInput(format!(
+                "output folder {} is not writable: {e}",
+                dir.display()
+            ))
+        })?;
     Ok(())
 }

@@ -115,6 +115,7 @@ pub fn run(a: &RunArgs) -> Result<Run> {
     let methods = methods(&a.methods)?;
     let sampling = sampling(&a.sampling)?;
     let s = &sampling.scenario;
+    check_margin(a.clearance_margin, s)?;
     let params = Mlp::param_count(a.hidden, s.n_links());
     let rows = s.max_rows();
     if rows < params {
@@ -164,6 +165,8 @@ pub fn train(a: &TrainArgs) -> Result<Option<Scenario>> {
             ));
         }
     }
+    // A margin given is checked even where no weight uses it (and with --finetune).
+    check_clearance(0.0, a.clearance_margin, 0.0)?;
     if let Some(w) = a.clearance_weight {
         if w > 0.0 && a.scenario.is_none() {
             return bad(format!(
@@ -174,11 +177,18 @@ pub fn train(a: &TrainArgs) -> Result<Option<Scenario>> {
             check_clearance(w, a.clearance_margin, a.position_weight.unwrap_or(0.0))?;
         }
     }
-    a.scenario
-        .as_deref()
-        .map(Scenario::resolve)
-        .transpose()
-        .map_err(Into::into)
+    let scenario = a.scenario.as_deref().map(Scenario::resolve).transpose()?;
+    if let Some(s) = &scenario {
+        check_margin(a.clearance_margin, s)?;
+    }
+    Ok(scenario)
+}
+
+/// The clearance margin against the arm it trains.
+fn check_margin(margin: Option<f64>, s: &Scenario) -> Result<()> {
+    let links = &s.arm.links;
+    let mean = links.iter().sum::<f64>() / links.len() as f64;
+    preselect::nn::clearance::check_margin(margin, mean).or_else(|e| bad(e.to_string()))
 }
 
 pub struct Eval {

@@ -2,10 +2,9 @@
 //! the library's trainings; files appear together in `--out` when all is done.
 
 use super::args::{EvalArgs, TrainArgs};
-use super::commands::writable;
+use super::commands::{replaced_output, writable};
 use super::config;
 use super::exit::{DONE, bad};
-use super::interrupt::Output;
 use super::progress::Bars;
 use anyhow::{Context, Result};
 use preselect::nn::runs::{RunPlan, summary_line, train_runs};
@@ -68,7 +67,7 @@ fn runs(a: &TrainArgs, data: &Dataset, s: Option<&Scenario>, progress: &Bars) ->
         ),
     };
     plan.options(a.seed).check()?;
-    let output = Output::begin(&a.out)?;
+    let output = replaced_output(&a.out)?;
     let mut history = History::new();
     let trained = train_runs(data, &plan, &mut history, progress, &mut |r| {
         let label = format!("{} run {}/{}", r.method, r.run, a.runs);
@@ -127,7 +126,7 @@ fn finetune(
         ),
     };
     opts.check()?;
-    let output = Output::begin(&a.out)?;
+    let output = replaced_output(&a.out)?;
     let mut history = History::new();
     let label = format!("finetune {method} ({} rows near the path)", near.rows());
     progress.start(&label, "epochs", a.epochs as u64);
@@ -180,6 +179,9 @@ pub fn eval(a: &EvalArgs) -> Result<u8> {
         let path = dir.join("eval.csv");
         nn::write_atomic(&path, &eval::csv_bytes(&rows))
             .with_context(|| format!("cannot write {}", path.display()))?;
+        // A run folder stays one preselect may replace.
+        preselect::io::record_in_manifest(dir)
+            .with_context(|| format!("cannot write {}", dir.display()))?;
     }
     let mut out = std::io::stdout().lock();
     writeln!(

@@ -140,7 +140,7 @@ pub(super) fn report_md(s: &Scenario, o: &RunOutcome, opts: &RunOptions) -> Stri
     let mut r = String::new();
     let _ = writeln!(r, "# preselect run: `{}`\n", s.name);
     if !s.description.is_empty() {
-        let _ = writeln!(r, "{}\n", s.description);
+        let _ = writeln!(r, "{}\n", markdown_text(&s.description));
     }
     r += &generation_md(s, g);
     r += &coverage_md(s, g);
@@ -383,4 +383,39 @@ fn figures_md() -> String {
         let _ = writeln!(r, "![{f}]({f})");
     }
     r
+}
+
+/// `text` as plain Markdown text: HTML (a tag, an unclosed `<!--`) and the characters that
+/// would start Markdown syntax are escaped, so a scenario's description shows as written.
+pub fn markdown_text(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '&' => out.push_str("&amp;"),
+            '\\' | '`' | '*' | '_' | '[' | ']' | '#' | '|' => {
+                out.push('\\');
+                out.push(c);
+            }
+            '\n' | '\r' => out.push(' '),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod markdown_tests {
+    use super::markdown_text;
+
+    #[test]
+    fn html_and_markdown_in_a_description_show_as_text() {
+        let t = markdown_text("<b>x</b> <!-- & *y* [l](u) `c`\n# h");
+        assert_eq!(
+            t,
+            "&lt;b&gt;x&lt;/b&gt; &lt;!-- &amp; \\*y\\* \\[l\\](u) \\`c\\` \\# h"
+        );
+        assert!(!t.contains('<') && !t.contains('\n'));
+    }
 }

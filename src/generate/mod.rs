@@ -44,6 +44,8 @@ pub struct Generated {
     pub stages: StageSeconds,
     pub seed: u64,
     pub backend: String,
+    /// The CPU sampler's kernel (`avx512-16`, `avx2-8`, `scalar`), where the CPU sampled.
+    pub cpu_kernel: Option<&'static str>,
     /// The GPU adapter that sampled, if one did.
     pub adapter: Option<AdapterSummary>,
     /// The start tile, and how it was chosen under `start = "auto"`.
@@ -178,6 +180,7 @@ pub fn generate(
         stages,
         seed: s.sampling.seed,
         backend: backend.describe(),
+        cpu_kernel: backend.cpu_kernel().map(|k| k.name()),
         adapter: backend.adapter().cloned(),
         start: refined.smoothed.start,
         start_choice: refined.start_choice,

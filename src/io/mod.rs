@@ -5,7 +5,10 @@
 
 mod staging;
 
-pub use staging::{Staging, StagingError, check_replaceable, clear_stale};
+pub use staging::{
+    MANIFEST, Staging, StagingError, check_replaceable, clear_stale, record_in_manifest,
+    resolve_out,
+};
 
 use std::io::Write;
 use std::path::Path;
@@ -21,21 +24,28 @@ pub fn dataset_columns(n: usize) -> Vec<String> {
     h
 }
 
-/// Writes `bytes` to `path` through a temporary file in the same directory.
+/// Writes `bytes` to `path` through a temporary file in the same directory. The temporary
+/// is created new (`O_EXCL`) under an unpredictable name, so a link planted beside `path`
+/// is never written through; only the final rename touches `path` itself.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let prefix = format!(".{name}.");
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix).suffix(".tmp");
+    // The final file's mode as `File::create` would give it (0666 less the umask), not
+    // tempfile's private 0600.
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    let mut tmp = builder.tempfile_in(dir)?;
+    tmp.write_all(bytes)?;
+    tmp.as_file().sync_all()?;
+    tmp.persist(path).map_err(|e| e.error)?;
+    Ok(())
 }

@@ -9,6 +9,10 @@ use std::fs::{File, OpenOptions};
 use std::io::{Read, Seek, Write};
 use std::path::{Path, PathBuf};
 
+/// The file by which preselect knows its own output folders: who wrote the folder and the
+/// names of every file it wrote there. A folder is replaced only if it holds nothing else.
+pub const MANIFEST: &str = ".preselect-manifest.json";
+
 #[derive(Debug, thiserror::Error)]
 pub enum StagingError {
     #[error("{dir} is being written by another preselect (pid {pid})")]
@@ -18,23 +22,158 @@ pub enum StagingError {
     #[error("output folder {dir} is not writable: {reason}")]
     NotWritable { dir: String, reason: String },
     #[error(
-        "{dir} holds files preselect did not write (no summary.json); it would be replaced as a whole: choose another --out or empty it"
+        "{dir} holds files preselect did not write ({why}); it would be replaced as a whole: choose another --out or empty it"
     )]
-    NotOurs { dir: String },
+    NotOurs { dir: String, why: String },
+    #[error("the lock {lock} of output folder {dir} cannot be opened: {reason}")]
+    BadLock {
+        dir: String,
+        lock: String,
+        reason: String,
+    },
+    #[error("--out {dir}: {reason}")]
+    BadTarget { dir: String, reason: String },
 }
 
-/// A folder a command may replace as a whole: missing, empty, or written by preselect (it
-/// holds `summary.json`), so a mistyped `--out` never takes a user's folder with it.
+/// What [`MANIFEST`] holds.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Manifest {
+    written_by: String,
+    files: Vec<String>,
+}
+
+const WRITER: &str = "preselect";
+
+/// The files the manifest of `dir` lists, if `dir` holds preselect's manifest.
+fn manifest_files(dir: &Path) -> Option<Vec<String>> {
+    let path = dir.join(MANIFEST);
+    // Never through a planted link.
+    if !std::fs::symlink_metadata(&path).ok()?.is_file() {
+        return None;
+    }
+    let m: Manifest = serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()?;
+    (m.written_by == WRITER).then_some(m.files)
+}
+
+/// Writes the manifest of `dir`: every entry now there.
+fn write_manifest(dir: &Path) -> std::io::Result<()> {
+    let mut files: Vec<String> = std::fs::read_dir(dir)?
+        .map(|e| e.map(|e| e.file_name().to_string_lossy().into_owned()))
+        .collect::<Result<_, _>>()?;
+    files.retain(|f| f != MANIFEST);
+    files.sort();
+    let m = Manifest {
+        written_by: WRITER.into(),
+        files,
+    };
+    let text = serde_json::to_string_pretty(&m).expect("names serialise") + "\n";
+    super::write_atomic(&dir.join(MANIFEST), text.as_bytes())
+}
+
+/// Adds `name` to the manifest of `dir`, a folder preselect wrote (`view` adding a page).
+pub fn record_in_manifest(dir: &Path) -> std::io::Result<()> {
+    match manifest_files(dir) {
+        Some(_) => write_manifest(dir),
+        None => Ok(()),
+    }
+}
+
+/// A folder a command may replace as a whole: missing, empty, or written by preselect and
+/// holding only what preselect wrote (its manifest lists every entry), so that a mistyped
+/// `--out` never takes a user's files with it.
 pub fn check_replaceable(target: &Path) -> Result<(), StagingError> {
-    let Ok(mut entries) = std::fs::read_dir(target) else {
+    let Ok(entries) = std::fs::read_dir(target) else {
         return Ok(());
     };
-    if entries.next().is_none() || target.join("summary.json").exists() {
+    let names: Vec<String> = entries
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n != MANIFEST)
+        .collect();
+    let manifest = manifest_files(target);
+    if names.is_empty() && (manifest.is_some() || !target.join(MANIFEST).exists()) {
         return Ok(());
     }
+    let why = match manifest {
+        None => format!("no preselect manifest {MANIFEST}"),
+        Some(files) => {
+            let mut foreign: Vec<&String> = names.iter().filter(|n| !files.contains(n)).collect();
+            if foreign.is_empty() {
+                return Ok(());
+            }
+            foreign.sort();
+            let shown: Vec<&str> = foreign.iter().take(3).map(|s| s.as_str()).collect();
+            let more = foreign.len().saturating_sub(3);
+            let tail = if more > 0 {
+                format!(" and {more} more")
+            } else {
+                String::new()
+            };
+            format!("{}{tail}", shown.join(", "))
+        }
+    };
     Err(StagingError::NotOurs {
         dir: target.display().to_string(),
+        why,
     })
+}
+
+/// The output folder `out` as the command will use it, checked before any work: a symbolic
+/// link is followed once, here, so that the output goes where it points (and the link stays);
+/// a dangling link or a loop, a file, `.`/`..`, the root or a mount point is refused, since
+/// the folder is replaced by renames that those would break after all the work.
+pub fn resolve_out(out: &Path) -> Result<PathBuf, StagingError> {
+    let bad = |reason: String| StagingError::BadTarget {
+        dir: out.display().to_string(),
+        reason,
+    };
+    let target = match std::fs::symlink_metadata(out) {
+        Ok(m) if m.file_type().is_symlink() => std::fs::canonicalize(out).map_err(|e| {
+            bad(format!(
+                "a symbolic link that leads to no folder (dangling or a loop): {e}"
+            ))
+        })?,
+        _ => out.to_path_buf(),
+    };
+    let raw = target.to_string_lossy();
+    let last = raw.trim_end_matches('/').rsplit('/').next().unwrap_or("");
+    if last.is_empty() || last == "." || last == ".." {
+        return Err(bad(
+            "names no folder of its own (`.`, `..` or the root): the output folder is replaced as a whole; name a folder inside it, e.g. DIR/out".into(),
+        ));
+    }
+    match std::fs::symlink_metadata(&target) {
+        Ok(m) if !m.is_dir() => {
+            return Err(bad("a file of that name exists, not a folder".into()));
+        }
+        Ok(m) => {
+            if is_mount_point(&target, &m) {
+                return Err(bad(
+                    "a mount point: the output folder is replaced by renaming, which a mount point refuses; give a folder inside it, e.g. DIR/out".into(),
+                ));
+            }
+        }
+        Err(_) => {}
+    }
+    Ok(target)
+}
+
+/// Whether `dir` lies on another device than its parent (a mount point).
+#[cfg(unix)]
+fn is_mount_point(dir: &Path, m: &std::fs::Metadata) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    let parent = std::fs::canonicalize(dir)
+        .ok()
+        .and_then(|c| c.parent().map(Path::to_path_buf));
+    match parent.and_then(|p| std::fs::metadata(p).ok()) {
+        Some(pm) => pm.dev() != m.dev(),
+        None => true,
+    }
+}
+
+#[cfg(not(unix))]
+fn is_mount_point(_dir: &Path, _m: &std::fs::Metadata) -> bool {
+    false
 }
 
 pub struct Staging {
@@ -107,6 +246,7 @@ impl Staging {
     /// Swaps the staging folder in for the target: the old folder moves aside, the new one
     /// takes its name, the old one is removed. On an error the old folder is put back.
     pub fn commit(mut self) -> std::io::Result<()> {
+        write_manifest(&self.dir)?;
         let old = sibling(&self.target, "old", Some(std::process::id()));
         let had_old = self.target.exists();
         if had_old {
@@ -142,6 +282,7 @@ impl Staging {
             std::fs::rename(e.path(), self.target.join(e.file_name()))?;
         }
         self.committed = true;
+        write_manifest(&self.target)?;
         std::fs::remove_dir_all(&self.dir)
     }
 }
@@ -157,16 +298,30 @@ impl Drop for Staging {
 /// Takes the advisory lock beside `target` and records this process in it.
 fn lock(target: &Path) -> Result<File, StagingError> {
     let path = sibling(target, "lock", None);
-    let mut f = OpenOptions::new()
-        .read(true)
-        .write(true)
-        .create(true)
-        .truncate(false)
-        .open(&path)
-        .map_err(|e| StagingError::NotWritable {
+    let bad_lock = |reason: String| StagingError::BadLock {
+        dir: target.display().to_string(),
+        lock: path.display().to_string(),
+        reason,
+    };
+    let mut options = OpenOptions::new();
+    options.read(true).write(true).create(true).truncate(false);
+    // A link planted where the lock goes must not redirect the pid written into it.
+    #[cfg(unix)]
+    std::os::unix::fs::OpenOptionsExt::custom_flags(&mut options, libc::O_NOFOLLOW);
+    let mut f = options.open(&path).map_err(|e| match lock_problem(&e) {
+        Some(LockProblem::Link) => bad_lock("it is a symbolic link; remove it".into()),
+        Some(LockProblem::TooLong) => bad_lock(format!(
+            "its name is too long for the file system ({e}); choose a shorter --out"
+        )),
+        None if path.is_dir() => bad_lock("a folder is in its place; remove it".into()),
+        None => StagingError::NotWritable {
             dir: target.display().to_string(),
             reason: e.to_string(),
-        })?;
+        },
+    })?;
+    if !f.metadata().is_ok_and(|m| m.is_file()) {
+        return Err(bad_lock("not a regular file; remove it".into()));
+    }
     if f.try_lock().is_err() {
         let mut pid = String::new();
         let _ = f.read_to_string(&mut pid);
@@ -180,6 +335,25 @@ fn lock(target: &Path) -> Result<File, StagingError> {
     let _ = write!(f, "{}", std::process::id());
     let _ = f.flush();
     Ok(f)
+}
+
+enum LockProblem {
+    Link,
+    TooLong,
+}
+
+#[cfg(unix)]
+fn lock_problem(e: &std::io::Error) -> Option<LockProblem> {
+    match e.raw_os_error() {
+        Some(libc::ELOOP) => Some(LockProblem::Link),
+        Some(libc::ENAMETOOLONG) => Some(LockProblem::TooLong),
+        _ => None,
+    }
+}
+
+#[cfg(not(unix))]
+fn lock_problem(_e: &std::io::Error) -> Option<LockProblem> {
+    None
 }
 
 fn alive(pid: u32) -> bool {

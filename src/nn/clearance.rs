@@ -53,9 +53,10 @@ pub fn check_options(
     position_weight: f64,
 ) -> Result<(), super::NnError> {
     let fail = |m: String| Err(super::NnError::Options(m));
-    if !(weight.is_finite() && weight >= 0.0) {
+    let max = super::position::MAX_WEIGHT;
+    if !(0.0..=max).contains(&weight) {
         return fail(format!(
-            "--clearance-weight must be a finite number >= 0, not {weight}"
+            "--clearance-weight must be a number in [0, {max}], not {weight}"
         ));
     }
     if let Some(m) = margin.filter(|m| !(m.is_finite() && *m > 0.0)) {
@@ -69,6 +70,17 @@ pub fn check_options(
         ));
     }
     Ok(())
+}
+
+/// A margin is at most the mean link length `mean_link` of the arm it trains: a wider one
+/// holds every link away from everything, and only bends the fit.
+pub fn check_margin(margin: Option<f64>, mean_link: f64) -> Result<(), super::NnError> {
+    match margin {
+        Some(m) if m > mean_link => Err(super::NnError::Options(format!(
+            "--clearance-margin must be at most the mean link length {mean_link} of the scenario, not {m}"
+        ))),
+        _ => Ok(()),
+    }
 }
 
 /// One active residual of one row: its value and q (dr/dbeta = -q).

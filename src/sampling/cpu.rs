@@ -1,7 +1,9 @@
-//! The CPU executor: the kernel of `kernel.rs` over a batch, 8 samples at a time in f32
-//! SIMD (`wide`) for the stream, kinematics and tile index, then the scalar kernel for the
-//! few lanes that land in an active tile. Work is split over a rayon pool; results do not
-//! depend on the thread count because pools keep a total order.
+//! The CPU executor: the kernel of `kernel.rs` over a batch, 16 or 8 samples at a time in
+//! f32 SIMD for the stream, kinematics and tile index, then the scalar kernel for the few
+//! lanes that land in an active tile. The vector width is chosen at run time from what the
+//! CPU has ([`Kernel::detect`]), so one portable binary runs at full speed everywhere. Work
+//! is split over a rayon pool; results do not depend on the thread count or the width
+//! because pools keep a total order and every width is bit for bit the scalar kernel.
 
 use super::kernel::{self, JointBox, Params, Pose, Verdict};
 use super::passes::{TileBox, active_box};
@@ -11,18 +13,145 @@ use crate::arm::{C1, C2, C3, PIO2_HI, PIO2_LO, PIO2_MID, S1, S2, S3, TWO_OVER_PI
 use crate::scenario::MAX_LINKS;
 use rayon::prelude::*;
 
-/// The SIMD lanes reproduce the scalar kernel bit for bit only with hardware fma.
-pub const SIMD: bool = cfg!(all(target_feature = "avx2", target_feature = "fma"));
-/// 16 lanes where AVX-512 is there: half the instructions for the Threefry rounds.
-pub const SIMD16: bool = SIMD && cfg!(target_feature = "avx512f");
-
 /// Samples per rayon task: large enough to amortise, small enough to balance two cores.
 const CHUNK: u64 = 1 << 15;
+
+/// The sampler's inner loop, by vector width and the instructions it is compiled for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kernel {
+    /// 16 lanes in AVX-512 registers (x86-64 with AVX-512F, BW, DQ, VL and FMA).
+    Avx512x16,
+    /// 8 lanes in AVX2 registers with FMA.
+    Avx2x8,
+    /// The scalar kernel, one sample at a time: any CPU.
+    Scalar,
+}
+
+impl Kernel {
+    /// Widest first.
+    pub const ALL: [Kernel; 3] = [Kernel::Avx512x16, Kernel::Avx2x8, Kernel::Scalar];
+
+    /// The widest kernel this CPU runs.
+    pub fn detect() -> Kernel {
+        Self::ALL
+            .into_iter()
+            .find(|k| k.supported())
+            .unwrap_or(Kernel::Scalar)
+    }
+
+    /// Whether this CPU has the instructions the kernel is compiled for. The vector kernels
+    /// need a hardware fma: only with it do their lanes round as the scalar kernel's
+    /// `mul_add` does, bit for bit.
+    pub fn supported(self) -> bool {
+        match self {
+            Kernel::Scalar => true,
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx2x8 => {
+                std::arch::is_x86_feature_detected!("avx2")
+                    && std::arch::is_x86_feature_detected!("fma")
+            }
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx512x16 => {
+                std::arch::is_x86_feature_detected!("avx512f")
+                    && std::arch::is_x86_feature_detected!("avx512bw")
+                    && std::arch::is_x86_feature_detected!("avx512dq")
+                    && std::arch::is_x86_feature_detected!("avx512vl")
+                    && std::arch::is_x86_feature_detected!("avx2")
+                    && std::arch::is_x86_feature_detected!("fma")
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+
+    pub fn lanes(self) -> usize {
+        match self {
+            Kernel::Avx512x16 => 16,
+            Kernel::Avx2x8 => 8,
+            Kernel::Scalar => 1,
+        }
+    }
+
+    /// The name `bench` and `summary.json` give it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kernel::Avx512x16 => "avx512-16",
+            Kernel::Avx2x8 => "avx2-8",
+            Kernel::Scalar => "scalar",
+        }
+    }
+
+    /// The widest supported kernel of at most `lanes` lanes.
+    pub fn at_most(lanes: usize) -> Kernel {
+        Self::ALL
+            .into_iter()
+            .find(|k| k.lanes() <= lanes && k.supported())
+            .unwrap_or(Kernel::Scalar)
+    }
+
+    /// Samples `first .. first + count` into `acc` with this kernel.
+    #[allow(unsafe_code)]
+    fn run(
+        self,
+        t: &Tables,
+        active_box: Option<TileBox>,
+        stream: u32,
+        first: u64,
+        count: u64,
+        src: &[JointBox],
+        acc: &mut BatchResult,
+    ) {
+        // The lanes' column and row indices are exact below 2^22 (`whole_to_int`).
+        let vector_grid = t.params.cols.max(t.params.rows) < 1 << 22;
+        match self {
+            Kernel::Scalar => run_scalar(t, stream, first, count, src, acc),
+            _ if !vector_grid => run_scalar(t, stream, first, count, src, acc),
+            // SAFETY: a `CpuSampler` holds a vector kernel only after `supported()` found
+            // every feature its function is compiled for on this CPU.
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx2x8 => unsafe { run_avx2(t, active_box, stream, first, count, src, acc) },
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx512x16 => unsafe {
+                run_avx512(t, active_box, stream, first, count, src, acc)
+            },
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => run_scalar(t, stream, first, count, src, acc),
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn run_avx2(
+    t: &Tables,
+    active_box: Option<TileBox>,
+    stream: u32,
+    first: u64,
+    count: u64,
+    src: &[JointBox],
+    acc: &mut BatchResult,
+) {
+    vector::run::<8>(t, active_box, stream, first, count, src, acc)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma")]
+fn run_avx512(
+    t: &Tables,
+    active_box: Option<TileBox>,
+    stream: u32,
+    first: u64,
+    count: u64,
+    src: &[JointBox],
+    acc: &mut BatchResult,
+) {
+    vector::run::<16>(t, active_box, stream, first, count, src, acc)
+}
 
 pub struct CpuSampler {
     pool: rayon::ThreadPool,
     threads: usize,
-    lanes: usize,
+    kernel: Kernel,
     /// Why this sampler took over from the GPU, until someone reports it.
     fallback: Option<String>,
 }
@@ -35,17 +164,10 @@ impl CpuSampler {
             .build()
             .expect("a rayon pool of plain threads");
         let threads = pool.current_num_threads();
-        let lanes = if SIMD16 {
-            16
-        } else if SIMD {
-            8
-        } else {
-            1
-        };
         Self {
             pool,
             threads,
-            lanes,
+            kernel: Kernel::detect(),
             fallback: None,
         }
     }
@@ -63,14 +185,10 @@ impl CpuSampler {
         self.fallback.take()
     }
 
-    /// Forces a vector width (16, 8, or 1 for the scalar kernel), for benchmarks; a width
-    /// this build cannot run falls back to the next narrower one.
+    /// Forces a vector width (16, 8, or 1 for the scalar kernel), for benchmarks and tests;
+    /// a width this CPU cannot run falls back to the next narrower one.
     pub fn with_lanes(mut self, lanes: usize) -> Self {
-        self.lanes = match lanes {
-            16 if SIMD16 => 16,
-            8.. if SIMD => 8,
-            _ => 1,
-        };
+        self.kernel = Kernel::at_most(lanes);
         self
     }
 
@@ -79,7 +197,12 @@ impl CpuSampler {
     }
 
     pub fn lanes(&self) -> usize {
-        self.lanes
+        self.kernel.lanes()
+    }
+
+    /// The kernel that runs.
+    pub fn kernel(&self) -> Kernel {
+        self.kernel
     }
 
     /// The thread pool, for other work of the sampling layer (re-evaluating the GPU's
@@ -125,13 +248,9 @@ impl CpuSampler {
                         None => &limits[..],
                         Some(tile) => &t.boxes[tile as usize * n..tile as usize * n + n],
                     };
-                    match self.lanes {
-                        16 => {
-                            lanes16::run(t, active_box, batch.stream, first, count, src, &mut acc)
-                        }
-                        8 => lanes8::run(t, active_box, batch.stream, first, count, src, &mut acc),
-                        _ => run_scalar(t, batch.stream, first, count, src, &mut acc),
-                    }
+                    let stream = batch.stream;
+                    self.kernel
+                        .run(t, active_box, stream, first, count, src, &mut acc);
                     acc
                 })
                 .collect()
@@ -188,250 +307,231 @@ fn run_scalar(
     }
 }
 
-/// The SIMD sampler for one vector width: `F`, `I`, `U` are wide's f32, i32 and u32 vectors
-/// of `W` lanes. Written once, instantiated for AVX2 (8 lanes) and AVX-512 (16).
-macro_rules! lanes {
-    ($name:ident, $f:ident, $i:ident, $u:ident, $w:expr, $from_int:ident) => {
-        pub mod $name {
-            use super::*;
-            use wide::{$f as F, $i as I, $u as U};
-            pub const W: usize = $w;
+/// The SIMD sampler for `W` lanes, over the portable lanes of `lanes.rs`. Written once;
+/// [`Kernel`] instantiates it inside functions compiled for AVX-512 (16) and AVX2 (8).
+pub mod vector {
+    use super::*;
+    use crate::sampling::lanes::{F, I, U};
 
-            trait FromInt {
-                fn from_int(v: I) -> F;
+    /// Round `r` of `threefry4x32_20`, with the key injection that follows it. Called with
+    /// a literal `r`, so that the rotations are constants (one shift pair each, not a
+    /// shift by a register).
+    #[inline(always)]
+    fn round<const W: usize>(x: &mut [U<W>; 4], ks: &[U<W>; 5], r: usize) {
+        let [ra, rb] = THREEFRY_ROT[r % 8];
+        if r.is_multiple_of(2) {
+            x[0] += x[1];
+            x[1] = x[1].rotate_left(ra) ^ x[0];
+            x[2] += x[3];
+            x[3] = x[3].rotate_left(rb) ^ x[2];
+        } else {
+            x[0] += x[3];
+            x[3] = x[3].rotate_left(ra) ^ x[0];
+            x[2] += x[1];
+            x[1] = x[1].rotate_left(rb) ^ x[2];
+        }
+        if r % 4 == 3 {
+            let q = (r + 1) / 4;
+            for (i, w) in x.iter_mut().enumerate() {
+                *w += ks[(q + i) % 5];
             }
-            impl FromInt for F {
-                #[inline(always)]
-                fn from_int(v: I) -> F {
-                    F::$from_int(v)
-                }
-            }
+            x[3] += U::splat(q as u32);
+        }
+    }
 
-            #[inline(always)]
-            fn rotl(x: U, r: u32) -> U {
-                (x << r) | (x >> (32 - r))
-            }
+    /// W lanes of `threefry4x32_20`, its 20 rounds unrolled.
+    #[inline(always)]
+    pub fn threefry<const W: usize>(c: [U<W>; 4], key: [u32; 4]) -> [U<W>; 4] {
+        let k4 = THREEFRY_PARITY ^ key[0] ^ key[1] ^ key[2] ^ key[3];
+        let ks = [key[0], key[1], key[2], key[3], k4].map(U::splat);
+        let mut x: [U<W>; 4] = std::array::from_fn(|i| c[i] + ks[i]);
+        macro_rules! rounds {
+            ($($r:literal)*) => { $(round(&mut x, &ks, $r);)* };
+        }
+        rounds!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19);
+        x
+    }
 
-            /// W lanes of `threefry4x32_20`.
-            #[inline(always)]
-            pub fn threefry(c: [U; 4], key: [u32; 4]) -> [U; 4] {
-                let k4 = THREEFRY_PARITY ^ key[0] ^ key[1] ^ key[2] ^ key[3];
-                let ks = [key[0], key[1], key[2], key[3], k4].map(U::splat);
-                let mut x: [U; 4] = std::array::from_fn(|i| c[i] + ks[i]);
-                for r in 0..20 {
-                    let [ra, rb] = THREEFRY_ROT[r % 8];
-                    if r % 2 == 0 {
-                        x[0] += x[1];
-                        x[1] = rotl(x[1], ra) ^ x[0];
-                        x[2] += x[3];
-                        x[3] = rotl(x[3], rb) ^ x[2];
-                    } else {
-                        x[0] += x[3];
-                        x[3] = rotl(x[3], ra) ^ x[0];
-                        x[2] += x[1];
-                        x[1] = rotl(x[1], rb) ^ x[2];
-                    }
-                    if r % 4 == 3 {
-                        let q = (r + 1) / 4;
-                        for (i, w) in x.iter_mut().enumerate() {
-                            *w += ks[(q + i) % 5];
-                        }
-                        x[3] += U::splat(q as u32);
-                    }
-                }
-                x
-            }
+    /// W lanes of `angle_from_bits`.
+    #[inline(always)]
+    fn angle<const W: usize>(bits: U<W>, center: F<W>, half: F<W>) -> F<W> {
+        let v = (bits >> 8).to_int();
+        let v = F::from_int(v - I::splat(1 << 23)) * F::splat(1.0 / (1u32 << 23) as f32);
+        v.mul_add(half, center)
+    }
 
-            /// W lanes of `angle_from_bits`.
-            #[inline(always)]
-            fn angle(bits: U, center: F, half: F) -> F {
-                let v: I = bytemuck::cast(bits >> 8);
-                let v = F::from_int(v - I::splat(1 << 23)) * F::splat(1.0 / (1u32 << 23) as f32);
-                v.mul_add(half, center)
-            }
+    /// W lanes of `arm::sin_cos`, the quadrant chosen by bit operations.
+    #[inline(always)]
+    pub fn sin_cos<const W: usize>(a: F<W>) -> (F<W>, F<W>) {
+        let k = a.mul_add(F::splat(TWO_OVER_PI), F::splat(0.5)).floor();
+        let nk = -k;
+        let mut r = nk.mul_add(F::splat(PIO2_HI), a);
+        r = nk.mul_add(F::splat(PIO2_MID), r);
+        r = nk.mul_add(F::splat(PIO2_LO), r);
+        let z = r * r;
+        let s = F::splat(S3)
+            .mul_add(z, F::splat(S2))
+            .mul_add(z, F::splat(S1))
+            .mul_add(z * r, r);
+        let c = F::splat(C3)
+            .mul_add(z, F::splat(C2))
+            .mul_add(z, F::splat(C1))
+            .mul_add(z * z, F::splat(-0.5).mul_add(z, F::splat(1.0)));
+        let q = k.whole_to_int();
+        let swap = (q & I::splat(1)).simd_eq(I::splat(1));
+        let (s, c) = (swap.select(c, s), swap.select(s, c));
+        let sin_sign = ((q & I::splat(2)) << 30).to_bits();
+        let cos_sign = (((q + I::splat(1)) & I::splat(2)) << 30).to_bits();
+        (
+            (s.to_bits() ^ sin_sign).to_float(),
+            (c.to_bits() ^ cos_sign).to_float(),
+        )
+    }
 
-            /// W lanes of `arm::sin_cos`, the quadrant chosen by bit operations.
-            #[inline(always)]
-            pub fn sin_cos(a: F) -> (F, F) {
-                let k = a.mul_add(F::splat(TWO_OVER_PI), F::splat(0.5)).floor();
-                let nk = -k;
-                let mut r = nk.mul_add(F::splat(PIO2_HI), a);
-                r = nk.mul_add(F::splat(PIO2_MID), r);
-                r = nk.mul_add(F::splat(PIO2_LO), r);
-                let z = r * r;
-                let s = F::splat(S3)
-                    .mul_add(z, F::splat(S2))
-                    .mul_add(z, F::splat(S1))
-                    .mul_add(z * r, r);
-                let c = F::splat(C3)
-                    .mul_add(z, F::splat(C2))
-                    .mul_add(z, F::splat(C1))
-                    .mul_add(z * z, F::splat(-0.5).mul_add(z, F::splat(1.0)));
-                let q = k.round_int();
-                let swap: F = bytemuck::cast((q & I::splat(1)).simd_eq(I::splat(1)));
-                let (s, c) = (swap.bitselect(c, s), swap.bitselect(s, c));
-                let sin_sign: F = bytemuck::cast((q & I::splat(2)) << 30);
-                let cos_sign: F = bytemuck::cast(((q + I::splat(1)) & I::splat(2)) << 30);
-                (s ^ sin_sign, c ^ cos_sign)
-            }
+    /// What every trip of [`run`] reads, splat over the lanes: the stream key, and per
+    /// joint the angles' centre and half range and the link's length.
+    struct Arm<const W: usize> {
+        n: usize,
+        key: [u32; 4],
+        center: [F<W>; MAX_LINKS],
+        half: [F<W>; MAX_LINKS],
+        links: [F<W>; MAX_LINKS],
+    }
 
-            /// What every trip of [`run`] reads, splat over the lanes: the stream key, and
-            /// per joint the angles' centre and half range and the link's length.
-            struct Arm {
-                n: usize,
-                key: [u32; 4],
-                center: [F; MAX_LINKS],
-                half: [F; MAX_LINKS],
-                links: [F; MAX_LINKS],
-            }
+    /// W lanes' poses: the angles, and the points p_1..p_n.
+    struct Poses<const W: usize> {
+        beta: [F<W>; MAX_LINKS],
+        px: [F<W>; MAX_LINKS],
+        py: [F<W>; MAX_LINKS],
+    }
 
-            /// W lanes' poses: the angles, and the points p_1..p_n.
-            struct Poses {
-                beta: [F; MAX_LINKS],
-                px: [F; MAX_LINKS],
-                py: [F; MAX_LINKS],
-            }
-
-            impl Arm {
-                fn new(p: &Params, src: &[JointBox]) -> Self {
-                    let n = p.n();
-                    let splat = |f: &dyn Fn(usize) -> f32| -> [F; MAX_LINKS] {
-                        std::array::from_fn(|i| F::splat(if i < n { f(i) } else { 0.0 }))
-                    };
-                    Self {
-                        n,
-                        key: stream_key(p.key()),
-                        center: splat(&|i| src[i][0]),
-                        half: splat(&|i| src[i][1]),
-                        links: splat(&|i| p.link(i)),
-                    }
-                }
-
-                /// W lanes of `draw_angles` then `fk`, for the key indices (lo, hi) of
-                /// `stream`, into `out`; returns the end points.
-                #[inline(always)]
-                fn draw(&self, lo: U, hi: U, stream: u32, out: &mut Poses) -> (F, F) {
-                    let n = self.n;
-                    for b in 0..n.div_ceil(4) {
-                        let r = threefry([lo, hi, U::splat(stream), U::splat(b as u32)], self.key);
-                        for l in 0..4 {
-                            let i = b * 4 + l;
-                            if i < n {
-                                out.beta[i] = angle(r[l], self.center[i], self.half[i]);
-                            }
-                        }
-                    }
-                    let zero = F::splat(0.0);
-                    let (mut x, mut y, mut alpha) = (zero, zero, zero);
-                    for i in 0..n {
-                        alpha += out.beta[i];
-                        let (s, c) = sin_cos(alpha);
-                        x = self.links[i].mul_add(c, x);
-                        y = self.links[i].mul_add(s, y);
-                        out.px[i] = x;
-                        out.py[i] = y;
-                    }
-                    (x, y)
-                }
-            }
-
-            /// The (low, high) words of key indices base .. base + W.
-            #[inline(always)]
-            fn indices(base: u64, lane: U) -> (U, U) {
-                if (base as u32).checked_add(W as u32 - 1).is_some() {
-                    (U::splat(base as u32) + lane, U::splat((base >> 32) as u32))
-                } else {
-                    let idx: [u64; W] = std::array::from_fn(|l| base + l as u64);
-                    (
-                        U::new(idx.map(|i| i as u32)),
-                        U::new(idx.map(|i| (i >> 32) as u32)),
-                    )
-                }
-            }
-
-            /// Files the lanes set in `mask`, one by one, with the scalar kernel.
-            #[inline(always)]
-            fn file_lanes(
-                t: &Tables,
-                stream: u32,
-                base: u64,
-                mask: u32,
-                tile: [i32; W],
-                poses: &Poses,
-                acc: &mut BatchResult,
-            ) {
-                let (ba, xa, ya) = (
-                    poses.beta.map(|v| v.to_array()),
-                    poses.px.map(|v| v.to_array()),
-                    poses.py.map(|v| v.to_array()),
-                );
-                let mut m = mask;
-                while m != 0 {
-                    let l = m.trailing_zeros() as usize;
-                    m &= m - 1;
-                    let pose = Pose {
-                        beta: std::array::from_fn(|i| ba[i][l]),
-                        px: std::array::from_fn(|i| xa[i][l]),
-                        py: std::array::from_fn(|i| ya[i][l]),
-                    };
-                    file(t, stream, base + l as u64, tile[l], &pose, acc);
-                }
-            }
-
-            /// Samples `first .. first + count` of `stream`, W at a time: kinematics and
-            /// the box test in lanes, the rest for the few lanes inside the box.
-            pub fn run(
-                t: &Tables,
-                active_box: Option<TileBox>,
-                stream: u32,
-                first: u64,
-                count: u64,
-                src: &[JointBox],
-                acc: &mut BatchResult,
-            ) {
-                let p = t.params;
-                let Some(b) = active_box else {
-                    acc.samples += count;
-                    return;
-                };
-                let arm = Arm::new(p, src);
-                let (x_min, y_min, inv) =
-                    (F::splat(p.x_min), F::splat(p.y_min), F::splat(p.inv_tile));
-                let cols = F::splat(p.cols as f32);
-                let (c_lo, c_hi) = (F::splat(b.col_lo as f32), F::splat(b.col_hi as f32));
-                let (r_lo, r_hi) = (F::splat(b.row_lo as f32), F::splat(b.row_hi as f32));
-                let lane = U::new(std::array::from_fn(|l| l as u32));
-                let zeros = [F::splat(0.0); MAX_LINKS];
-                let mut poses = Poses {
-                    beta: zeros,
-                    px: zeros,
-                    py: zeros,
-                };
-                let mut base = first;
-                let end = first + count;
-                while base < end {
-                    let live = (end - base).min(W as u64) as usize;
-                    let (lo, hi) = indices(base, lane);
-                    let (x, y) = arm.draw(lo, hi, stream, &mut poses);
-                    let cf = ((x - x_min) * inv).floor();
-                    let rf = ((y - y_min) * inv).floor();
-                    let inside =
-                        cf.simd_ge(c_lo) & rf.simd_ge(r_lo) & cf.simd_le(c_hi) & rf.simd_le(r_hi);
-                    let mask = inside.to_bitmask() & (((1u64 << live) - 1) as u32);
-                    acc.samples += live as u64;
-                    if mask != 0 {
-                        let tile = (rf * cols + cf).round_int().to_array();
-                        file_lanes(t, stream, base, mask, tile, &poses, acc);
-                    }
-                    base += W as u64;
-                }
+    impl<const W: usize> Arm<W> {
+        #[inline(always)]
+        fn new(p: &Params, src: &[JointBox]) -> Self {
+            let n = p.n();
+            let splat = |f: &dyn Fn(usize) -> f32| -> [F<W>; MAX_LINKS] {
+                std::array::from_fn(|i| F::splat(if i < n { f(i) } else { 0.0 }))
+            };
+            Self {
+                n,
+                key: stream_key(p.key()),
+                center: splat(&|i| src[i][0]),
+                half: splat(&|i| src[i][1]),
+                links: splat(&|i| p.link(i)),
             }
         }
-    };
-}
 
-lanes!(lanes8, f32x8, i32x8, u32x8, 8, from_i32x8);
-lanes!(lanes16, f32x16, i32x16, u32x16, 16, from_i32x16);
+        /// W lanes of `draw_angles` then `fk`, for the key indices (lo, hi) of `stream`,
+        /// into `out`; returns the end points.
+        #[inline(always)]
+        fn draw(&self, lo: U<W>, hi: U<W>, stream: u32, out: &mut Poses<W>) -> (F<W>, F<W>) {
+            let n = self.n;
+            for b in 0..n.div_ceil(4) {
+                let r = threefry([lo, hi, U::splat(stream), U::splat(b as u32)], self.key);
+                for l in 0..4 {
+                    let i = b * 4 + l;
+                    if i < n {
+                        out.beta[i] = angle(r[l], self.center[i], self.half[i]);
+                    }
+                }
+            }
+            let zero = F::splat(0.0);
+            let (mut x, mut y, mut alpha) = (zero, zero, zero);
+            for i in 0..n {
+                alpha += out.beta[i];
+                let (s, c) = sin_cos(alpha);
+                x = self.links[i].mul_add(c, x);
+                y = self.links[i].mul_add(s, y);
+                out.px[i] = x;
+                out.py[i] = y;
+            }
+            (x, y)
+        }
+    }
+
+    /// The (low, high) words of key indices base .. base + W.
+    #[inline(always)]
+    fn indices<const W: usize>(base: u64, lane: U<W>) -> (U<W>, U<W>) {
+        if (base as u32).checked_add(W as u32 - 1).is_some() {
+            (U::splat(base as u32) + lane, U::splat((base >> 32) as u32))
+        } else {
+            let idx: [u64; W] = std::array::from_fn(|l| base + l as u64);
+            (U(idx.map(|i| i as u32)), U(idx.map(|i| (i >> 32) as u32)))
+        }
+    }
+
+    /// Files the lanes set in `mask`, one by one, with the scalar kernel.
+    #[inline(always)]
+    fn file_lanes<const W: usize>(
+        t: &Tables,
+        stream: u32,
+        base: u64,
+        mask: u32,
+        tile: [i32; W],
+        poses: &Poses<W>,
+        acc: &mut BatchResult,
+    ) {
+        let mut m = mask;
+        while m != 0 {
+            let l = m.trailing_zeros() as usize;
+            m &= m - 1;
+            let pose = Pose {
+                beta: std::array::from_fn(|i| poses.beta[i].0[l]),
+                px: std::array::from_fn(|i| poses.px[i].0[l]),
+                py: std::array::from_fn(|i| poses.py[i].0[l]),
+            };
+            file(t, stream, base + l as u64, tile[l], &pose, acc);
+        }
+    }
+
+    /// Samples `first .. first + count` of `stream`, W at a time: kinematics and the box
+    /// test in lanes, the rest for the few lanes inside the box.
+    #[inline(always)]
+    pub fn run<const W: usize>(
+        t: &Tables,
+        active_box: Option<TileBox>,
+        stream: u32,
+        first: u64,
+        count: u64,
+        src: &[JointBox],
+        acc: &mut BatchResult,
+    ) {
+        let p = t.params;
+        let Some(b) = active_box else {
+            acc.samples += count;
+            return;
+        };
+        let arm = Arm::<W>::new(p, src);
+        let (x_min, y_min, inv) = (F::splat(p.x_min), F::splat(p.y_min), F::splat(p.inv_tile));
+        let cols = I::splat(p.cols as i32);
+        let (c_lo, c_hi) = (F::splat(b.col_lo as f32), F::splat(b.col_hi as f32));
+        let (r_lo, r_hi) = (F::splat(b.row_lo as f32), F::splat(b.row_hi as f32));
+        let lane = U(std::array::from_fn(|l| l as u32));
+        let zeros = [F::splat(0.0); MAX_LINKS];
+        let mut poses = Poses {
+            beta: zeros,
+            px: zeros,
+            py: zeros,
+        };
+        let mut base = first;
+        let end = first + count;
+        while base < end {
+            let live = (end - base).min(W as u64) as usize;
+            let (lo, hi) = indices(base, lane);
+            let (x, y) = arm.draw(lo, hi, stream, &mut poses);
+            let cf = ((x - x_min) * inv).floor();
+            let rf = ((y - y_min) * inv).floor();
+            let inside = cf.simd_ge(c_lo) & rf.simd_ge(r_lo) & cf.simd_le(c_hi) & rf.simd_le(r_hi);
+            let mask = inside.to_bitmask() & (((1u64 << live) - 1) as u32);
+            acc.samples += live as u64;
+            if mask != 0 {
+                let tile = (rf.whole_to_int() * cols + cf.whole_to_int()).0;
+                file_lanes(t, stream, base, mask, tile, &poses, acc);
+            }
+            base += W as u64;
+        }
+    }
+}
 
 #[cfg(test)]
 mod tests {
@@ -439,54 +539,116 @@ mod tests {
     use crate::arm::sin_cos;
     use crate::sampling::stream::{counter, stream_key, threefry4x32_20};
 
-    macro_rules! lanes_match_scalar {
-        ($test:ident, $m:ident, $f:ident, $u:ident, $enabled:expr) => {
-            #[test]
-            fn $test() {
-                use wide::{$f, $u};
-                const W: usize = $m::W;
-                if !$enabled {
-                    eprintln!(
-                        "SKIP: this build lacks the target features of {}",
-                        stringify!($m)
-                    );
-                    return;
-                }
-                let key = stream_key([0x1234_5678, 0x9abc_def0]);
-                for base in [0u64, 1 << 20, (1 << 32) - 3, u64::MAX - 20] {
-                    let idx: [u64; W] = std::array::from_fn(|l| base.wrapping_add(l as u64));
-                    let c = [
-                        $u::new(idx.map(|i| i as u32)),
-                        $u::new(idx.map(|i| (i >> 32) as u32)),
-                        $u::splat(3),
-                        $u::splat(1),
-                    ];
-                    let r = $m::threefry(c, key);
-                    for l in 0..W {
-                        let s = threefry4x32_20(counter(idx[l], 3, 1), key);
-                        for w in 0..4 {
-                            assert_eq!(r[w].to_array()[l], s[w]);
-                        }
-                    }
-                }
-                let mut a = -15.0f32;
-                while a < 15.0 {
-                    let v = $f::new(std::array::from_fn(|l| a + l as f32 * 1.1e-3));
-                    let (sv, cv) = $m::sin_cos(v);
-                    for l in 0..W {
-                        let x = v.to_array()[l];
-                        let (s, c) = sin_cos(x);
-                        assert_eq!(sv.to_array()[l].to_bits(), s.to_bits(), "sin({x})");
-                        assert_eq!(cv.to_array()[l].to_bits(), c.to_bits(), "cos({x})");
-                    }
-                    a += 7.7e-3;
+    use crate::sampling::lanes::{F, U};
+
+    /// `vector::threefry` and `vector::sin_cos` against their scalar twins, bit for bit, for
+    /// one width; `tf` and `sc` are those functions as compiled for a kernel's features.
+    fn lanes_match_scalar<const W: usize>(
+        tf: impl Fn([U<W>; 4], [u32; 4]) -> [U<W>; 4],
+        sc: impl Fn(F<W>) -> (F<W>, F<W>),
+    ) {
+        let key = stream_key([0x1234_5678, 0x9abc_def0]);
+        for base in [0u64, 1 << 20, (1 << 32) - 3, u64::MAX - 20] {
+            let idx: [u64; W] = std::array::from_fn(|l| base.wrapping_add(l as u64));
+            let c = [
+                U(idx.map(|i| i as u32)),
+                U(idx.map(|i| (i >> 32) as u32)),
+                U::splat(3),
+                U::splat(1),
+            ];
+            let r = tf(c, key);
+            for l in 0..W {
+                let s = threefry4x32_20(counter(idx[l], 3, 1), key);
+                for w in 0..4 {
+                    assert_eq!(r[w].0[l], s[w]);
                 }
             }
-        };
+        }
+        let mut a = -15.0f32;
+        while a < 15.0 {
+            let v = F(std::array::from_fn(|l| a + l as f32 * 1.1e-3));
+            let (sv, cv) = sc(v);
+            for l in 0..W {
+                let x = v.0[l];
+                let (s, c) = sin_cos(x);
+                assert_eq!(sv.0[l].to_bits(), s.to_bits(), "sin({x})");
+                assert_eq!(cv.0[l].to_bits(), c.to_bits(), "cos({x})");
+            }
+            a += 7.7e-3;
+        }
     }
 
-    lanes_match_scalar!(lanes8_match_scalar_bits, lanes8, f32x8, u32x8, SIMD);
-    lanes_match_scalar!(lanes16_match_scalar_bits, lanes16, f32x16, u32x16, SIMD16);
+    /// The lanes compiled for this build's baseline, where `mul_add` may be a library call:
+    /// the source itself, whatever the CPU.
+    #[test]
+    fn baseline_lanes_match_scalar_bits() {
+        lanes_match_scalar::<4>(vector::threefry, vector::sin_cos);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[allow(unsafe_code)]
+    mod x86 {
+        use super::super::vector;
+        use crate::sampling::lanes::{F, U};
+
+        #[target_feature(enable = "avx2,fma")]
+        fn threefry8(c: [U<8>; 4], key: [u32; 4]) -> [U<8>; 4] {
+            vector::threefry(c, key)
+        }
+        #[target_feature(enable = "avx2,fma")]
+        fn sin_cos8(a: F<8>) -> (F<8>, F<8>) {
+            vector::sin_cos(a)
+        }
+        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma")]
+        fn threefry16(c: [U<16>; 4], key: [u32; 4]) -> [U<16>; 4] {
+            vector::threefry(c, key)
+        }
+        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma")]
+        fn sin_cos16(a: F<16>) -> (F<16>, F<16>) {
+            vector::sin_cos(a)
+        }
+
+        // The build script sets `cpu_avx2` and `cpu_avx512` from the CPU that builds (and so
+        // runs) the tests; a kernel the CPU lacks shows as ignored, not as passed.
+        #[test]
+        #[cfg_attr(not(cpu_avx2), ignore = "this CPU lacks AVX2 or FMA")]
+        fn avx2_lanes_match_scalar_bits() {
+            assert!(super::Kernel::Avx2x8.supported());
+            // SAFETY: the CPU has the features (checked above).
+            super::lanes_match_scalar::<8>(
+                |c, k| unsafe { threefry8(c, k) },
+                |a| unsafe { sin_cos8(a) },
+            );
+        }
+
+        #[test]
+        #[cfg_attr(not(cpu_avx512), ignore = "this CPU lacks AVX-512")]
+        fn avx512_lanes_match_scalar_bits() {
+            assert!(super::Kernel::Avx512x16.supported());
+            // SAFETY: the CPU has the features (checked above).
+            super::lanes_match_scalar::<16>(
+                |c, k| unsafe { threefry16(c, k) },
+                |a| unsafe { sin_cos16(a) },
+            );
+        }
+    }
+
+    #[test]
+    fn kernels_are_chosen_by_what_the_cpu_has() {
+        let k = Kernel::detect();
+        assert!(k.supported());
+        assert_eq!(k, Kernel::at_most(16));
+        assert_eq!(Kernel::at_most(1), Kernel::Scalar);
+        assert_eq!(CpuSampler::new(1).kernel(), k);
+        assert_eq!(cfg!(cpu_avx512), Kernel::Avx512x16.supported());
+        assert_eq!(cfg!(cpu_avx2), Kernel::Avx2x8.supported());
+        if !Kernel::Avx512x16.supported() {
+            assert_eq!(
+                CpuSampler::new(1).with_lanes(16).kernel(),
+                Kernel::at_most(8)
+            );
+        }
+    }
 
     /// The whole SIMD executor against the scalar kernel, candidate for candidate.
     #[test]
@@ -511,16 +673,22 @@ mod tests {
                 stream: 0,
                 draw: Draw::Range { first, count },
             };
-            let runs: Vec<_> = [16, 8, 1]
+            // Every kernel this CPU runs, in one binary, against the scalar kernel.
+            let kernels: Vec<Kernel> = Kernel::ALL.into_iter().filter(|k| k.supported()).collect();
+            let runs: Vec<_> = kernels
                 .iter()
-                .map(|&l| {
-                    let mut c = CpuSampler::new(2).with_lanes(l).run(&t, &batch).candidates;
+                .map(|k| {
+                    let mut s = CpuSampler::new(2);
+                    s.kernel = *k;
+                    let mut c = s.run(&t, &batch).candidates;
                     c.sort_by_key(|c| c.index);
                     c
                 })
                 .collect();
-            assert_eq!(runs[0], runs[2], "{name}: 16 lanes vs scalar");
-            assert_eq!(runs[1], runs[2], "{name}: 8 lanes vs scalar");
+            let scalar = runs.last().expect("the scalar kernel runs everywhere");
+            for (k, r) in kernels.iter().zip(&runs) {
+                assert_eq!(r, scalar, "{name}: {} vs scalar", k.name());
+            }
             let got = &runs[0];
             let want: Vec<u64> = (first..first + count)
                 .filter(|&i| {

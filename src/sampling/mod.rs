@@ -7,6 +7,7 @@
 pub mod cpu;
 pub mod gpu;
 pub mod kernel;
+pub mod lanes;
 pub mod passes;
 pub mod reevaluate;
 pub mod stream;
@@ -379,8 +380,20 @@ impl Backend {
     /// A short name for reports ("cpu (2 threads)", or the adapter).
     pub fn describe(&self) -> String {
         match self {
-            Backend::Cpu(c) => format!("cpu ({} threads, {} lanes)", c.threads(), c.lanes()),
+            Backend::Cpu(c) => format!(
+                "cpu ({} threads, {} kernel)",
+                c.threads(),
+                c.kernel().name()
+            ),
             Backend::Gpu(g) => format!("gpu: {}", g.sampler.adapter()),
+        }
+    }
+
+    /// The CPU sampler's kernel, where the CPU samples.
+    pub fn cpu_kernel(&self) -> Option<cpu::Kernel> {
+        match self {
+            Backend::Cpu(c) => Some(c.kernel()),
+            Backend::Gpu(_) => None,
         }
     }
 

@@ -33,6 +33,7 @@ pub struct Scenario {
     pub active: Option<Region>,
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub obstacles: Vec<Obstacle>,
+    #[serde(deserialize_with = "pair::many")]
     pub path: Vec<[f64; 2]>,
     #[serde(default)]
     pub feasibility: Feasibility,
@@ -65,7 +66,9 @@ pub enum JointLimits {
 #[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Area {
+    #[serde(deserialize_with = "pair::one")]
     pub x: [f64; 2],
+    #[serde(deserialize_with = "pair::one")]
     pub y: [f64; 2],
     /// Side of the square tiles.
     pub tile: f64,
@@ -74,7 +77,9 @@ pub struct Area {
 #[derive(Serialize, Deserialize, Clone, Copy, Debug, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Region {
+    #[serde(deserialize_with = "pair::one")]
     pub x: [f64; 2],
+    #[serde(deserialize_with = "pair::one")]
     pub y: [f64; 2],
 }
 
@@ -84,7 +89,11 @@ pub struct Region {
 pub struct Obstacle {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rect: Option<Region>,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "pair::some_many"
+    )]
     pub polygon: Option<Vec<[f64; 2]>>,
 }
 
@@ -213,8 +222,8 @@ impl<'de> Deserialize<'de> for Start {
                 }
             }
             fn visit_seq<A: serde::de::SeqAccess<'de>>(self, a: A) -> Result<Start, A::Error> {
-                let p = <[f64; 2]>::deserialize(serde::de::value::SeqAccessDeserializer::new(a))?;
-                Ok(Start::Point(p))
+                let v = Vec::<f64>::deserialize(serde::de::value::SeqAccessDeserializer::new(a))?;
+                Ok(Start::Point(pair::exact(v)?))
             }
         }
         d.deserialize_any(V)
@@ -392,4 +401,32 @@ pub fn signed_area(v: &[[f64; 2]]) -> f64 {
         })
         .sum::<f64>()
         / 2.0
+}
+
+/// Pairs `[x, y]` read strictly: serde's arrays take the first two numbers of a longer list
+/// and drop the rest, which would hide a typo in a point or a range.
+mod pair {
+    use serde::{Deserialize, Deserializer, de::Error};
+
+    pub fn exact<E: Error>(v: Vec<f64>) -> Result<[f64; 2], E> {
+        match v[..] {
+            [a, b] => Ok([a, b]),
+            _ => Err(E::invalid_length(v.len(), &"an array of length 2")),
+        }
+    }
+
+    pub fn one<'de, D: Deserializer<'de>>(d: D) -> Result<[f64; 2], D::Error> {
+        exact(Vec::<f64>::deserialize(d)?)
+    }
+
+    pub fn many<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<[f64; 2]>, D::Error> {
+        Vec::<Vec<f64>>::deserialize(d)?
+            .into_iter()
+            .map(exact)
+            .collect()
+    }
+
+    pub fn some_many<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<[f64; 2]>>, D::Error> {
+        many(d).map(Some)
+    }
 }

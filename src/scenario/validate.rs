@@ -234,6 +234,13 @@ impl Scenario {
             for (i, p) in v.iter().enumerate() {
                 point_in_area(&format!("{field} vertex {i}"), *p, a)?;
             }
+            if covers_base(&v) {
+                return Err(bad(
+                    field,
+                    v,
+                    "covers the arm's base (0, 0): every link 1 would start in it, so no pose is feasible",
+                ));
+            }
             vertices += v.len();
         }
         if self.obstacles.len() > MAX_OBSTACLES {
@@ -489,4 +496,13 @@ fn check_polygon(field: &str, p: &[[f64; 2]]) -> Result<(), ScenarioError> {
         ));
     }
     Ok(())
+}
+
+/// Whether the convex polygon `v` (counter-clockwise) holds the base (0, 0), its boundary
+/// included: there every pose's first link meets the obstacle.
+fn covers_base(v: &[[f64; 2]]) -> bool {
+    (0..v.len()).all(|i| {
+        let (a, b) = (v[i], v[(i + 1) % v.len()]);
+        (b[0] - a[0]) * (0.0 - a[1]) - (b[1] - a[1]) * (0.0 - a[0]) >= 0.0
+    })
 }
