@@ -53,6 +53,8 @@ pub enum ViewerError {
     Write { file: String, reason: String },
     #[error("--out {file}: {reason}")]
     BadOut { file: String, reason: String },
+    #[error("{0}")]
+    Net(String),
 }
 
 impl ViewerError {
@@ -467,10 +469,8 @@ fn seams(t: &Table) -> Result<Vec<[[usize; 2]; 2]>, ViewerError> {
 
 fn load_net(path: &Path, name: &str, s: &Scenario) -> Result<NetView, ViewerError> {
     let file = path.display().to_string();
-    let (net, training) = json::load(path).map_err(|e| ViewerError::Format {
-        file: file.clone(),
-        reason: e.to_string(),
-    })?;
+    // The network loader's error names the file itself.
+    let (net, training) = json::load(path).map_err(|e| ViewerError::Net(e.to_string()))?;
     if net.outputs() != s.n_links() {
         return Err(ViewerError::Format {
             file,

@@ -898,3 +898,148 @@ fn second_9_view_refuses_an_impossible_out_with_exit_2() {
         assert_exit_2(&v, &["--out"]);
     }
 }
+
+/// 24.8: an obstacle over the arm's base is refused in validation, naming it.
+#[test]
+fn second_8_an_obstacle_over_the_base_is_refused() {
+    let toml = with("y = [20.0, 120.0]", "y = [-20.0, 120.0]").replace(
+        "x = [10.0, 50.0]\ny = [20.0, 70.0]",
+        "x = [-5.0, 5.0]\ny = [-5.0, 5.0]",
+    );
+    assert!(toml.contains("x = [-5.0, 5.0]"), "{toml}");
+    assert_refused(&toml, &["obstacles[0]", "covers the arm's base"]);
+}
+
+/// 24.11: a pair given three numbers is refused as one number is.
+#[test]
+fn second_11_a_pair_of_three_numbers_is_refused() {
+    for (old, new) in [
+        ("x = [-90.0, 90.0]", "x = [-90.0, 90.0, 5.0]"),
+        ("start = [20.0, 72.0]", "start = [20.0, 72.0, 1.0]"),
+        (
+            "[[0.0, 40.0], [-10.0, 40.0]",
+            "[[0.0, 40.0, 3.0], [-10.0, 40.0]",
+        ),
+        ("x = [10.0, 50.0]", "x = [10.0, 50.0, 60.0]"),
+    ] {
+        assert_refused(&with(old, new), &["invalid length 3", "length 2"]);
+    }
+    let polygon = with(
+        "[obstacles.rect]\nx = [10.0, 50.0]\ny = [20.0, 70.0]",
+        "polygon = [[10.0, 20.0], [50.0, 20.0, 9.0], [50.0, 70.0]]",
+    );
+    assert_refused(&polygon, &["invalid length 3"]);
+}
+
+/// 24.10, 24.13: weights and margins out of their documented ranges, and a margin that is
+/// not a number, are refused by `train` and `run` alike, before any work.
+#[test]
+fn second_10_13_weights_and_margins_are_bounded() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dataset(dir.path());
+    let out = dir.path().join("nets");
+    for (args, needle) in [
+        (
+            vec!["--position-weight", "1e300"],
+            "--position-weight must be a number in [0, 1000]",
+        ),
+        (
+            vec!["--position-weight", "20", "--clearance-weight", "1e300"],
+            "--clearance-weight must be a number in [0, 1000]",
+        ),
+        (
+            vec![
+                "--position-weight",
+                "20",
+                "--clearance-weight",
+                "1",
+                "--clearance-margin",
+                "1e300",
+            ],
+            "at most the mean link length 25",
+        ),
+        (
+            vec!["--clearance-margin", "nan"],
+            "--clearance-margin must be a finite length > 0",
+        ),
+    ] {
+        let mut a = args.clone();
+        a.extend(["--scenario", "obstacle"]);
+        let t = train(&data, &out, &a);
+        assert_exit_2(&t, &[needle]);
+        let r = run_into(&small(dir.path()), &dir.path().join("run"), &args)
+            .output()
+            .unwrap();
+        assert_exit_2(&r, &[needle]);
+    }
+    assert!(!out.exists() && !dir.path().join("run").exists());
+}
+
+/// 24.6: a signal that arrives during the swap waits for it and then tells the truth: the
+/// folder holds the new output (exit 0). 24.16: SIGHUP, SIGQUIT and SIGUSR1 end a run as
+/// SIGTERM does, with a message, no staging folder left, and 128 + the signal's number.
+#[test]
+fn second_6_16_signals_tell_the_truth_and_clean_up() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    assert!(generate_into(&out).status.success());
+    let spawn = |stage: &str, secs: &str| {
+        let mut child = bin()
+            .args([
+                "generate",
+                "-q",
+                "--backend",
+                "cpu",
+                "-s",
+                "obstacle",
+                "--seed",
+                "7",
+                "--out",
+            ])
+            .arg(&out)
+            .env("PRESELECT_PAUSE_AT", stage)
+            .env("PRESELECT_PAUSE_S", secs)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut stderr = std::io::BufReader::new(child.stderr.take().unwrap());
+        let mut line = String::new();
+        std::io::BufRead::read_line(&mut stderr, &mut line).unwrap();
+        assert_eq!(line.trim(), format!("paused at {stage}"));
+        (child, stderr)
+    };
+    let finish = |mut child: std::process::Child, mut stderr: std::io::BufReader<_>, sig: &str| {
+        let kill = Command::new("kill")
+            .arg(format!("-{sig}"))
+            .arg(child.id().to_string())
+            .status()
+            .unwrap();
+        assert!(kill.success());
+        let status = child.wait().unwrap();
+        let mut rest = String::new();
+        std::io::Read::read_to_string(&mut stderr, &mut rest).unwrap();
+        (status.code(), rest)
+    };
+
+    let before = snapshot(&out);
+    let (child, stderr) = spawn("swapped", "2");
+    let (code, rest) = finish(child, stderr, "TERM");
+    assert_eq!(code, Some(0), "{rest}");
+    assert!(rest.contains("after the output was complete"), "{rest}");
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(
+        summary.contains("\"seed\": 7"),
+        "the new output is in place"
+    );
+    assert_ne!(snapshot(&out), before);
+
+    let before = snapshot(&out);
+    for (sig, code) in [("HUP", 129), ("QUIT", 131), ("USR1", 138)] {
+        let (child, stderr) = spawn("commit", "60");
+        let (got, rest) = finish(child, stderr, sig);
+        assert_eq!(got, Some(code), "{sig}: {rest}");
+        assert!(rest.contains(&format!("interrupted (SIG{sig})")) && rest.contains("as it was"));
+        assert!(snapshot(&out) == before, "{sig}: the folder changed");
+        assert_eq!(siblings(&out), ["out"], "{sig}: nothing left beside it");
+    }
+}

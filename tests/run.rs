@@ -195,14 +195,14 @@ fn a_network_for_another_arm_is_refused() {
         ])
         .arg(dir.path().join("gen/dataset.csv"))
         .arg("--out")
-        .arg(dir.path())
+        .arg(dir.path().join("nets"))
         .output()
         .unwrap();
     assert!(t.status.success(), "{}", String::from_utf8_lossy(&t.stderr));
     let out_dir = dir.path().join("eval");
     let e = bin()
         .args(["eval", "--scenario", "obstacle-refined", "--net"])
-        .arg(dir.path().join("net-br-1.json"))
+        .arg(dir.path().join("nets/net-br-1.json"))
         .arg("--out")
         .arg(&out_dir)
         .output()
@@ -288,7 +288,7 @@ fn clearance_options_are_checked_before_any_work() {
     let out = run(&["-q", "--clearance-weight", "inf"], &f, &out_dir);
     assert_one_line_bad_input(
         &out,
-        "--clearance-weight must be a finite number >= 0, not inf",
+        "--clearance-weight must be a number in [0, 1000], not inf",
     );
     assert!(!out_dir.exists());
     let out = run(

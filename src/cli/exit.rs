@@ -15,8 +15,12 @@ pub const FAILED: u8 = 1;
 pub const BAD_INPUT: u8 = 2;
 /// `generate --require-full` left tiles short of rows.
 pub const SHORT_TILES: u8 = 3;
-/// Interrupted by SIGINT (128 + 2) or SIGTERM (128 + 15).
+/// Interrupted by a signal: 128 + its number (SIGHUP 1, SIGINT 2, SIGQUIT 3, SIGUSR1 10,
+/// SIGTERM 15).
+pub const INTERRUPTED_HUP: u8 = 129;
 pub const INTERRUPTED_INT: u8 = 130;
+pub const INTERRUPTED_QUIT: u8 = 131;
+pub const INTERRUPTED_USR1: u8 = 138;
 pub const INTERRUPTED_TERM: u8 = 143;
 
 /// Bad input found by the binary's own checks.
@@ -52,6 +56,68 @@ pub fn report(e: &anyhow::Error) -> ExitCode {
     if broken_pipe {
         return ExitCode::from(DONE);
     }
-    eprintln!("error: {e:#}");
+    eprintln!("error: {}", one_line(e));
     ExitCode::from(if is_bad_input(e) { BAD_INPUT } else { FAILED })
+}
+
+/// The error's chain on one line, each cause once (an error that shows its source in its
+/// own text is not followed by that source again), with the user's folder named where a
+/// cause names the staging folder beside it.
+fn one_line(e: &anyhow::Error) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    for c in e.chain() {
+        let text = c.to_string();
+        if !parts.last().is_some_and(|p| p.ends_with(&text)) {
+            parts.push(text);
+        }
+    }
+    user_paths(&parts.join(": "))
+}
+
+/// `DIR/.NAME.preselect-staging-PID/FILE` as `DIR/NAME/FILE`: where the file will be.
+fn user_paths(text: &str) -> String {
+    const MARK: &str = ".preselect-staging-";
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(i) = rest.find(MARK) {
+        let head = &rest[..i];
+        // The hidden folder's name starts after the last separator before the mark.
+        let start = head.rfind(['/', ' ']).map_or(0, |k| k + 1);
+        let digits = rest[i + MARK.len()..]
+            .find(|c: char| !c.is_ascii_digit())
+            .unwrap_or(rest.len() - i - MARK.len());
+        match head[start..].strip_prefix('.') {
+            Some(name) if digits > 0 => {
+                out.push_str(&head[..start]);
+                out.push_str(name);
+            }
+            _ => out.push_str(&rest[..i + MARK.len() + digits]),
+        }
+        rest = &rest[i + MARK.len() + digits..];
+    }
+    out.push_str(rest);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_full_disk_names_the_users_folder_and_its_cause_once() {
+        let io = std::io::Error::from_raw_os_error(28);
+        let e = anyhow::Error::new(io).context(format!(
+            "writing small/.r.preselect-staging-17899/training.csv: {}",
+            std::io::Error::from_raw_os_error(28)
+        ));
+        let line = one_line(&e);
+        assert_eq!(
+            line,
+            "writing small/r/training.csv: No space left on device (os error 28)"
+        );
+        assert_eq!(
+            user_paths("a .x.preselect-staging-"),
+            "a .x.preselect-staging-"
+        );
+    }
 }

@@ -1,19 +1,33 @@
-//! SIGINT and SIGTERM: a command writes into a staging folder that is swapped in only at the
-//! end, so on a signal the handler removes the staging folders still open, says so in one
-//! line and exits 130 or 143: the output folder stays as it was. A swap in progress
-//! finishes first (it holds the same lock), so the folder is never half swapped.
+//! Signals that end a run (SIGINT, SIGTERM, SIGHUP of a closed terminal, SIGQUIT, SIGUSR1):
+//! a command writes into a staging folder that is swapped in only at the end, so on a
+//! signal the handler removes the staging folders still open, says so in one line and exits
+//! 128 + the signal's number: the output folder stays as it was. A swap in progress finishes
+//! first (it holds the same lock); a signal that arrives once the output is complete says
+//! so and exits 0, since the folder then holds the new output.
 
-use super::exit::{INTERRUPTED_INT, INTERRUPTED_TERM};
+use super::exit::{
+    DONE, INTERRUPTED_HUP, INTERRUPTED_INT, INTERRUPTED_QUIT, INTERRUPTED_TERM, INTERRUPTED_USR1,
+};
 use preselect::io::{Staging, StagingError};
-use signal_hook::consts::{SIGINT, SIGTERM};
+use signal_hook::consts::{SIGHUP, SIGINT, SIGQUIT, SIGTERM, SIGUSR1};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 /// Staging folders of this process not yet swapped in.
 static OPEN: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+/// Output folders this process has swapped in (under `OPEN`'s lock).
+static DONE_FOLDERS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+const SIGNALS: [(i32, &str, u8); 5] = [
+    (SIGINT, "SIGINT", INTERRUPTED_INT),
+    (SIGTERM, "SIGTERM", INTERRUPTED_TERM),
+    (SIGHUP, "SIGHUP", INTERRUPTED_HUP),
+    (SIGQUIT, "SIGQUIT", INTERRUPTED_QUIT),
+    (SIGUSR1, "SIGUSR1", INTERRUPTED_USR1),
+];
 
 pub fn install() {
-    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) else {
+    let Ok(mut signals) = signal_hook::iterator::Signals::new(SIGNALS.map(|s| s.0)) else {
         return;
     };
     std::thread::spawn(move || {
@@ -26,11 +40,21 @@ pub fn install() {
                     }
                 }
             }
-            let (name, code) = if sig == SIGTERM {
-                ("SIGTERM", INTERRUPTED_TERM)
-            } else {
-                ("SIGINT", INTERRUPTED_INT)
-            };
+            let (_, name, code) = SIGNALS.into_iter().find(|s| s.0 == sig).unwrap_or((
+                sig,
+                "a signal",
+                INTERRUPTED_TERM,
+            ));
+            let done = DONE_FOLDERS.lock().unwrap_or_else(|p| p.into_inner());
+            if open.is_empty()
+                && let Some(dir) = done.last()
+            {
+                eprintln!(
+                    "preselect: interrupted ({name}) after the output was complete: {} holds the new output",
+                    dir.display()
+                );
+                std::process::exit(DONE as i32);
+            }
             eprintln!("preselect: interrupted ({name}); the output folder is as it was");
             std::process::exit(code as i32);
         }
@@ -77,8 +101,16 @@ impl Output {
         let mut open = OPEN.lock().unwrap_or_else(|p| p.into_inner());
         let staging = self.staging.take().expect("open until committed");
         let dir = staging.dir().to_path_buf();
+        let target = staging.target().to_path_buf();
         open.retain(|d| *d != dir);
-        commit(staging)
+        commit(staging)?;
+        DONE_FOLDERS
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .push(target);
+        // Still under the lock: a signal now waits, then finds the output complete.
+        pause_at("swapped");
+        Ok(())
     }
 }
 
@@ -92,11 +124,16 @@ impl Drop for Output {
     }
 }
 
-/// Holds the process (for tests) where `PRESELECT_PAUSE_AT` names `stage`.
+/// Holds the process (for tests) where `PRESELECT_PAUSE_AT` names `stage`, for
+/// `PRESELECT_PAUSE_S` seconds (default 60).
 pub fn pause_at(stage: &str) {
     if std::env::var("PRESELECT_PAUSE_AT").is_ok_and(|s| s == stage) {
         eprintln!("paused at {stage}");
-        std::thread::sleep(std::time::Duration::from_secs(60));
+        let secs = std::env::var("PRESELECT_PAUSE_S")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(60);
+        std::thread::sleep(std::time::Duration::from_secs(secs));
     }
 }
 

@@ -419,7 +419,8 @@ mod tests {
             "old"
         );
         s.commit().unwrap();
-        assert_eq!(names(&target), ["dataset.csv"]);
+        assert_eq!(names(&target), [MANIFEST, "dataset.csv"]);
+        assert_eq!(manifest_files(&target).unwrap(), ["dataset.csv"]);
         assert_eq!(
             std::fs::read_to_string(target.join("dataset.csv")).unwrap(),
             "new"
@@ -473,6 +474,10 @@ mod tests {
         s.commit_merge(&|n| n.starts_with("net-br-")).unwrap();
         assert_eq!(
             names(&target),
+            [MANIFEST, "dataset.csv", "net-br-1.json", "net-lm-1.json"]
+        );
+        assert_eq!(
+            manifest_files(&target).unwrap(),
             ["dataset.csv", "net-br-1.json", "net-lm-1.json"]
         );
     }
@@ -486,9 +491,28 @@ mod tests {
         assert!(check_replaceable(&target).is_ok());
         std::fs::write(target.join("thesis.tex"), "mine").unwrap();
         let e = check_replaceable(&target).unwrap_err().to_string();
-        assert!(e.contains("did not write"), "{e}");
+        assert!(
+            e.contains("did not write") && e.contains("no preselect manifest"),
+            "{e}"
+        );
+        // A summary.json alone makes no folder preselect's.
         std::fs::write(target.join("summary.json"), "{}").unwrap();
+        assert!(check_replaceable(&target).is_err());
+        // A manifest that lists every entry does; one entry more and it is refused again.
+        std::fs::remove_file(target.join("thesis.tex")).unwrap();
+        write_manifest(&target).unwrap();
         assert!(check_replaceable(&target).is_ok());
+        std::fs::write(target.join("notes.txt"), "mine").unwrap();
+        let e = check_replaceable(&target).unwrap_err().to_string();
+        assert!(e.contains("notes.txt"), "{e}");
+        // Another tool's manifest is not preselect's.
+        std::fs::remove_file(target.join("notes.txt")).unwrap();
+        std::fs::write(
+            target.join(MANIFEST),
+            r#"{"written_by": "other", "files": ["summary.json"]}"#,
+        )
+        .unwrap();
+        assert!(check_replaceable(&target).is_err());
     }
 
     #[test]

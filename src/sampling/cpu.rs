@@ -600,10 +600,6 @@ mod tests {
             vector::sin_cos(a)
         }
         #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma")]
-        fn threefry16(c: [U<16>; 4], key: [u32; 4]) -> [U<16>; 4] {
-            vector::threefry(c, key)
-        }
-        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx2,fma")]
         fn sin_cos16(a: F<16>) -> (F<16>, F<16>) {
             vector::sin_cos(a)
         }
@@ -625,11 +621,11 @@ mod tests {
         #[cfg_attr(not(cpu_avx512), ignore = "this CPU lacks AVX-512")]
         fn avx512_lanes_match_scalar_bits() {
             assert!(super::Kernel::Avx512x16.supported());
+            // The stream at 16 lanes as the source compiles it for the baseline: LLVM takes
+            // minutes and gigabytes over a lone 16-lane Threefry compiled for AVX-512 (the
+            // executor test below holds `run_avx512`'s stream to the scalar one instead).
             // SAFETY: the CPU has the features (checked above).
-            super::lanes_match_scalar::<16>(
-                |c, k| unsafe { threefry16(c, k) },
-                |a| unsafe { sin_cos16(a) },
-            );
+            super::lanes_match_scalar::<16>(vector::threefry, |a| unsafe { sin_cos16(a) });
         }
     }
 

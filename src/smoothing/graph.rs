@@ -10,7 +10,7 @@ use super::{Angles, Pass, Repair, Rules, Smoothed, StartPose, TilePass, neighbou
 use crate::scenario::{Grid, Order};
 use crate::tiles::Sample;
 use std::cmp::Reverse;
-use std::collections::{BinaryHeap, VecDeque};
+use std::collections::{BTreeSet, BinaryHeap, VecDeque};
 
 /// Priority of a tile in the pass, lower first; ties go in the order tiles were reached.
 pub(super) type Key = (u8, u32);
@@ -98,6 +98,13 @@ pub(super) fn smooth<R: Repair>(
     let keys = keys(rules, start);
     let mut p = Pass::new(rules, pools, start, repair);
     let mut filled = vec![false; grid.len()];
+    // The tiles that may seed the next component, by (key, tile): kept up to date from the
+    // tiles each growth attempted, so that finding the next seed costs no scan of the grid
+    // (a scan per component made 450 000 tiles take minutes).
+    let mut open: BTreeSet<(Key, usize)> = (0..grid.len())
+        .filter(|&t| grid.active[t] && !p.candidates[t].is_empty())
+        .map(|t| (keys[t], t))
+        .collect();
     let mut seed = Some(start);
     let mut component = 0;
     while let Some(s) = seed {
@@ -108,13 +115,22 @@ pub(super) fn smooth<R: Repair>(
         };
         p.seed(s, own, component)?;
         filled[s] = true;
+        open.remove(&(keys[s], s));
+        let mut attempted = Vec::new();
         grow(grid, &keys, s, &mut filled, |t, parent, filled| {
+            attempted.push(t);
             p.attempt(t, parent, filled)
         })?;
+        for t in attempted {
+            // Repair may have given an unfilled tile its first candidates.
+            if filled[t] || p.candidates[t].is_empty() {
+                open.remove(&(keys[t], t));
+            } else {
+                open.insert((keys[t], t));
+            }
+        }
         component += 1;
-        seed = (0..grid.len())
-            .filter(|&t| grid.active[t] && !filled[t] && !p.candidates[t].is_empty())
-            .min_by_key(|&t| keys[t]);
+        seed = open.first().map(|&(_, t)| t);
     }
     Ok(p.out)
 }
