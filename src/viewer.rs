@@ -55,6 +55,8 @@ pub enum ViewerError {
     BadOut { file: String, reason: String },
     #[error("{0}")]
     Net(String),
+    #[error("{0}")]
+    Data(String),
 }
 
 impl ViewerError {
@@ -181,12 +183,12 @@ pub fn load(dir: &Path) -> Result<ViewerData, ViewerError> {
     }
     let scenario = load_scenario(&summary)?;
     let grid = Grid::new(&scenario);
-    let rows = load_rows(&dir.join("dataset.csv"), scenario.n_links())?;
+    let rows = load_rows(&dir.join("dataset.csv"), &scenario, &grid)?;
     let pools = Table::read(&dir.join("pools.csv"))?;
     let tiles = tiles(&pools, &grid, &rows, &scenario)?;
     let seams_file = dir.join("seams.csv");
     let seams = if seams_file.exists() {
-        seams(&Table::read(&seams_file)?)?
+        seams(&Table::read(&seams_file)?, &grid)?
     } else {
         Vec::new()
     };
@@ -327,29 +329,43 @@ fn load_scenario(path: &Path) -> Result<Scenario, ViewerError> {
     Ok(s)
 }
 
-fn load_rows(path: &Path, n: usize) -> Result<Vec<DataRow>, ViewerError> {
-    let t = Table::read(path)?;
-    let (c, r, x, y) = (
-        t.need("tile_col")?,
-        t.need("tile_row")?,
-        t.need("x")?,
-        t.need("y")?,
-    );
-    let betas = (1..=n)
-        .map(|i| t.need(&format!("beta_{i}")))
-        .collect::<Result<Vec<_>, _>>()?;
-    let fitness = t.need("fitness")?;
-    t.records
-        .iter()
-        .map(|rec| {
+/// The rows, read and checked as `train` reads a dataset (every value finite, angles in
+/// [-pi, pi], end points in the scenario's area), each tile inside its grid.
+fn load_rows(path: &Path, s: &Scenario, grid: &Grid) -> Result<Vec<DataRow>, ViewerError> {
+    table::check_size(path)?;
+    let data = |e: crate::nn::DataError| ViewerError::Data(e.to_string());
+    let d = crate::nn::Dataset::read(path).map_err(data)?;
+    let n = s.n_links();
+    if d.outputs != n {
+        return Err(ViewerError::Format {
+            file: d.file.clone(),
+            reason: format!(
+                "rows of {} angles, but scenario `{}` has {n} links",
+                d.outputs, s.name
+            ),
+        });
+    }
+    d.check_area(s.area.x, s.area.y).map_err(data)?;
+    (0..d.rows())
+        .map(|i| {
+            let [col, row] = d.tiles[i];
+            if col >= grid.cols || row >= grid.rows {
+                return Err(ViewerError::Format {
+                    file: d.file.clone(),
+                    reason: format!(
+                        "line {}: tile ({col}, {row}) lies outside the {} x {} grid of scenario `{}`",
+                        i + 2,
+                        grid.cols,
+                        grid.rows,
+                        s.name
+                    ),
+                });
+            }
             Ok(DataRow {
-                t: [t.parse(rec, c)?, t.parse(rec, r)?],
-                p: [t.number(rec, x)?, t.number(rec, y)?],
-                b: betas
-                    .iter()
-                    .map(|&i| t.number(rec, i))
-                    .collect::<Result<_, _>>()?,
-                f: t.number(rec, fitness)?,
+                t: d.tiles[i],
+                p: d.inputs[i],
+                b: d.targets[i * n..(i + 1) * n].to_vec(),
+                f: d.fitness[i],
             })
         })
         .collect()
@@ -376,6 +392,7 @@ fn tiles(
         best_row.entry(row.t).or_insert(i);
     }
     let mut out = Vec::with_capacity(t.records.len());
+    let mut seen = vec![false; grid.len()];
     for rec in &t.records {
         let (col, row): (usize, usize) = (t.parse(rec, c)?, t.parse(rec, r)?);
         if col >= grid.cols || row >= grid.rows {
@@ -387,8 +404,21 @@ fn tiles(
                 ),
             ));
         }
+        let index = row * grid.cols + col;
+        if std::mem::replace(&mut seen[index], true) {
+            return Err(t.error(rec, format!("tile ({col}, {row}) is listed twice")));
+        }
         let active = t.parse::<u8>(rec, active)? != 0;
         let kept: usize = t.parse(rec, kept)?;
+        if kept > s.smoothing.keep {
+            return Err(t.error(
+                rec,
+                format!(
+                    "kept = {kept}, more than the {} rows per tile of scenario `{}`",
+                    s.smoothing.keep, s.name
+                ),
+            ));
+        }
         let cell = |i: Option<usize>| i.map_or("", |i| rec[i].trim());
         let state = tile_state(cell(state), active, kept, cell(shortfall), s);
         let component = match component.filter(|&i| !rec[i].trim().is_empty()) {
@@ -448,7 +478,8 @@ fn reference(
     }
 }
 
-fn seams(t: &Table) -> Result<Vec<[[usize; 2]; 2]>, ViewerError> {
+/// Pairs of tiles, each inside the grid and the two side by side.
+fn seams(t: &Table, grid: &Grid) -> Result<Vec<[[usize; 2]; 2]>, ViewerError> {
     let cols = [
         t.need("tile_col_a")?,
         t.need("tile_row_a")?,
@@ -462,6 +493,24 @@ fn seams(t: &Table) -> Result<Vec<[[usize; 2]; 2]>, ViewerError> {
                 .iter()
                 .map(|&i| t.parse(rec, i))
                 .collect::<Result<Vec<usize>, _>>()?;
+            if v[0] >= grid.cols || v[2] >= grid.cols || v[1] >= grid.rows || v[3] >= grid.rows {
+                return Err(t.error(
+                    rec,
+                    format!(
+                        "a seam between ({}, {}) and ({}, {}) leaves the {} x {} grid",
+                        v[0], v[1], v[2], v[3], grid.cols, grid.rows
+                    ),
+                ));
+            }
+            if v[0].abs_diff(v[2]) + v[1].abs_diff(v[3]) != 1 {
+                return Err(t.error(
+                    rec,
+                    format!(
+                        "a seam joins tiles side by side, not ({}, {}) and ({}, {})",
+                        v[0], v[1], v[2], v[3]
+                    ),
+                ));
+            }
             Ok([[v[0], v[1]], [v[2], v[3]]])
         })
         .collect()

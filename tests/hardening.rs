@@ -1043,3 +1043,86 @@ fn second_6_16_signals_tell_the_truth_and_clean_up() {
         assert_eq!(siblings(&out), ["out"], "{sig}: nothing left beside it");
     }
 }
+
+/// 24.12: `view` checks a run folder as strictly as `train` checks a dataset.
+#[test]
+fn second_12_view_checks_the_run_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("gen");
+    assert!(generate_into(&run).status.success());
+    let pristine: Vec<(String, Vec<u8>)> = snapshot(&run);
+    let restore = || {
+        for (name, bytes) in &pristine {
+            std::fs::write(run.join(name), bytes).unwrap();
+        }
+    };
+    let edit = |file: &str, f: &dyn Fn(&str) -> String| {
+        let text = std::fs::read_to_string(run.join(file)).unwrap();
+        std::fs::write(run.join(file), f(&text)).unwrap();
+    };
+    // The second line (the first row) with column `col` set to `v`.
+    fn first_row(col: usize, v: &'static str) -> Box<dyn Fn(&str) -> String> {
+        Box::new(move |text: &str| {
+            let mut lines: Vec<String> = text.lines().map(String::from).collect();
+            let mut c: Vec<String> = lines[1].split(',').map(String::from).collect();
+            c[col] = v.into();
+            lines[1] = c.join(",");
+            lines.join("\n") + "\n"
+        })
+    }
+    let cases: Vec<(&str, Box<dyn Fn(&str) -> String>, &str)> = vec![
+        ("dataset.csv", first_row(4, "1e300"), "beta_1"),
+        ("dataset.csv", first_row(2, "1e300"), "x"),
+        ("dataset.csv", first_row(0, "4000"), "outside the"),
+        (
+            "seams.csv",
+            Box::new(|t: &str| {
+                t.lines().next().unwrap().to_string() + "\n999999,999999,4000000000,1,0,0,1,0.5\n"
+            }),
+            "leaves the",
+        ),
+        ("pools.csv", first_row(6, "18446744073709551615"), "kept"),
+        (
+            "pools.csv",
+            Box::new(|t: &str| {
+                let mut lines: Vec<&str> = t.lines().collect();
+                let rows: Vec<&str> = lines[1..].to_vec();
+                lines.extend(rows);
+                lines.join("\n") + "\n"
+            }),
+            "listed twice",
+        ),
+    ];
+    for (file, change, needle) in cases {
+        edit(file, &*change);
+        let v = bin().arg("view").arg(&run).output().unwrap();
+        assert_exit_2(&v, &[file, needle]);
+        restore();
+    }
+    // The size cap: a pools.csv over 64 MiB is refused before it is read.
+    let big = std::fs::OpenOptions::new()
+        .append(true)
+        .open(run.join("pools.csv"))
+        .unwrap();
+    big.set_len(65 << 20).unwrap();
+    let v = bin().arg("view").arg(&run).output().unwrap();
+    assert_exit_2(&v, &["pools.csv", "64 MiB"]);
+    restore();
+    let v = bin().arg("view").arg(&run).output().unwrap();
+    assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stderr));
+}
+
+/// 24.14: `train` refuses a folder `run` wrote, whose report describes its own networks.
+#[test]
+fn second_14_train_refuses_a_run_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let r = run_into(&small(dir.path()), &run, &["--runs", "1"])
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let before = snapshot(&run);
+    let t = train(&run.join("dataset.csv"), &run, &[]);
+    assert_exit_2(&t, &["a folder `run` wrote", "report.md"]);
+    assert!(snapshot(&run) == before);
+}

@@ -19,6 +19,14 @@ use std::path::Path;
 
 pub fn train(a: &TrainArgs) -> Result<u8> {
     let scenario = config::train(a)?;
+    // A run folder's report, best networks and page describe the networks `run` trained
+    // there: new ones beside them would contradict it.
+    if preselect::io::manifest_lists(&a.out, "report.md") {
+        return bad(format!(
+            "--out {} is a folder `run` wrote (its report.md, best-*.json and viewer.html describe its own networks); train into a folder of its own",
+            a.out.display()
+        ));
+    }
     let data = Dataset::read(&a.data)?;
     if let Some(s) = &scenario {
         data.check_area(s.area.x, s.area.y)?;

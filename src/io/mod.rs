@@ -6,8 +6,8 @@
 mod staging;
 
 pub use staging::{
-    MANIFEST, Staging, StagingError, check_replaceable, clear_stale, record_in_manifest,
-    resolve_out,
+    MANIFEST, Staging, StagingError, check_replaceable, clear_stale, manifest_lists,
+    record_in_manifest, resolve_out,
 };
 
 use std::io::Write;

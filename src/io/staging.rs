@@ -70,6 +70,11 @@ fn write_manifest(dir: &Path) -> std::io::Result<()> {
     super::write_atomic(&dir.join(MANIFEST), text.as_bytes())
 }
 
+/// Whether `dir` is a folder preselect wrote whose manifest lists `name`.
+pub fn manifest_lists(dir: &Path, name: &str) -> bool {
+    manifest_files(dir).is_some_and(|f| f.iter().any(|n| n == name))
+}
+
 /// Adds `name` to the manifest of `dir`, a folder preselect wrote (`view` adding a page).
 pub fn record_in_manifest(dir: &Path) -> std::io::Result<()> {
     match manifest_files(dir) {

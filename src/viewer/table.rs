@@ -11,8 +11,27 @@ pub(super) struct Table {
     pub(super) records: Vec<csv::StringRecord>,
 }
 
+/// The largest run-folder file the page embeds: 64 MiB (an `obstacle-refined` run's
+/// largest, `dataset.csv`, is about 300 KB).
+pub const MAX_FILE_BYTES: u64 = 64 << 20;
+
+/// Refuses a file over [`MAX_FILE_BYTES`] before reading it.
+pub(super) fn check_size(path: &Path) -> Result<(), ViewerError> {
+    match std::fs::metadata(path) {
+        Ok(m) if m.len() > MAX_FILE_BYTES => Err(ViewerError::Format {
+            file: path.display().to_string(),
+            reason: format!(
+                "{} bytes, over the viewer's limit of {MAX_FILE_BYTES} (64 MiB) per file",
+                m.len()
+            ),
+        }),
+        _ => Ok(()),
+    }
+}
+
 impl Table {
     pub(super) fn read(path: &Path) -> Result<Self, ViewerError> {
+        check_size(path)?;
         let file = path.display().to_string();
         let text = std::fs::read(path).map_err(|e| ViewerError::Read {
             file: file.clone(),
@@ -68,17 +87,6 @@ impl Table {
                 format!("column `{}` holds `{v}`, not a count", self.header[i]),
             )
         })
-    }
-
-    pub(super) fn number(&self, rec: &csv::StringRecord, i: usize) -> Result<f64, ViewerError> {
-        let v = rec[i].trim();
-        match v.parse::<f64>() {
-            Ok(x) if x.is_finite() => Ok(x),
-            _ => Err(self.error(
-                rec,
-                format!("column `{}` holds `{v}`, not a number", self.header[i]),
-            )),
-        }
     }
 
     pub(super) fn raw(&self) -> RawTable {
