@@ -35,6 +35,16 @@ start=$(date +%s)
 rm -rf "$kit"
 mkdir -p "$kit"
 
+# Portable like every build of this project (.cargo/config.toml: x86-64-v2, the sampler's
+# kernel chosen at run time), whatever CPU builds the kit; a RUSTFLAGS with target-cpu
+# would tie the kit to this machine's CPU, so it is refused.
+case "${RUSTFLAGS:-}${CARGO_ENCODED_RUSTFLAGS:-}" in
+*target-cpu*)
+    echo "bench/device-kit.sh: unset RUSTFLAGS' target-cpu: the kit must run on the GPU machine's CPU" >&2
+    exit 1
+    ;;
+esac
+
 # One build for the three: the CLI as the tests build it (dev-dependencies' features
 # unified), and the test binaries (target/device/deps/NAME-HASH), both named in cargo's
 # JSON messages.

@@ -1126,3 +1126,57 @@ fn second_14_train_refuses_a_run_folder() {
     assert_exit_2(&t, &["a folder `run` wrote", "report.md"]);
     assert!(snapshot(&run) == before);
 }
+
+/// 24.19: a lock that cannot be made is named: its name too long for the file system (a
+/// legal 240-character folder name), or a folder in its place.
+#[test]
+fn second_19_the_lock_is_named_when_it_is_the_problem() {
+    let dir = tempfile::tempdir().unwrap();
+    let long = dir.path().join("n".repeat(240));
+    assert_exit_2(&generate_into(&long), &[".preselect-lock", "too long"]);
+    let out = dir.path().join("out");
+    std::fs::create_dir(dir.path().join(".out.preselect-lock")).unwrap();
+    assert_exit_2(
+        &generate_into(&out),
+        &[".out.preselect-lock", "a folder is in its place"],
+    );
+}
+
+/// 24.5: `report.md` shows a scenario's description as text: no raw HTML, no open comment.
+/// 24.18: `view` names a bad network file once.
+#[test]
+fn second_5_18_a_description_is_escaped_and_a_bad_network_named_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("html.toml");
+    let text = std::fs::read_to_string(small(dir.path())).unwrap();
+    let description = "description = \"<b>bold</b> <!-- never closed & *stars*\"";
+    let text = text
+        .lines()
+        .map(|l| {
+            if l.starts_with("description = ") {
+                description
+            } else {
+                l
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    std::fs::write(&f, text).unwrap();
+    let run = dir.path().join("run");
+    let r = run_into(&f, &run, &["--runs", "1"]).output().unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let report = std::fs::read_to_string(run.join("report.md")).unwrap();
+    assert!(
+        report.contains("&lt;b&gt;bold&lt;/b&gt; &lt;!-- never closed &amp; \\*stars\\*"),
+        "{report}"
+    );
+    assert!(
+        !report.contains("<b>") && !report.contains("<!--"),
+        "{report}"
+    );
+
+    std::fs::write(run.join("best-br.json"), "{ not a network").unwrap();
+    let v = bin().arg("view").arg(&run).output().unwrap();
+    let err = assert_exit_2(&v, &["best-br.json", "not a network file"]);
+    assert_eq!(err.matches("best-br.json").count(), 1, "{err}");
+}

@@ -50,6 +50,11 @@ struct BackendRepair<'a> {
     feasible: Vec<u64>,
     drawn_per_tile: Vec<u64>,
     seconds: f64,
+    /// The sampler's tables, made once: every box empty but the drawing tile's, which
+    /// `draw` sets and clears again (a fresh table per draw made repair on a large grid
+    /// cost a grid's worth of memory per batch).
+    boxes: Vec<kernel::JointBox>,
+    thresholds: Vec<f32>,
 }
 
 /// Half-widths (radians) of the boxes around the aimed pose, before the whole allowed box.
@@ -111,16 +116,14 @@ impl BackendRepair<'_> {
     /// Feasible samples of one batch drawn inside `b` that land in `tile`.
     fn draw(&mut self, tile: usize, b: &Bounds, count: u32) -> Result<Vec<Sample>, SamplingError> {
         let n = self.params.n();
-        let mut boxes = vec![EMPTY_BOX; self.active.len() * n];
         for (i, jb) in joint_boxes(b, n).enumerate() {
-            boxes[tile * n + i] = jb;
+            self.boxes[tile * n + i] = jb;
         }
-        let thresholds = vec![f32::NEG_INFINITY; self.active.len()];
         let tables = Tables {
             params: &self.params,
             active: &self.active,
-            boxes: &boxes,
-            thresholds: &thresholds,
+            boxes: &self.boxes,
+            thresholds: &self.thresholds,
         };
         let batch = SampleBatch {
             stream: self.next_stream,
@@ -130,7 +133,9 @@ impl BackendRepair<'_> {
             },
         };
         self.next_stream += 1;
-        let r = self.backend.run(&tables, &batch)?;
+        let r = self.backend.run(&tables, &batch);
+        self.boxes[tile * n..tile * n + n].fill(EMPTY_BOX);
+        let r = r?;
         Ok(r.candidates
             .iter()
             .filter(|c| c.tile as usize == tile)
@@ -218,6 +223,8 @@ impl<'a> BackendRepair<'a> {
             feasible: vec![0; grid.len()],
             drawn_per_tile: vec![0; grid.len()],
             seconds: 0.0,
+            boxes: vec![EMPTY_BOX; grid.len() * s.n_links()],
+            thresholds: vec![f32::NEG_INFINITY; grid.len()],
         }
     }
 }
@@ -377,6 +384,8 @@ mod tests {
             feasible: vec![0; grid.len()],
             drawn_per_tile: vec![0; grid.len()],
             seconds: 0.0,
+            boxes: vec![EMPTY_BOX; grid.len() * n],
+            thresholds: vec![f32::NEG_INFINITY; grid.len()],
         };
         // References: poses of a few generation samples, boxes around them.
         let mut checked = 0;

@@ -85,7 +85,10 @@ impl BatchResult {
     }
 
     /// Joins partial results, copying each candidate once.
-    pub fn concat(parts: Vec<Self>, tiles: usize) -> Self {
+    pub fn concat(mut parts: Vec<Self>, tiles: usize) -> Self {
+        if parts.len() == 1 {
+            return parts.pop().expect("one part");
+        }
         let mut out = Self::empty(tiles);
         out.candidates
             .reserve_exact(parts.iter().map(|p| p.candidates.len()).sum());
