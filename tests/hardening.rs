@@ -1061,7 +1061,8 @@ fn second_12_view_checks_the_run_folder() {
         std::fs::write(run.join(file), f(&text)).unwrap();
     };
     // The second line (the first row) with column `col` set to `v`.
-    fn first_row(col: usize, v: &'static str) -> Box<dyn Fn(&str) -> String> {
+    type Edit = Box<dyn Fn(&str) -> String>;
+    fn first_row(col: usize, v: &'static str) -> Edit {
         Box::new(move |text: &str| {
             let mut lines: Vec<String> = text.lines().map(String::from).collect();
             let mut c: Vec<String> = lines[1].split(',').map(String::from).collect();
@@ -1070,7 +1071,7 @@ fn second_12_view_checks_the_run_folder() {
             lines.join("\n") + "\n"
         })
     }
-    let cases: Vec<(&str, Box<dyn Fn(&str) -> String>, &str)> = vec![
+    let cases: Vec<(&str, Edit, &str)> = vec![
         ("dataset.csv", first_row(4, "1e300"), "beta_1"),
         ("dataset.csv", first_row(2, "1e300"), "x"),
         ("dataset.csv", first_row(0, "4000"), "outside the"),
