@@ -35,7 +35,7 @@ start=$(date +%s)
 rm -rf "$kit"
 mkdir -p "$kit"
 
-# Portable like every build of this project (.cargo/config.toml: x86-64-v2, the sampler's
+# Portable like every build of this project (.cargo/config.toml: x86-64-v3, the sampler's
 # kernel chosen at run time), whatever CPU builds the kit; a RUSTFLAGS with target-cpu
 # would tie the kit to this machine's CPU, so it is refused.
 case "${RUSTFLAGS:-}${CARGO_ENCODED_RUSTFLAGS:-}" in
