@@ -65,7 +65,7 @@ const REPAIR_CHUNK: u32 = 4096;
 impl BackendRepair<'_> {
     /// The pose nearest one of `from` inside `bounds` that puts the end point at the tile's
     /// centre: the first such pose that is feasible, else the first.
-    fn aim(&self, tile: usize, bounds: &Bounds, from: &[Angles]) -> Vec<f64> {
+    fn aim(&mut self, tile: usize, bounds: &Bounds, from: &[Angles]) -> Vec<f64> {
         let n = self.links.len();
         let lo: Vec<f64> = bounds[..n].iter().map(|b| b[0] as f64).collect();
         let hi: Vec<f64> = bounds[..n].iter().map(|b| b[1] as f64).collect();
@@ -78,10 +78,11 @@ impl BackendRepair<'_> {
                 arm::reach_within(&self.links, &lo, &hi, &start, centre, 1.0, 1e-3, 20)
             })
             .collect();
-        let mut boxes = vec![EMPTY_BOX; self.active.len() * n];
+        // The shared tables, the tile's box set for the check and cleared after it.
         for (i, jb) in joint_boxes(bounds, n).enumerate() {
-            boxes[tile * n + i] = jb;
+            self.boxes[tile * n + i] = jb;
         }
+        let boxes = &self.boxes;
         let feasible = |b: &Vec<f64>| {
             let mut beta = [0.0f32; MAX_LINKS];
             for i in 0..n {
@@ -90,15 +91,16 @@ impl BackendRepair<'_> {
             let pose = kernel::fk(&self.params, beta);
             let t = kernel::tile_of(&self.params, pose.px[n - 1], pose.py[n - 1]);
             t == tile as i32
-                && kernel::feasibility(&self.params, t, &pose, &self.active, &boxes)
+                && kernel::feasibility(&self.params, t, &pose, &self.active, boxes)
                     == kernel::Verdict::Feasible
         };
-        aimed
+        let chosen = aimed
             .iter()
             .find(|b| feasible(b))
             .or(aimed.first())
-            .cloned()
-            .expect("repair aims from at least one pose")
+            .cloned();
+        self.boxes[tile * n..tile * n + n].fill(EMPTY_BOX);
+        chosen.expect("repair aims from at least one pose")
     }
 
     /// The k-th box to draw in: around the aimed pose, then the whole allowed box.
