@@ -239,9 +239,10 @@ pub fn html(data: &ViewerData) -> String {
 
 /// Loads `dir` and writes its page to `out` (default `dir/viewer.html`); returns the path.
 pub fn write(dir: &Path, out: Option<&Path>) -> Result<PathBuf, ViewerError> {
-    if let Some(out) = out {
-        check_out(dir, out)?;
-    }
+    let in_run = match out {
+        Some(out) => check_out(dir, out)?,
+        None => true,
+    };
     let page = html(&load(dir)?);
     let file = out.map_or_else(|| dir.join(FILE_NAME), Path::to_path_buf);
     let write_error = |e: std::io::Error| ViewerError::Write {
@@ -249,7 +250,7 @@ pub fn write(dir: &Path, out: Option<&Path>) -> Result<PathBuf, ViewerError> {
         reason: e.to_string(),
     };
     crate::io::write_atomic(&file, page.as_bytes()).map_err(write_error)?;
-    if out.is_none() {
+    if in_run {
         // The run folder stays one preselect may replace.
         crate::io::record_in_manifest(dir).map_err(write_error)?;
     }
@@ -258,8 +259,8 @@ pub fn write(dir: &Path, out: Option<&Path>) -> Result<PathBuf, ViewerError> {
 
 /// A page file that can be written, found before any work: a file in an existing, writable
 /// folder, not a folder, and not a file of the run folder other than its page (which would
-/// replace the run's own data with HTML).
-fn check_out(dir: &Path, out: &Path) -> Result<(), ViewerError> {
+/// replace the run's own data with HTML). True where the page lands in the run folder.
+fn check_out(dir: &Path, out: &Path) -> Result<bool, ViewerError> {
     let bad = |reason: String| ViewerError::BadOut {
         file: out.display().to_string(),
         reason,
@@ -285,9 +286,10 @@ fn check_out(dir: &Path, out: &Path) -> Result<(), ViewerError> {
     if !parent.is_dir() {
         return Err(bad(format!("{} is not a folder", parent.display())));
     }
-    if let Ok(run) = std::fs::canonicalize(dir)
-        && parent.starts_with(&run)
-        && (parent != run || name != FILE_NAME)
+    let run = std::fs::canonicalize(dir).ok();
+    if let Some(run) = &run
+        && parent.starts_with(run)
+        && (parent != *run || name != FILE_NAME)
     {
         return Err(bad(format!(
             "inside the run folder {}, whose files it would replace; only {FILE_NAME} may be written there (leave out --out)",
@@ -297,13 +299,13 @@ fn check_out(dir: &Path, out: &Path) -> Result<(), ViewerError> {
     tempfile::Builder::new()
         .prefix(".preselect-write-test.")
         .tempfile_in(&parent)
-        .map(drop)
         .map_err(|e| {
             bad(format!(
                 "its folder {} is not writable: {e}",
                 parent.display()
             ))
-        })
+        })?;
+    Ok(run.is_some_and(|r| r == parent))
 }
 
 /// The resolved scenario `run` recorded in `summary.json`.

@@ -685,6 +685,16 @@ fn generate_into(out: &Path) -> Output {
         .unwrap()
 }
 
+/// `view RUN [--out OUT]`.
+fn view(run: &Path, out: Option<&Path>) -> Output {
+    let mut c = bin();
+    c.arg("view").arg(run);
+    if let Some(o) = out {
+        c.arg("--out").arg(o);
+    }
+    c.output().unwrap()
+}
+
 fn assert_exit_2(out: &Output, needles: &[&str]) -> String {
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
     assert_eq!(out.status.code(), Some(2), "{err}");
@@ -785,8 +795,7 @@ fn second_2_planted_links_are_never_written_through() {
     // view's temporary beside its --out file.
     symlink(&victim, dir.path().join(".page.html.tmp")).unwrap();
     let page = dir.path().join("page.html");
-    let v = bin().arg("view").arg(&run).arg("--out").arg(&page).output();
-    let v = v.unwrap();
+    let v = view(&run, Some(&page));
     assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stderr));
     assert!(std::fs::read_to_string(&page).unwrap().contains("<html"));
     intact();
@@ -848,26 +857,16 @@ fn second_4_view_never_overwrites_the_runs_own_files() {
     assert!(generate_into(&run).status.success());
     let before = snapshot(&run);
     for name in ["summary.json", "dataset.csv", "page.html"] {
-        let v = bin()
-            .arg("view")
-            .arg(&run)
-            .arg("--out")
-            .arg(run.join(name))
-            .output()
-            .unwrap();
+        let v = view(&run, Some(&run.join(name)));
         assert_exit_2(&v, &["inside the run folder"]);
     }
     assert_eq!(snapshot(&run), before);
     // Its own page may be written there, and the folder stays preselect's.
-    let v = bin()
-        .arg("view")
-        .arg(&run)
-        .arg("--out")
-        .arg(run.join("viewer.html"))
-        .output()
-        .unwrap();
+    let v = view(&run, Some(&run.join("viewer.html")));
     assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stderr));
-    let v = bin().arg("view").arg(&run).output().unwrap();
+    let g = generate_into(&run);
+    assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
+    let v = view(&run, None);
     assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stderr));
     assert!(
         generate_into(&run).status.success(),
@@ -888,13 +887,7 @@ fn second_9_view_refuses_an_impossible_out_with_exit_2() {
         dir.path().join("missing/page.html"),
         file.join("page.html"),
     ] {
-        let v = bin()
-            .arg("view")
-            .arg(&run)
-            .arg("--out")
-            .arg(&out)
-            .output()
-            .unwrap();
+        let v = view(&run, Some(&out));
         assert_exit_2(&v, &["--out"]);
     }
 }
@@ -1096,7 +1089,7 @@ fn second_12_view_checks_the_run_folder() {
     ];
     for (file, change, needle) in cases {
         edit(file, &*change);
-        let v = bin().arg("view").arg(&run).output().unwrap();
+        let v = view(&run, None);
         assert_exit_2(&v, &[file, needle]);
         restore();
     }
@@ -1106,10 +1099,10 @@ fn second_12_view_checks_the_run_folder() {
         .open(run.join("pools.csv"))
         .unwrap();
     big.set_len(65 << 20).unwrap();
-    let v = bin().arg("view").arg(&run).output().unwrap();
+    let v = view(&run, None);
     assert_exit_2(&v, &["pools.csv", "64 MiB"]);
     restore();
-    let v = bin().arg("view").arg(&run).output().unwrap();
+    let v = view(&run, None);
     assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stderr));
 }
 
@@ -1177,7 +1170,7 @@ fn second_5_18_a_description_is_escaped_and_a_bad_network_named_once() {
     );
 
     std::fs::write(run.join("best-br.json"), "{ not a network").unwrap();
-    let v = bin().arg("view").arg(&run).output().unwrap();
+    let v = view(&run, None);
     let err = assert_exit_2(&v, &["best-br.json", "not a network file"]);
     assert_eq!(err.matches("best-br.json").count(), 1, "{err}");
 }

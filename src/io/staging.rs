@@ -75,7 +75,8 @@ pub fn manifest_lists(dir: &Path, name: &str) -> bool {
     manifest_files(dir).is_some_and(|f| f.iter().any(|n| n == name))
 }
 
-/// Adds `name` to the manifest of `dir`, a folder preselect wrote (`view` adding a page).
+/// Lists every entry of `dir` in its manifest again, where `dir` is a folder preselect wrote
+/// (`view` and `eval --out` adding their files to it).
 pub fn record_in_manifest(dir: &Path) -> std::io::Result<()> {
     match manifest_files(dir) {
         Some(_) => write_manifest(dir),
