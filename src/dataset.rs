@@ -118,6 +118,18 @@ pub fn summary_json(g: &Generated, s: &Scenario, write_seconds: f64) -> serde_js
             "tile_col": g.grid.col_row(g.start).0,
             "tile_row": g.grid.col_row(g.start).1,
             "auto": g.start_choice,
+            "chain": g.chain.as_ref().map(|c| serde_json::json!({
+                "tiles": c.links.iter().map(|l| {
+                    let (col, row) = g.grid.col_row(l.tile);
+                    serde_json::json!({"tile_col": col, "tile_row": row, "segment": l.segment + 1, "piece": l.piece})
+                }).collect::<Vec<_>>(),
+                "breaks": c.breaks.iter().map(|b| {
+                    let (col, row) = g.grid.col_row(b.tile);
+                    serde_json::json!({"tile_col": col, "tile_row": row, "segment": b.segment + 1, "candidates": b.candidates, "repair_samples": b.drawn, "repair_feasible": b.found})
+                }).collect::<Vec<_>>(),
+                "repair_samples": c.drawn,
+            })),
+            "question": g.start_question,
         },
         "stage_seconds": stages,
         "seed": g.seed,

@@ -582,3 +582,204 @@ fn same_seed_same_bytes_and_thread_count_does_not_matter() {
         "the seed has no effect"
     );
 }
+
+// ---- issue 20: the path's poses in one family ----
+
+/// Our own scenario: a rectangle floating above the base and a path round three of its
+/// sides.
+fn three_sides() -> Scenario {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/scenarios/three-sides.toml"
+    );
+    Scenario::from_toml_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// The tiles a walk along the path passes through, in order, recomputed here in steps of a
+/// sixteenth of a tile (col, row).
+fn walked_tiles(s: &Scenario) -> Vec<(usize, usize)> {
+    let side = s.area.tile;
+    let mut out: Vec<(usize, usize)> = Vec::new();
+    for w in s.path.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+        let steps = (len / (side / 16.0)).ceil().max(1.0) as usize;
+        for k in 0..=steps {
+            let f = k as f64 / steps as f64;
+            let (x, y) = (a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]));
+            let t = (
+                ((x - s.area.x[0]) / side).floor() as usize,
+                ((y - s.area.y[0]) / side).floor() as usize,
+            );
+            if out.last() != Some(&t) {
+                out.push(t);
+            }
+        }
+    }
+    out
+}
+
+fn compatible_f64(a: &[f64], b: &[f64], delta: f64) -> bool {
+    a.iter().zip(b).all(|(x, y)| (x - y).abs() <= delta + 1e-9)
+}
+
+/// From dataset.csv alone: the steps of the path from tile to tile where the tiles' best
+/// rows are not compatible (through a corner: neither way round is compatible).
+fn path_seams_from_files(
+    s: &Scenario,
+    dir: &std::path::Path,
+) -> Vec<((usize, usize), (usize, usize))> {
+    let rows = read_dataset(&dir.join("dataset.csv"), s.n_links());
+    let mut best: HashMap<(usize, usize), &Vec<f64>> = HashMap::new();
+    for r in &rows {
+        best.entry((r.col, r.row)).or_insert(&r.beta);
+    }
+    let delta = s.smoothing.delta;
+    let ok = |a: (usize, usize), b: (usize, usize)| match (best.get(&a), best.get(&b)) {
+        (Some(x), Some(y)) => compatible_f64(x, y, delta),
+        _ => false,
+    };
+    let walked = walked_tiles(s);
+    let mut out = Vec::new();
+    for w in walked.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let joined = if a.0 != b.0 && a.1 != b.1 {
+            [(a.0, b.1), (b.0, a.1)]
+                .iter()
+                .any(|&m| ok(a, m) && ok(m, b))
+        } else {
+            ok(a, b)
+        };
+        if !joined {
+            out.push((a, b));
+        }
+    }
+    out
+}
+
+/// On two-obstacles (where growth one tile at a time leaves a seam on the path), wrap, and
+/// a path round three sides of a floating rectangle, the data along the path is one family:
+/// every step of the path from tile to tile joins compatible best rows, recomputed from
+/// dataset.csv; where the chain was laid, its tiles' best rows are compatible pairwise.
+#[test]
+fn paths_around_obstacles_cross_no_seam() {
+    for s in [
+        builtin("two-obstacles").unwrap(),
+        builtin("wrap").unwrap(),
+        three_sides(),
+    ] {
+        assert_eq!(s.smoothing.start, Start::Auto);
+        let g = run(&s, 0);
+        let dir = tempfile::tempdir().unwrap();
+        dataset::write_all(dir.path(), &g, &s).unwrap();
+        let seams = path_seams_from_files(&s, dir.path());
+        assert!(seams.is_empty(), "{}: the path crosses {seams:?}", s.name);
+        assert!(!g.path_crosses_seam(), "{}: {:?}", s.name, g.crossings);
+        assert_eq!(g.short_tiles().len(), 0, "{}", s.name);
+        let summary: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        if s.name == "two-obstacles" {
+            let chain = g
+                .chain
+                .as_ref()
+                .expect("growth alone crosses here: the chain is laid");
+            assert!(chain.breaks.is_empty(), "{:?}", chain.breaks);
+            // The chain's tiles, from summary.json, against their best rows in dataset.csv.
+            let rows = read_dataset(&dir.path().join("dataset.csv"), s.n_links());
+            let mut best: HashMap<(usize, usize), &Vec<f64>> = HashMap::new();
+            for r in &rows {
+                best.entry((r.col, r.row)).or_insert(&r.beta);
+            }
+            let tiles: Vec<(usize, usize)> = summary["start"]["chain"]["tiles"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|t| {
+                    (
+                        t["tile_col"].as_u64().unwrap() as usize,
+                        t["tile_row"].as_u64().unwrap() as usize,
+                    )
+                })
+                .collect();
+            assert_eq!(tiles.len(), chain.links.len());
+            assert!(tiles.len() >= 30, "{} chain tiles", tiles.len());
+            for w in tiles.windows(2) {
+                let d = w[0].0.abs_diff(w[1].0) + w[0].1.abs_diff(w[1].1);
+                assert_eq!(d, 1, "chain tiles {:?} not 4-adjacent", w);
+                assert!(
+                    compatible_f64(best[&w[0]], best[&w[1]], s.smoothing.delta),
+                    "chain tiles {:?} hold incompatible best rows",
+                    w
+                );
+            }
+            assert_eq!(
+                summary["start"]["chain"]["breaks"]
+                    .as_array()
+                    .unwrap()
+                    .len(),
+                0
+            );
+        }
+        assert_eq!(summary["path_crosses_seam"], false);
+    }
+}
+
+/// The chain on its own, recomputed: unbroken; each pose's end point (f64 FK) lands in its
+/// tile; consecutive tiles 4-adjacent and their poses compatible.
+#[test]
+fn the_chain_is_unbroken_and_compatible_pairwise() {
+    for s in [
+        builtin("two-obstacles").unwrap(),
+        builtin("wrap").unwrap(),
+        three_sides(),
+    ] {
+        let mut b = Backend::Cpu(CpuSampler::new(0));
+        let chain = preselect::generate::path_chain(&s, &mut b, &preselect::progress::Silent)
+            .unwrap()
+            .expect("a path and a graph order");
+        assert!(chain.breaks.is_empty(), "{}: {:?}", s.name, chain.breaks);
+        let grid = Grid::new(&s);
+        let n = s.n_links();
+        let poses: Vec<Vec<f64>> = chain
+            .links
+            .iter()
+            .map(|l| {
+                let smp = l.sample.expect("every link has a pose");
+                let beta: Vec<f64> = smp.beta[..n].iter().map(|&b| b as f64).collect();
+                let end = *fk(&s.arm.links, &beta).last().unwrap();
+                let [x0, y0, x1, y1] = grid.rect(l.tile);
+                assert!(
+                    end[0] >= x0 - 1e-3
+                        && end[0] <= x1 + 1e-3
+                        && end[1] >= y0 - 1e-3
+                        && end[1] <= y1 + 1e-3,
+                    "{}: pose ends at {end:?}, outside its tile",
+                    s.name
+                );
+                beta
+            })
+            .collect();
+        for (k, w) in chain.links.windows(2).enumerate() {
+            let ((a, b), (c, d)) = (grid.col_row(w[0].tile), grid.col_row(w[1].tile));
+            assert_eq!(a.abs_diff(c) + b.abs_diff(d), 1, "{}: step {k}", s.name);
+            assert!(
+                compatible_f64(&poses[k], &poses[k + 1], s.smoothing.delta),
+                "{}: step {k} incompatible",
+                s.name
+            );
+        }
+        let walked: Vec<(usize, usize)> = walked_tiles(&s)
+            .into_iter()
+            .filter(|&(c, r)| grid.active[grid.index(c, r)])
+            .collect();
+        for t in walked {
+            assert!(
+                chain.links.iter().any(|l| grid.col_row(l.tile) == t),
+                "{}: path tile {t:?} not in the chain",
+                s.name
+            );
+        }
+    }
+}

@@ -335,6 +335,73 @@ fn the_end_point_term_lowers_the_end_point_error() {
     }
 }
 
+/// An end-point stage that leaves the rows' family (its links are not the data's arm, so
+/// reaching the targets takes other poses) is undone: the network is the angles-alone one,
+/// bit for bit, and the report and the network file say why.
+#[test]
+fn the_safeguard_keeps_the_first_stage_when_the_end_point_stage_diverges() {
+    let links = vec![25.0; 7];
+    let data = uneven_seven_link(400, &links, 5);
+    for method in [Method::Lm, Method::Br] {
+        let train_with = |position: PositionTerm| {
+            let mut net = new_network(&data, 10, 3).unwrap();
+            let opts = TrainOptions {
+                position: Some(position),
+                ..options(method, 60)
+            };
+            let r = train(&mut net, &data, &opts, &mut |_| {}).unwrap();
+            let bits: Vec<u64> = net.params().iter().map(|v| v.to_bits()).collect();
+            (net, bits, r)
+        };
+        let (_, first, _) = train_with(PositionTerm {
+            weight: 0.0,
+            links: links.clone(),
+            epochs: 60,
+            clearance: None,
+        });
+        // Links of 14 in all for targets 60 to 175 away: the stage stretches every pose.
+        let (net, bits, r) = train_with(PositionTerm {
+            weight: 50.0,
+            links: vec![2.0; 7],
+            epochs: 60,
+            clearance: None,
+        });
+        let v = r.end_point_stage.clone().expect("a verdict");
+        assert!(!v.kept, "{method}: {v:?}");
+        assert!(
+            v.after.angle_mse > 10.0 * v.before.angle_mse,
+            "{method}: the stage did leave the family: {v:?}"
+        );
+        assert!(v.reason.as_deref().unwrap().contains("mse"), "{v:?}");
+        assert_eq!(
+            bits, first,
+            "{method}: the first stage's network, bit for bit"
+        );
+        assert_eq!(r.performance, v.before.angle_mse, "{method}");
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("net.json");
+        json::save(
+            &file,
+            &net,
+            json::TrainingInfo::from_report(method, 1, 3, &r),
+        )
+        .unwrap();
+        let text = std::fs::read_to_string(&file).unwrap();
+        let back: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(back["training"]["end_point_stage"]["kept"], false, "{text}");
+        // With the data's own links the stage is kept.
+        let (_, _, r) = train_with(PositionTerm {
+            weight: 10.0,
+            links: links.clone(),
+            epochs: 60,
+            clearance: None,
+        });
+        let v = r.end_point_stage.expect("a verdict");
+        assert!(v.kept, "{method}: {v:?}");
+        assert!(v.after.end_point_rms < v.before.end_point_rms);
+    }
+}
+
 #[test]
 fn validation_stops_and_keeps_the_best_network() {
     let data = two_link_data();
@@ -386,6 +453,7 @@ fn saved_network_loads_back_bit_for_bit() {
         best_epoch: None,
         finetuned_from: None,
         near_path: None,
+        end_point_stage: None,
     };
     json::save(&path, &net, info.clone()).unwrap();
     let names: Vec<_> = std::fs::read_dir(dir.path())
@@ -435,6 +503,7 @@ fn network_file_has_exactly_the_documented_fields() {
         best_epoch: None,
         finetuned_from: None,
         near_path: None,
+        end_point_stage: None,
     };
     let v = serde_json::to_value(NetworkFile::new(&net, info)).unwrap();
     let keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
@@ -528,6 +597,7 @@ fn malformed_network_files_are_refused() {
         best_epoch: None,
         finetuned_from: None,
         near_path: None,
+        end_point_stage: None,
     };
     json::save(&path, &net, info).unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
@@ -564,6 +634,7 @@ fn files_without_a_position_weight_read_as_weight_zero() {
         best_epoch: None,
         finetuned_from: None,
         near_path: None,
+        end_point_stage: None,
     };
     json::save(&path, &net, info.clone()).unwrap();
     assert_eq!(json::load(&path).unwrap().1, info);

@@ -312,3 +312,71 @@ fn clearance_options_are_checked_before_any_work() {
     let (_, info) = preselect::nn::json::load(&out_dir.join("best-br.json")).unwrap();
     assert_eq!((info.position_weight, info.clearance_weight), (0.0, 0.0));
 }
+
+/// A start the user gives is obeyed and questioned: three sides of a floating rectangle,
+/// started at the path's first point, leaves the path crossing seams that `auto`'s chain
+/// does not; stderr and report.md say so, with the given start, the segments and the tile
+/// `auto` would start from, and summary.json records it.
+#[test]
+fn a_given_start_that_auto_beats_is_questioned() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/scenarios/three-sides.toml"
+    ))
+    .unwrap()
+    .replace("start = \"auto\"", "start = [-26.0, 45.0]");
+    let scenario = dir.path().join("given-start.toml");
+    std::fs::write(&scenario, text).unwrap();
+    let out_dir = dir.path().join("out");
+    let out = run(
+        &["-q", "--runs", "1", "--methods", "br", "--epochs", "20"],
+        &scenario,
+        &out_dir,
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let line = stderr
+        .lines()
+        .find(|l| l.contains("leaves the path crossing"))
+        .unwrap_or_else(|| panic!("no question on stderr: {stderr}"));
+    assert!(
+        line.starts_with("warning: the scenario's start (-26, 45) (tile (12, 5))"),
+        "{line}"
+    );
+    assert!(
+        line.contains("`start = \"auto\"` would start from tile"),
+        "{line}"
+    );
+    let report = std::fs::read_to_string(out_dir.join("report.md")).unwrap();
+    assert!(
+        report.contains(line.trim_start_matches("warning: ")),
+        "report.md lacks the question"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
+            .unwrap();
+    let q = &summary["start"]["question"];
+    assert_eq!(q["given"], serde_json::json!([-26.0, 45.0]));
+    let segments = q["seam_segments"].as_array().unwrap();
+    assert!(!segments.is_empty());
+    assert!(
+        q["auto_breaks"].as_u64().unwrap() < segments.len() as u64,
+        "{q}"
+    );
+    // Each segment named is one the path crosses a seam on.
+    let crossed: Vec<u64> = summary["path_crossings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| c["kind"] == "seam")
+        .map(|c| c["segment"].as_u64().unwrap())
+        .collect();
+    for s in segments {
+        let s = s.as_u64().unwrap();
+        assert!(
+            crossed.contains(&(s - 1)),
+            "segment {s} not among {crossed:?} (0-based)"
+        );
+    }
+}

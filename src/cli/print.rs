@@ -28,12 +28,17 @@ pub fn generation(g: &Generated, s: &Scenario) {
     );
     println!("rows: {} ({} per tile)", g.rows.len(), s.smoothing.keep);
     let (sc, sr) = g.grid.col_row(g.start);
-    let how = match &g.start_choice {
-        Some(c) => format!(
+    let how = match (&g.start_choice, &g.chain) {
+        (_, Some(c)) => format!(
+            "the path's first: its poses chosen jointly along {} tiles, {} break(s)",
+            c.links.len(),
+            c.breaks.len()
+        ),
+        (Some(c), None) => format!(
             "chosen automatically from {} candidates, {} path tiles in its first component",
             c.candidates, c.chosen.path_tiles
         ),
-        None => "given by the scenario".into(),
+        (None, None) => "given by the scenario".into(),
     };
     println!("start tile: ({sc}, {sr}), {how}");
     println!(
@@ -43,8 +48,15 @@ pub fn generation(g: &Generated, s: &Scenario) {
         g.components(),
         g.seams.len()
     );
-    for line in g.crossing_lines(&s.path) {
+    for line in g
+        .chain_lines(&s.path)
+        .iter()
+        .chain(&g.crossing_lines(&s.path))
+    {
         eprintln!("warning: {line}");
+    }
+    if let Some(q) = &g.start_question {
+        eprintln!("warning: {}", q.line());
     }
     short_tiles(g, s);
 }
@@ -69,6 +81,18 @@ fn short_tiles(g: &Generated, s: &Scenario) {
 
 /// The networks, the dense check and where the files went.
 pub fn run(o: &RunOutcome, out: &Path, seconds: f64) {
+    for n in &o.nets {
+        if let Some(v) = n.report.end_point_stage.as_ref().filter(|v| !v.kept) {
+            println!(
+                "{} run {}: kept the angles-alone network, because {}",
+                n.method,
+                n.run,
+                v.reason
+                    .as_deref()
+                    .unwrap_or("the end-point stage made it worse")
+            );
+        }
+    }
     for &(method, i) in &o.best {
         let n = &o.nets[i];
         println!(

@@ -82,6 +82,18 @@ fn runs(a: &TrainArgs, data: &Dataset, s: Option<&Scenario>, progress: &Bars) ->
         progress.note(&summary_line(&label, &r.report, r.net.n_params()));
     })?;
     for r in &trained {
+        if let Some(v) = r.report.end_point_stage.as_ref().filter(|v| !v.kept) {
+            println!(
+                "{} run {}: kept the angles-alone network, because {}",
+                r.method,
+                r.run,
+                v.reason
+                    .as_deref()
+                    .unwrap_or("the end-point stage made it worse")
+            );
+        }
+    }
+    for r in &trained {
         let path = output.dir().join(r.file_name());
         json::save(&path, &r.net, r.info())
             .with_context(|| format!("writing {}", path.display()))?;

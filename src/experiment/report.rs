@@ -22,7 +22,9 @@ fn coverage_md(s: &Scenario, g: &Generated) -> String {
         g.components(),
         g.seams.len()
     );
-    let lines = g.crossing_lines(&s.path);
+    let mut lines = g.chain_lines(&s.path);
+    lines.extend(g.crossing_lines(&s.path));
+    lines.extend(g.start_question.iter().map(|q| q.line()));
     if lines.is_empty() {
         let _ = writeln!(r, "The path crosses no seam and no unfilled tile.");
     }
@@ -39,6 +41,16 @@ fn start_md(g: &Generated) -> String {
         let (c, row) = g.grid.col_row(t);
         format!("({c}, {row})")
     };
+    if let Some(chain) = &g.chain {
+        let _ = writeln!(
+            r,
+            "Start tile {}, the path's first: the path's poses were chosen jointly along its {} tiles (one candidate per tile, consecutive ones compatible, summed fitness highest), through the family the automatic start grows; {} break(s), {} repair samples drawn.\n",
+            at(g.start),
+            chain.links.len(),
+            chain.breaks.len(),
+            chain.drawn
+        );
+    }
     match &g.start_choice {
         Some(c) => {
             let _ = writeln!(
@@ -244,13 +256,18 @@ fn training_md(s: &Scenario, o: &RunOutcome, opts: &RunOptions) -> String {
     );
     let _ = writeln!(
         r,
-        "| method | run | epochs | final mse (rad²) | objective E_D/N | end-point rms | gamma | stop | seconds | max path error % |"
+        "| method | run | epochs | final mse (rad²) | objective E_D/N | end-point rms | gamma | stop | end-point stage | seconds | max path error % |"
     );
-    let _ = writeln!(r, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(r, "|---|---|---|---|---|---|---|---|---|---|---|");
     for n in &o.nets {
+        let stage = match &n.report.end_point_stage {
+            None => "-",
+            Some(v) if v.kept => "kept",
+            Some(_) => "rejected",
+        };
         let _ = writeln!(
             r,
-            "| {} | {} | {} | {:.4e} | {:.4e} | {:.3} | {} | {} | {:.2} | {:.2} |",
+            "| {} | {} | {} | {:.4e} | {:.4e} | {:.3} | {} | {} | {stage} | {:.2} | {:.2} |",
             n.method,
             n.run,
             n.report.epochs,
@@ -263,8 +280,48 @@ fn training_md(s: &Scenario, o: &RunOutcome, opts: &RunOptions) -> String {
             n.summary.max_rel_pct
         );
     }
-
+    for n in &o.nets {
+        if let Some(v) = n.report.end_point_stage.as_ref().filter(|v| !v.kept) {
+            let _ = writeln!(
+                r,
+                "\n{} run {}: the angles-alone network was kept, because {}.",
+                n.method,
+                n.run,
+                v.reason
+                    .as_deref()
+                    .unwrap_or("the end-point stage made it worse")
+            );
+        }
+    }
+    r += &choice_md(o);
     r
+}
+
+/// Which network the dense check and readjustment use, and why, where the methods' best
+/// networks disagree on the path by more than 3x.
+fn choice_md(o: &RunOutcome) -> String {
+    let errors: Vec<(crate::nn::Method, f64)> = o
+        .best
+        .iter()
+        .map(|&(m, i)| (m, o.nets[i].summary.max_rel_pct))
+        .collect();
+    let (lo, hi) = errors.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), e| {
+        (lo.min(e.1), hi.max(e.1))
+    });
+    if errors.len() < 2 || hi <= 3.0 * lo {
+        return String::new();
+    }
+    let chosen = &o.nets[o.chosen];
+    let list: Vec<String> = errors
+        .iter()
+        .map(|(m, e)| format!("{} {e:.2} %", m.name().to_uppercase()))
+        .collect();
+    format!(
+        "\nThe best networks of the methods miss the path by more than 3x apart ({}): `run` chose {} run {} for the dense check and the readjustment, because it misses the path least.\n",
+        list.join(", "),
+        chosen.method.name().to_uppercase(),
+        chosen.run
+    )
 }
 
 /// The table-I style path errors of the best network of each method.

@@ -11,8 +11,8 @@ pub use select::{Row, Shortfall, TileReport, TileState};
 use crate::progress::Progress;
 use crate::sampling::gpu::AdapterSummary;
 use crate::sampling::{Backend, SamplingError};
-use crate::scenario::{Grid, Scenario};
-use crate::smoothing::{Crossing, Seam, Smoothed, StartChoice};
+use crate::scenario::{Grid, Order, Scenario, Start};
+use crate::smoothing::{Chain, Crossing, Seam, Smoothed, StartChoice};
 use std::time::Instant;
 
 #[derive(Clone, Debug, Default, serde::Serialize)]
@@ -51,6 +51,10 @@ pub struct Generated {
     /// The start tile, and how it was chosen under `start = "auto"`.
     pub start: usize,
     pub start_choice: Option<StartChoice>,
+    /// The path's poses chosen jointly, under `auto` with a graph order.
+    pub chain: Option<Chain>,
+    /// A given start that `auto` beats on the path.
+    pub start_question: Option<StartQuestion>,
     /// The final smoothing: survivors by origin, references, what the pass did per tile.
     pub smoothed: Smoothed,
     pub seams: Vec<Seam>,
@@ -93,6 +97,33 @@ impl Generated {
         !self.crossings.is_empty()
     }
 
+    /// One sentence per break of the path's chain, naming the segment, the tile and what
+    /// was drawn there, for warnings.
+    pub fn chain_lines(&self, path: &[[f64; 2]]) -> Vec<String> {
+        let Some(chain) = &self.chain else {
+            return Vec::new();
+        };
+        chain
+            .breaks
+            .iter()
+            .map(|b| {
+                let (c, r) = self.grid.col_row(b.tile);
+                let (p, q) = (path[b.segment], path[(b.segment + 1).min(path.len() - 1)]);
+                format!(
+                    "the path's poses could not be chosen in one family: on segment {} ({}, {}) -> ({}, {}), none of the {} candidates of tile ({c}, {r}), nor the {} repair samples drawn there around the poses before it ({} feasible), continues those poses",
+                    b.segment + 1,
+                    p[0],
+                    p[1],
+                    q[0],
+                    q[1],
+                    b.candidates,
+                    b.drawn,
+                    b.found
+                )
+            })
+            .collect()
+    }
+
     /// One sentence per crossing, naming the path segment and the tiles, for warnings.
     pub fn crossing_lines(&self, path: &[[f64; 2]]) -> Vec<String> {
         let tile = |t: usize| {
@@ -130,6 +161,42 @@ impl Generated {
     }
 }
 
+/// A start the scenario gives that `auto` beats: the given start left the path crossing
+/// seams, and `auto`'s chain would break fewer times.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct StartQuestion {
+    pub given: [f64; 2],
+    pub given_tile: (usize, usize),
+    /// The path segments (1-based) where the data crosses a seam, in path order.
+    pub seam_segments: Vec<usize>,
+    /// The start tile `auto` would choose, and the tile's centre.
+    pub auto_tile: (usize, usize),
+    pub auto_point: [f64; 2],
+    /// Where `auto`'s chain along the path would break.
+    pub auto_breaks: usize,
+}
+
+impl StartQuestion {
+    /// One sentence for stderr and report.md.
+    pub fn line(&self) -> String {
+        let segments: Vec<String> = self.seam_segments.iter().map(|s| s.to_string()).collect();
+        format!(
+            "the scenario's start ({}, {}) (tile ({}, {})) leaves the path crossing {} seam(s), on segment(s) {}; `start = \"auto\"` would start from tile ({}, {}) (centre ({}, {})) and choose the path's poses jointly, with {} break(s)",
+            self.given[0],
+            self.given[1],
+            self.given_tile.0,
+            self.given_tile.1,
+            self.seam_segments.len(),
+            segments.join(", "),
+            self.auto_tile.0,
+            self.auto_tile.1,
+            self.auto_point[0],
+            self.auto_point[1],
+            self.auto_breaks
+        )
+    }
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum GenerateError {
     #[error(transparent)]
@@ -148,6 +215,19 @@ pub enum GenerateError {
     NothingFeasible { samples: u64 },
 }
 
+/// The chain `auto` would lay along the path: generation's pools sampled, the best start's
+/// family found, the path's poses chosen jointly (with repair). None where the scenario
+/// has no path or uses the paper's order. For checking a chain on its own.
+pub fn path_chain(
+    s: &Scenario,
+    backend: &mut Backend,
+    progress: &dyn Progress,
+) -> Result<Option<Chain>, GenerateError> {
+    let grid = Grid::new(s);
+    let filled = fill::fill(s, &grid, backend, progress)?;
+    Ok(refine::auto_chain(s, &grid, backend, &filled)?.map(|(_, c)| c))
+}
+
 pub fn generate(
     s: &Scenario,
     backend: &mut Backend,
@@ -160,6 +240,23 @@ pub fn generate(
     let refined = refine::smooth_and_refine(s, &grid, backend, &filled, progress)?;
     let t3 = Instant::now();
     let selected = select::select(s, &grid, &filled, &refined);
+    let start_question = match s.smoothing.start {
+        Start::Point(p) if s.smoothing.order != Order::Paper => {
+            let mut segments: Vec<usize> = selected
+                .crossings
+                .iter()
+                .filter(|c| matches!(c, Crossing::Seam { .. }))
+                .map(|c| c.segment() + 1)
+                .collect();
+            segments.dedup();
+            if segments.is_empty() {
+                None
+            } else {
+                refine::question(s, &grid, backend, &filled, p, segments)?
+            }
+        }
+        _ => None,
+    };
     let stages = StageSeconds {
         sampling,
         smoothing: refined.smoothing_seconds,
@@ -184,6 +281,8 @@ pub fn generate(
         adapter: backend.adapter().cloned(),
         start: refined.smoothed.start,
         start_choice: refined.start_choice,
+        chain: refined.chain,
+        start_question,
         seams: selected.seams,
         crossings: selected.crossings,
         smoothed: refined.smoothed,

@@ -2,15 +2,15 @@
 //! inside every tile's allowed box, merges with the survivors and smooths again from the
 //! same start.
 
-use super::GenerateError;
 use super::fill::Filled;
+use super::{GenerateError, StartQuestion};
 use crate::arm;
 use crate::progress::Progress;
 use crate::sampling::{Backend, Draw, Params, SampleBatch, SamplingError, Tables, kernel};
-use crate::scenario::{Grid, MAX_LINKS, Scenario, Start};
+use crate::scenario::{Grid, MAX_LINKS, Order, Scenario, Start};
 use crate::smoothing::{
-    self, Angles, Bounds, EMPTY_BOX, Repair, Rules, Smoothed, StartChoice, StartPose, joint_boxes,
-    path_tiles,
+    self, Angles, Bounds, Chain, EMPTY_BOX, Repair, Rules, Smoothed, StartChoice, StartPose,
+    joint_boxes, path_tiles,
 };
 use crate::tiles::{Pools, REPAIR_STREAM, Sample};
 use std::time::Instant;
@@ -18,6 +18,8 @@ use std::time::Instant;
 pub(super) struct Refined {
     pub smoothed: Smoothed,
     pub start_choice: Option<StartChoice>,
+    /// The path's chain, under `auto` with a graph order.
+    pub chain: Option<Chain>,
     pub survival_pct: f64,
     pub final_survival_pct: f64,
     pub refinement_samples: u64,
@@ -238,17 +240,93 @@ pub(super) fn smooth_and_refine(
     filled: &Filled,
     progress: &dyn Progress,
 ) -> Result<Refined, GenerateError> {
-    let t1 = Instant::now();
     let mut params = Params::new(s, grid, s.sampling.seed);
     params.flags |= kernel::FLAG_F6;
     let tables = RuleTables::new(s, grid, &params);
     let rules = tables.rules(s, grid);
-    let sorted = filled.sorted();
-    let pooled_total: usize = filled.pooled().iter().sum();
-    let (start, start_choice) = choose(s, &rules, &sorted, filled.drawn)?;
     let mut repair = BackendRepair::new(backend, s, grid, params);
-    let mut smoothed = smoothing::smooth(&rules, sorted, start, &mut repair)?.ok_or_else(|| {
-        let (col, row) = grid.col_row(start.tile);
+    let t = Instant::now();
+    let (start, start_choice) = choose(s, &rules, &filled.sorted(), filled.drawn)?;
+    let pass = |pools, start, chain: Option<&Chain>, repair: &mut BackendRepair| {
+        passes(s, &rules, filled, pools, start, chain, repair, progress)
+    };
+    let mut out = pass(filled.sorted(), start, None, &mut repair)?;
+    out.smoothing_seconds += t.elapsed().as_secs_f64() - out.wall_seconds;
+    let mut chain = None;
+    let seams = |sm: &Smoothed| path_seams(s, grid, sm);
+    if let Some(c) = &start_choice
+        && rules.order != Order::Paper
+        && seams(&out.smoothed) > 0
+    {
+        // Growth one tile at a time left a seam on the path: choose the path's poses jointly
+        // and grow from them instead, if that crosses fewer.
+        let t = Instant::now();
+        let mut pools = filled.sorted();
+        let family = smoothing::start::family(&rules, &pools, c.chosen.tile);
+        let ch = smoothing::chain::choose(&rules, &s.path, &mut pools, &family, &mut repair)?;
+        if let Some((tile, sample)) = ch.first() {
+            let start = StartPose {
+                tile,
+                pose: Some(sample.beta),
+            };
+            let mut second = pass(pools, start, Some(&ch), &mut repair)?;
+            second.smoothing_seconds += t.elapsed().as_secs_f64() - second.wall_seconds;
+            if seams(&second.smoothed) < seams(&out.smoothed) {
+                second.smoothing_seconds += out.smoothing_seconds;
+                second.refinement_seconds += out.refinement_seconds;
+                second.refinement_samples += out.refinement_samples;
+                out = second;
+                chain = Some(ch);
+            }
+        }
+    }
+    Ok(Refined {
+        final_survival_pct: out.final_survival_pct,
+        smoothed: out.smoothed,
+        start_choice,
+        chain,
+        survival_pct: out.survival_pct,
+        refinement_samples: out.refinement_samples,
+        repair_samples: repair.drawn,
+        feasible: repair.feasible,
+        repair_drawn: repair.drawn_per_tile,
+        sampling_seconds: out.refinement_sampling_seconds + repair.seconds,
+        smoothing_seconds: out.smoothing_seconds,
+        refinement_seconds: out.refinement_seconds,
+    })
+}
+
+/// One smoothing and its refinement rounds.
+struct Passes {
+    smoothed: Smoothed,
+    survival_pct: f64,
+    final_survival_pct: f64,
+    refinement_samples: u64,
+    /// Seconds in the refinement rounds' sampler.
+    refinement_sampling_seconds: f64,
+    smoothing_seconds: f64,
+    refinement_seconds: f64,
+    /// Seconds of the whole call.
+    wall_seconds: f64,
+}
+
+/// Smooths from `start` (and the chain, if any), then runs the refinement rounds, each
+/// smoothing again from the same start.
+#[allow(clippy::too_many_arguments)]
+fn passes(
+    s: &Scenario,
+    rules: &Rules,
+    filled: &Filled,
+    pools: Vec<Vec<Sample>>,
+    start: StartPose,
+    chain: Option<&Chain>,
+    repair: &mut BackendRepair,
+    progress: &dyn Progress,
+) -> Result<Passes, GenerateError> {
+    let t1 = Instant::now();
+    let pooled_total: usize = filled.pooled().iter().sum();
+    let mut smoothed = smoothing::smooth(rules, pools, start, chain, repair)?.ok_or_else(|| {
+        let (col, row) = rules.grid.col_row(start.tile);
         GenerateError::EmptyStart {
             col,
             row,
@@ -257,32 +335,41 @@ pub(super) fn smooth_and_refine(
     })?;
     let survival_pct = 100.0 * smoothed.pooled_survivors() as f64 / pooled_total.max(1) as f64;
     let smoothing_seconds = t1.elapsed().as_secs_f64();
-
     let t2 = Instant::now();
-    let (mut refinement_samples, mut refinement_seconds) = (0u64, 0.0);
+    let (mut refinement_samples, mut refinement_sampling_seconds) = (0u64, 0.0);
     let mut merged_total = pooled_total;
     for round in 0..s.refinement.rounds {
         let t = Instant::now();
-        let (merged, samples) = refinement_round(s, &smoothed, &mut repair, round, progress)?;
-        refinement_seconds += t.elapsed().as_secs_f64();
+        let (merged, samples) = refinement_round(s, &smoothed, repair, round, progress)?;
+        refinement_sampling_seconds += t.elapsed().as_secs_f64();
         refinement_samples += samples;
         merged_total = merged.iter().map(Vec::len).sum();
-        smoothed = smoothing::smooth(&rules, merged, start, &mut repair)?
+        smoothed = smoothing::smooth(rules, merged, start, chain, repair)?
             .expect("the start tile kept its samples");
     }
-    Ok(Refined {
+    Ok(Passes {
         final_survival_pct: 100.0 * smoothed.pooled_survivors() as f64 / merged_total.max(1) as f64,
         smoothed,
-        start_choice,
         survival_pct,
         refinement_samples,
-        repair_samples: repair.drawn,
-        feasible: repair.feasible,
-        repair_drawn: repair.drawn_per_tile,
-        sampling_seconds: refinement_seconds + repair.seconds,
+        refinement_sampling_seconds,
         smoothing_seconds,
         refinement_seconds: t2.elapsed().as_secs_f64(),
+        wall_seconds: t1.elapsed().as_secs_f64(),
     })
+}
+
+/// Seams the path crosses in a smoothing's result, counted as `select` will find them.
+fn path_seams(s: &Scenario, grid: &Grid, sm: &Smoothed) -> usize {
+    let keep = s.smoothing.keep;
+    let best: Vec<Option<Angles>> = sm.tiles.iter().map(|t| t.first().map(|s| s.beta)).collect();
+    let full: Vec<bool> = (0..grid.len())
+        .map(|t| grid.active[t] && sm.tiles[t].len() >= keep)
+        .collect();
+    smoothing::path_crossings(grid, &s.path, &best, &full, s.n_links(), s.smoothing.delta)
+        .iter()
+        .filter(|c| matches!(c, smoothing::Crossing::Seam { .. }))
+        .count()
 }
 
 /// One refinement round (SPEC 7): `per_tile` samples inside every reached tile's allowed
@@ -354,6 +441,61 @@ fn choose(
             Ok((start, Some(c)))
         }
     }
+}
+
+/// The chain `auto` lays along the path on the generation pools, through the family of
+/// its best start; None without a path, under the paper's order, or with no candidate
+/// start. Drawn with a repairer of its own.
+pub(super) fn auto_chain(
+    s: &Scenario,
+    grid: &Grid,
+    backend: &mut Backend,
+    filled: &Filled,
+) -> Result<Option<(StartChoice, Chain)>, GenerateError> {
+    let mut params = Params::new(s, grid, s.sampling.seed);
+    params.flags |= kernel::FLAG_F6;
+    let tables = RuleTables::new(s, grid, &params);
+    let rules = tables.rules(s, grid);
+    if rules.order == Order::Paper || rules.path.is_empty() {
+        return Ok(None);
+    }
+    let mut pools = filled.sorted();
+    let mut repair = BackendRepair::new(backend, s, grid, params);
+    let Some(c) = smoothing::choose_start(&rules, &pools) else {
+        return Ok(None);
+    };
+    let family = smoothing::start::family(&rules, &pools, c.chosen.tile);
+    let chain = smoothing::chain::choose(&rules, &s.path, &mut pools, &family, &mut repair)?;
+    Ok(Some((c, chain)))
+}
+
+/// Under a start the scenario gives, when the data it grew crosses seams on the path: the
+/// start `auto` would choose, if its chain breaks fewer times. Laid on the generation pools
+/// with a repairer of its own, after the data is made, so the data does not depend on it.
+pub(super) fn question(
+    s: &Scenario,
+    grid: &Grid,
+    backend: &mut Backend,
+    filled: &Filled,
+    given: [f64; 2],
+    seam_segments: Vec<usize>,
+) -> Result<Option<StartQuestion>, GenerateError> {
+    let Some((c, chain)) = auto_chain(s, grid, backend, filled)? else {
+        return Ok(None);
+    };
+    if chain.breaks.len() >= seam_segments.len() {
+        return Ok(None);
+    }
+    let tile = c.chosen.tile;
+    let r = grid.rect(tile);
+    Ok(Some(StartQuestion {
+        given,
+        given_tile: grid.col_row(grid.tile_of(given[0], given[1]).expect("validated start")),
+        seam_segments,
+        auto_tile: grid.col_row(tile),
+        auto_point: [(r[0] + r[2]) / 2.0, (r[1] + r[3]) / 2.0],
+        auto_breaks: chain.breaks.len(),
+    }))
 }
 
 #[cfg(test)]

@@ -77,6 +77,10 @@ pub struct TrainingInfo {
     /// K of fine-tuning: rows of tiles within K tiles of the path.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub near_path: Option<usize>,
+    /// With an end-point term: whether its stage was kept or the angles-alone network
+    /// restored, and why.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub end_point_stage: Option<super::safeguard::StageVerdict>,
 }
 
 impl TrainingInfo {
@@ -105,6 +109,7 @@ impl TrainingInfo {
             best_epoch: r.best_epoch,
             finetuned_from: None,
             near_path: None,
+            end_point_stage: r.end_point_stage.clone(),
         }
     }
 }

@@ -11,6 +11,7 @@ pub mod lm;
 pub mod mlp;
 pub mod position;
 pub mod runs;
+pub mod safeguard;
 pub mod scg;
 
 pub use data::{DataError, Dataset};
@@ -214,6 +215,8 @@ pub struct TrainReport {
     pub gamma: Option<f64>,
     pub seconds: f64,
     pub training_rows: usize,
+    /// With an end-point term: whether its stage was kept, and the fits before and after.
+    pub end_point_stage: Option<safeguard::StageVerdict>,
 }
 
 /// What a training loop hands back to [`train`].
@@ -381,12 +384,19 @@ pub fn train(
     let plain = Batches::new(net, data, &rows, None);
     let mut outcome = run_method(net, &plain, opts.method, opts.epochs, on_epoch);
     let position = opts.active_position();
+    let train_data = data.subset(&rows[0]);
+    let mut verdict = None;
     let batches = match position {
         None => plain,
         Some(p) => {
             // Angles first: their fit picks the branch of the redundancy (the preselected
             // poses), which the end-point term alone cannot see; then both, for p.epochs.
             let both = Batches::new(net, data, &rows, Some(p));
+            let fit = |net: &Mlp| safeguard::Fit {
+                angle_mse: angle_mse(net, &both.train),
+                end_point_rms: end_point_rms(net, &train_data, &p.links),
+            };
+            let (first, before) = (net.params(), fit(net));
             let offset = outcome.epochs;
             let second = run_method(net, &both, opts.method, p.epochs, &mut |r| {
                 if r.epoch > 0 {
@@ -397,6 +407,11 @@ pub fn train(
                 }
             });
             outcome = outcome.then(second);
+            let v = safeguard::judge(before, fit(net));
+            if !v.kept {
+                net.set_params(&first);
+            }
+            verdict = Some(v);
             both
         }
     };
@@ -409,7 +424,6 @@ pub fn train(
             file: data.file.clone(),
         });
     }
-    let train_data = data.subset(&rows[0]);
     Ok(TrainReport {
         epochs: outcome.epochs,
         stop: outcome.stop,
@@ -430,6 +444,7 @@ pub fn train(
         gamma: outcome.gamma,
         seconds,
         training_rows: rows[0].len(),
+        end_point_stage: verdict,
     })
 }
 

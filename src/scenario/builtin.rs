@@ -1,10 +1,10 @@
-//! The four scenarios of SPEC section 10 (reconstructions of the paper's figures), and three
+//! The four scenarios of SPEC section 10 (reconstructions of the paper's figures), and five
 //! users' scenarios beyond the paper (other arms, other obstacles) defined by the TOML files
 //! in `scenarios/`.
 
 use super::*;
 
-pub const BUILTIN_NAMES: [&str; 7] = [
+pub const BUILTIN_NAMES: [&str; 9] = [
     "free",
     "obstacle",
     "obstacle-fine",
@@ -12,10 +12,12 @@ pub const BUILTIN_NAMES: [&str; 7] = [
     "five-link",
     "mid-obstacle",
     "two-obstacles",
+    "wrap",
+    "ten-link",
 ];
 
 /// The users' scenarios, as files a user would write.
-const USER_SCENARIOS: [(&str, &str); 3] = [
+const USER_SCENARIOS: [(&str, &str); 5] = [
     ("five-link", include_str!("../../scenarios/five-link.toml")),
     (
         "mid-obstacle",
@@ -25,6 +27,8 @@ const USER_SCENARIOS: [(&str, &str); 3] = [
         "two-obstacles",
         include_str!("../../scenarios/two-obstacles.toml"),
     ),
+    ("wrap", include_str!("../../scenarios/wrap.toml")),
+    ("ten-link", include_str!("../../scenarios/ten-link.toml")),
 ];
 
 /// The 13-point path shared by all built-ins: every table I point and (-20, 70).

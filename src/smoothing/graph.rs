@@ -6,7 +6,7 @@
 //! on; one that no neighbour can fill waits, and if none ever can it seeds a new component
 //! from its own best sample once the current component has grown as far as it can.
 
-use super::{Angles, Pass, Repair, Rules, Smoothed, StartPose, TilePass, neighbours, seeds};
+use super::{Angles, Chain, Pass, Repair, Rules, Smoothed, StartPose, TilePass, neighbours, seeds};
 use crate::scenario::{Grid, Order};
 use crate::tiles::Sample;
 use std::cmp::Reverse;
@@ -53,13 +53,13 @@ fn hops_from(grid: &Grid, sources: &[usize]) -> Vec<u32> {
     hops
 }
 
-/// Grows from `seed` over unfilled active tiles in key order. `attempt(t, parent, filled)`
+/// Grows from `seeds` over unfilled active tiles in key order. `attempt(t, parent, filled)`
 /// tries to fill t from a filled neighbour; a tile that fails is tried again from each
 /// neighbour filled later.
 pub(super) fn grow<E>(
     grid: &Grid,
     keys: &[Key],
-    seed: usize,
+    seeds: &[usize],
     filled: &mut [bool],
     mut attempt: impl FnMut(usize, usize, &[bool]) -> Result<bool, E>,
 ) -> Result<(), E> {
@@ -73,7 +73,9 @@ pub(super) fn grow<E>(
             }
         }
     };
-    reach(&mut heap, seed, filled);
+    for &seed in seeds {
+        reach(&mut heap, seed, filled);
+    }
     while let Some(Reverse((_, _, t, parent))) = heap.pop() {
         if filled[t] {
             continue;
@@ -86,15 +88,18 @@ pub(super) fn grow<E>(
     Ok(())
 }
 
+/// With a chain, its tiles are laid first (each piece a component) and growth starts from
+/// all of them; without, from the start tile. Tiles no growth reaches seed components of
+/// their own.
 pub(super) fn smooth<R: Repair>(
     rules: &Rules,
     pools: Vec<Vec<Sample>>,
     start: StartPose,
+    chain: Option<&Chain>,
     repair: &mut R,
 ) -> Result<Smoothed, R::Error> {
     let grid = rules.grid;
-    let first = start.reference(&pools);
-    let start = start.tile;
+    let (start, pose) = (start.tile, start.pose);
     let keys = keys(rules, start);
     let mut p = Pass::new(rules, pools, start, repair);
     let mut filled = vec![false; grid.len()];
@@ -105,19 +110,21 @@ pub(super) fn smooth<R: Repair>(
         .filter(|&t| grid.active[t] && !p.candidates[t].is_empty())
         .map(|t| (keys[t], t))
         .collect();
-    let mut seed = Some(start);
-    let mut component = 0;
-    while let Some(s) = seed {
-        let own = if s == start {
-            first
-        } else {
-            p.candidates[s][0].beta
-        };
-        p.seed(s, own, component)?;
-        filled[s] = true;
-        open.remove(&(keys[s], s));
+    let (mut seeds, mut component) = match chain {
+        Some(c) => p.lay(c)?,
+        None => {
+            let first = pose.unwrap_or(p.candidates[start][0].beta);
+            p.seed(start, first, 0)?;
+            (vec![start], 1)
+        }
+    };
+    loop {
+        for &s in &seeds {
+            filled[s] = true;
+            open.remove(&(keys[s], s));
+        }
         let mut attempted = Vec::new();
-        grow(grid, &keys, s, &mut filled, |t, parent, filled| {
+        grow(grid, &keys, &seeds, &mut filled, |t, parent, filled| {
             attempted.push(t);
             p.attempt(t, parent, filled)
         })?;
@@ -129,8 +136,11 @@ pub(super) fn smooth<R: Repair>(
                 open.insert((keys[t], t));
             }
         }
+        let Some(&(_, s)) = open.first() else { break };
+        let own = p.candidates[s][0].beta;
+        p.seed(s, own, component)?;
         component += 1;
-        seed = open.first().map(|&(_, t)| t);
+        seeds = vec![s];
     }
     Ok(p.out)
 }
@@ -148,6 +158,66 @@ impl<R: Repair> Pass<'_, '_, R> {
         self.out.parent[s] = Some(s);
         self.out.component[s] = Some(component);
         self.out.pass[s] = TilePass::Kept;
+        Ok(())
+    }
+
+    /// Lays the chain's tiles: each keeps its chosen pose as its best row, the rest of its
+    /// rows compatible with it and its predecessor's pose (its reference) and, where enough
+    /// are, its successor's. A piece's first tile, or one whose predecessor is not a
+    /// 4-neighbour, seeds a component. Returns the tiles laid and the components made.
+    fn lay(&mut self, chain: &Chain) -> Result<(Vec<usize>, u32), R::Error> {
+        let grid = self.rules.grid;
+        let links = &chain.links;
+        let mut laid = Vec::new();
+        let mut component = 0;
+        for (j, l) in links.iter().enumerate() {
+            let Some(sample) = l.sample else { continue };
+            let same = |k: usize| {
+                let o = &links[k];
+                (o.piece == l.piece).then_some(o.sample).flatten()
+            };
+            let adjacent = |k: usize| {
+                let ((a, b), (c, d)) = (grid.col_row(links[k].tile), grid.col_row(l.tile));
+                a.abs_diff(c) + b.abs_diff(d) == 1
+            };
+            let before = j.checked_sub(1).filter(|&k| adjacent(k)).and_then(same);
+            let after = (j + 1 < links.len()).then(|| same(j + 1)).flatten();
+            if before.is_none() && !laid.is_empty() {
+                component += 1;
+            }
+            let mut refs = vec![sample.beta];
+            refs.extend(before.map(|s| s.beta));
+            let required = refs.len();
+            refs.extend(after.map(|s| s.beta));
+            self.fill_chain(l.tile, sample, &refs, required)?;
+            self.out.parent[l.tile] = Some(before.map_or(l.tile, |_| links[j - 1].tile));
+            self.out.component[l.tile] = Some(component);
+            self.out.pass[l.tile] = TilePass::Kept;
+            laid.push(l.tile);
+        }
+        Ok((laid, component + 1))
+    }
+
+    /// A chain tile: filtered against `refs` (its pose first), falling back to the first
+    /// `required` of them where all leave fewer than `keep` rows; its pose first whatever
+    /// the pool holds.
+    fn fill_chain(
+        &mut self,
+        t: usize,
+        sample: Sample,
+        refs: &[Angles],
+        required: usize,
+    ) -> Result<(), R::Error> {
+        let mut from = vec![sample.beta];
+        from.extend(seeds(&self.candidates[t], self.rules.keep));
+        let (mut survivors, mut bounds) = self.filter(t, refs, &from)?;
+        if survivors.len() < self.rules.keep && refs.len() > required {
+            (survivors, bounds) = self.filter(t, &refs[..required], &from)?;
+        }
+        survivors.retain(|s| (s.stream, s.index) != (sample.stream, sample.index));
+        survivors.insert(0, sample);
+        self.out.bounds[t] = bounds;
+        self.out.tiles[t] = survivors;
         Ok(())
     }
 
@@ -265,7 +335,7 @@ mod tests {
             let mut filled = vec![false; grid.len()];
             filled[start] = true;
             let mut order = vec![start];
-            grow::<()>(&grid, &keys, start, &mut filled, |t, parent, filled| {
+            grow::<()>(&grid, &keys, &[start], &mut filled, |t, parent, filled| {
                 assert!(filled[parent], "attempted from an unfilled parent");
                 let (a, b) = (grid.col_row(t), grid.col_row(parent));
                 assert_eq!(a.0.abs_diff(b.0) + a.1.abs_diff(b.1), 1, "parent not a 4-neighbour");
@@ -302,7 +372,7 @@ mod tests {
         let mut filled = vec![false; grid.len()];
         filled[0] = true;
         let mut order = vec![0];
-        grow::<()>(&grid, &keys, 0, &mut filled, |t, _, _| {
+        grow::<()>(&grid, &keys, &[0], &mut filled, |t, _, _| {
             order.push(t);
             Ok(true)
         })

@@ -9,6 +9,7 @@
 //! and starts a new component where no neighbour can fill a tile. [`start`] chooses the
 //! start tile, [`seams`] finds where adjacent tiles disagree and whether the path crosses.
 
+pub mod chain;
 mod graph;
 mod paper;
 pub mod seams;
@@ -18,6 +19,7 @@ use crate::sampling::JointBox;
 use crate::scenario::{Grid, MAX_LINKS, Order};
 use crate::tiles::Sample;
 
+pub use chain::Chain;
 pub use seams::{Crossing, Seam, path_crossings, path_tiles, seams};
 pub use start::{Score, StartChoice, choose_start};
 
@@ -235,21 +237,23 @@ impl StartPose {
     }
 }
 
-/// Smooths `pools` (per tile, best first) from `start` in the order the rules name. `None`
-/// if the start tile holds no sample.
+/// Smooths `pools` (per tile, best first) from `start` in the order the rules name, or from
+/// the path's `chain` where one was chosen (graph orders only). `None` if the start tile
+/// holds no sample.
 pub fn smooth<R: Repair>(
     rules: &Rules,
     pools: Vec<Vec<Sample>>,
     start: StartPose,
+    chain: Option<&Chain>,
     repair: &mut R,
 ) -> Result<Option<Smoothed>, R::Error> {
-    if pools[start.tile].is_empty() {
+    if pools[start.tile].is_empty() && chain.is_none() {
         return Ok(None);
     }
     match rules.order {
         Order::Paper => paper::smooth(rules, pools, start, repair).map(Some),
         Order::PathFirst | Order::BreadthFirst => {
-            graph::smooth(rules, pools, start, repair).map(Some)
+            graph::smooth(rules, pools, start, chain, repair).map(Some)
         }
     }
 }

@@ -92,6 +92,19 @@ fn centre(rules: &Rules, t: usize) -> [f64; 2] {
 
 /// The first component grown from `start` over the pools, without repair.
 fn score(rules: &Rules, pools: &[Vec<Sample>], start: usize, centroid: [f64; 2]) -> Score {
+    let best = family(rules, pools, start);
+    let c = centre(rules, start);
+    Score {
+        tile: start,
+        path_tiles: rules.path.iter().filter(|&&t| best[t].is_some()).count(),
+        tiles: best.iter().flatten().count(),
+        centre_distance: ((c[0] - centroid[0]).powi(2) + (c[1] - centroid[1]).powi(2)).sqrt(),
+    }
+}
+
+/// The family of poses grown from `start`'s best sample over the pools without repair: the
+/// pose each tile of its first component took (None: not reached).
+pub fn family(rules: &Rules, pools: &[Vec<Sample>], start: usize) -> Vec<Option<Angles>> {
     let grid = rules.grid;
     let (n, delta) = (rules.n, rules.delta);
     let keys = keys(rules, start);
@@ -99,8 +112,12 @@ fn score(rules: &Rules, pools: &[Vec<Sample>], start: usize, centroid: [f64; 2])
     best[start] = Some(pools[start][0].beta);
     let mut filled = vec![false; grid.len()];
     filled[start] = true;
-    let _ =
-        grow::<std::convert::Infallible>(grid, &keys, start, &mut filled, |t, parent, filled| {
+    let _ = grow::<std::convert::Infallible>(
+        grid,
+        &keys,
+        &[start],
+        &mut filled,
+        |t, parent, filled| {
             let mut refs = vec![best[parent].expect("a filled parent")];
             refs.extend(
                 neighbours(grid, t)
@@ -115,12 +132,7 @@ fn score(rules: &Rules, pools: &[Vec<Sample>], start: usize, centroid: [f64; 2])
             };
             best[t] = first(&refs).or_else(|| first(&refs[..1]));
             Ok(best[t].is_some())
-        });
-    let c = centre(rules, start);
-    Score {
-        tile: start,
-        path_tiles: rules.path.iter().filter(|&&t| filled[t]).count(),
-        tiles: filled.iter().filter(|&&f| f).count(),
-        centre_distance: ((c[0] - centroid[0]).powi(2) + (c[1] - centroid[1]).powi(2)).sqrt(),
-    }
+        },
+    );
+    best
 }

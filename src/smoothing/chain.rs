@@ -1,0 +1,411 @@
+//! The path's poses chosen jointly (issue 20): one candidate per tile the path passes
+//! through, consecutive candidates compatible (every angle within delta), summed fitness
+//! highest. Growth one tile at a time never looks back, so a family that cannot continue
+//! ends in a seam on the path; a Viterbi pass over the tiles' best candidates keeps every
+//! family alive until one of them reaches the end. Where none continues, the tile is
+//! repaired around the best surviving poses before the chain is cut; a cut (a break) is
+//! reported with the segment and what was drawn there.
+
+use super::{Angles, Repair, Rules, bounds_of, compatible, seams::walk};
+use crate::scenario::Grid;
+use crate::tiles::Sample;
+use rayon::prelude::*;
+
+/// Candidates per tile the pass compares at most, best first. The whole pool is needed: with
+/// the best 512 of 5000 by fitness, one family filled them all and the chain broke on wrap
+/// and two-obstacles, where the whole pool carries it through.
+pub const CHAIN_WIDTH: usize = 8192;
+
+/// Surviving poses a dead step is repaired around, before the chain is cut: the best, then
+/// each next best that is not compatible with one already tried (another family).
+const REPAIR_AROUND: usize = 8;
+
+/// One tile of the chain.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Link {
+    /// The path segment (0-based) that enters the tile.
+    pub segment: usize,
+    pub tile: usize,
+    /// The chosen candidate; None where the tile got none (a break with nothing drawn).
+    pub sample: Option<Sample>,
+    /// Which unbroken piece of the chain it belongs to, from 0.
+    pub piece: u32,
+}
+
+/// Where the chain had to be cut: no candidate of `tile`, pooled or repaired, continues any
+/// pose that reached the tile before it.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Break {
+    pub segment: usize,
+    pub tile: usize,
+    /// Candidates the tile held when the pass reached it.
+    pub candidates: usize,
+    /// Repair samples drawn there around the poses before it, and how many landed feasible.
+    pub drawn: u64,
+    pub found: usize,
+}
+
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Chain {
+    pub links: Vec<Link>,
+    pub breaks: Vec<Break>,
+    /// Repair samples drawn by the pass.
+    pub drawn: u64,
+}
+
+impl Chain {
+    /// The chosen pose of each tile of the chain, by tile.
+    pub fn pose_of(&self, tile: usize) -> Option<Angles> {
+        self.links
+            .iter()
+            .find(|l| l.tile == tile)
+            .and_then(|l| l.sample)
+            .map(|s| s.beta)
+    }
+
+    /// The first tile with a pose: where the smoothing starts.
+    pub fn first(&self) -> Option<(usize, Sample)> {
+        self.links
+            .iter()
+            .find_map(|l| l.sample.map(|s| (l.tile, s)))
+    }
+}
+
+/// The tiles of the chain, in path order: the active tiles the path's walk passes through,
+/// each once, with a corner tile between two that meet only at a corner (so every pair
+/// the path crosses from one to the next is 4-adjacent or compared through that corner).
+pub fn steps(grid: &Grid, path: &[[f64; 2]]) -> Vec<(usize, usize)> {
+    let mut out: Vec<(usize, usize)> = Vec::new();
+    let mut seen = std::collections::HashSet::new();
+    for (segment, t) in walk(grid, path) {
+        if !grid.active[t] || seen.contains(&t) {
+            continue;
+        }
+        if let Some(&(_, prev)) = out.last() {
+            let ((c0, r0), (c1, r1)) = (grid.col_row(prev), grid.col_row(t));
+            if c0 != c1 && r0 != r1 && c0.abs_diff(c1) == 1 && r0.abs_diff(r1) == 1 {
+                let corner = [grid.index(c0, r1), grid.index(c1, r0)]
+                    .into_iter()
+                    .find(|&m| grid.active[m] && !seen.contains(&m));
+                if let Some(m) = corner {
+                    seen.insert(m);
+                    out.push((segment, m));
+                }
+            }
+        }
+        seen.insert(t);
+        out.push((segment, t));
+    }
+    out
+}
+
+/// A chain's worth so far: path tiles where it keeps to the preferred family, then summed
+/// fitness. Compared in that order, and additive in both, so Viterbi's principle holds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Score {
+    family: u32,
+    fitness: f64,
+}
+
+impl Score {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        self.family
+            .cmp(&o.family)
+            .then(self.fitness.total_cmp(&o.fitness))
+    }
+
+    fn plus(self, o: Score) -> Score {
+        Score {
+            family: self.family + o.family,
+            fitness: self.fitness + o.fitness,
+        }
+    }
+}
+
+/// One step's states: candidate, best score of a chain ending there, and the index of its
+/// predecessor in the step before (None: the piece starts here).
+struct Step {
+    samples: Vec<Sample>,
+    score: Vec<Option<Score>>,
+    back: Vec<Option<usize>>,
+}
+
+impl Step {
+    fn alive(&self) -> bool {
+        self.score.iter().any(Option::is_some)
+    }
+
+    /// Indices of the living states, best score first (ties: the lower index).
+    fn best_living(&self, k: usize) -> Vec<usize> {
+        let mut idx: Vec<usize> = (0..self.samples.len())
+            .filter(|&i| self.score[i].is_some())
+            .collect();
+        idx.sort_by(|&a, &b| {
+            let (sa, sb) = (self.score[a].unwrap(), self.score[b].unwrap());
+            sb.cmp(&sa).then(a.cmp(&b))
+        });
+        idx.truncate(k);
+        idx
+    }
+}
+
+/// What a candidate adds to a chain: 1 if it is compatible with the tile's preferred pose,
+/// and its fitness.
+fn worth(s: &Sample, prefer: Option<&Angles>, n: usize, delta: f64) -> Score {
+    Score {
+        family: prefer.is_some_and(|p| compatible(&s.beta[..n], &p[..n], delta)) as u32,
+        fitness: s.fitness as f64,
+    }
+}
+
+/// The top `CHAIN_WIDTH` candidates of a pool (best first).
+fn candidates(pool: &[Sample]) -> Vec<Sample> {
+    pool.iter().take(CHAIN_WIDTH).copied().collect()
+}
+
+/// A first step of a piece: every candidate starts a chain with its own worth.
+fn opening(samples: Vec<Sample>, prefer: Option<&Angles>, n: usize, delta: f64) -> Step {
+    Step {
+        score: samples
+            .iter()
+            .map(|s| Some(worth(s, prefer, n, delta)))
+            .collect(),
+        back: vec![None; samples.len()],
+        samples,
+    }
+}
+
+/// Each candidate's best living predecessor it is compatible with (ties: the lower index).
+/// The predecessors are sorted by their first angle, so each candidate looks only at those
+/// within delta of its own.
+fn advance(
+    prev: &Step,
+    samples: Vec<Sample>,
+    prefer: Option<&Angles>,
+    n: usize,
+    delta: f64,
+) -> Step {
+    let mut by_first: Vec<(f64, usize)> = (0..prev.samples.len())
+        .filter(|&i| prev.score[i].is_some())
+        .map(|i| (prev.samples[i].beta[0] as f64, i))
+        .collect();
+    by_first.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    // Widened by a hair: `compatible` decides, the window only has to hold every match.
+    let reach = delta + 1e-9;
+    let best: Vec<Option<(Score, usize)>> = samples
+        .par_iter()
+        .map(|s| {
+            let x = s.beta[0] as f64;
+            let lo = by_first.partition_point(|k| k.0 < x - reach);
+            let hi = by_first.partition_point(|k| k.0 <= x + reach);
+            let mut best: Option<(Score, usize)> = None;
+            for &(_, i) in &by_first[lo..hi] {
+                let score = prev.score[i].expect("living");
+                let better = best.is_none_or(|(b, bi)| {
+                    score.cmp(&b).then(bi.cmp(&i)) == std::cmp::Ordering::Greater
+                });
+                if better && compatible(&s.beta[..n], &prev.samples[i].beta[..n], delta) {
+                    best = Some((score, i));
+                }
+            }
+            best
+        })
+        .collect();
+    Step {
+        score: best
+            .iter()
+            .zip(&samples)
+            .map(|(b, s)| b.map(|(score, _)| score.plus(worth(s, prefer, n, delta))))
+            .collect(),
+        back: best.iter().map(|b| b.map(|(_, i)| i)).collect(),
+        samples,
+    }
+}
+
+/// Chooses the chain over `pools` (per tile, best first): unbroken where it can be, then
+/// keeping to `prefer` (a pose per tile, from the family the automatic start grows, which
+/// reaches furthest over the area) on as many path tiles as it can, then the highest summed
+/// fitness. Repair samples it draws are added to their tile's pool, sorted, so the
+/// smoothing that follows can keep them.
+///
+/// Repair works forward, from the poses before a dead tile, so a chain that breaks is
+/// chosen again backwards along the path (with what the first pass drew), and the one with
+/// fewer breaks is kept: on a path round three sides of a rectangle the forward pass broke
+/// going down the last side, where the backward pass climbs it.
+pub fn choose<R: Repair>(
+    rules: &Rules,
+    path: &[[f64; 2]],
+    pools: &mut [Vec<Sample>],
+    prefer: &[Option<Angles>],
+    repair: &mut R,
+) -> Result<Chain, R::Error> {
+    let order = steps(rules.grid, path);
+    let forward = one_way(rules, &order, pools, prefer, repair)?;
+    if forward.breaks.is_empty() {
+        return Ok(forward);
+    }
+    let reversed: Vec<(usize, usize)> = order.iter().rev().copied().collect();
+    let mut backward = one_way(rules, &reversed, pools, prefer, repair)?;
+    backward.drawn += forward.drawn;
+    if backward.breaks.len() >= forward.breaks.len() {
+        return Ok(Chain {
+            drawn: backward.drawn,
+            ..forward
+        });
+    }
+    backward.links.reverse();
+    let last = backward.links.iter().map(|l| l.piece).max().unwrap_or(0);
+    for l in &mut backward.links {
+        l.piece = last - l.piece;
+    }
+    backward.breaks.reverse();
+    Ok(backward)
+}
+
+/// The chain along `order`, in that direction.
+fn one_way<R: Repair>(
+    rules: &Rules,
+    order: &[(usize, usize)],
+    pools: &mut [Vec<Sample>],
+    prefer: &[Option<Angles>],
+    repair: &mut R,
+) -> Result<Chain, R::Error> {
+    let (n, delta) = (rules.n, rules.delta);
+    let mut chain = Chain::default();
+    let mut done: Vec<Step> = Vec::with_capacity(order.len());
+    let mut piece_start = 0;
+    for (k, &(segment, t)) in order.iter().enumerate() {
+        let want = prefer.get(t).and_then(Option::as_ref);
+        let step = match done.last().filter(|_| k > piece_start) {
+            None => opening(candidates(&pools[t]), want, n, delta),
+            Some(prev) => {
+                let mut step = advance(prev, candidates(&pools[t]), want, n, delta);
+                let best = top(prev);
+                if !step.alive() || step.back.iter().flatten().all(|&i| i != best) {
+                    let (drawn, found) = repair_around(rules, prev, t, pools, repair)?;
+                    chain.drawn += drawn;
+                    if found > 0 {
+                        step = advance(prev, candidates(&pools[t]), want, n, delta);
+                    }
+                    if !step.alive() {
+                        chain.breaks.push(Break {
+                            segment,
+                            tile: t,
+                            candidates: pools[t].len(),
+                            drawn,
+                            found,
+                        });
+                        piece_start = k;
+                        step = opening(candidates(&pools[t]), want, n, delta);
+                    }
+                }
+                step
+            }
+        };
+        if !step.alive() {
+            // Nothing here at all: the next tile starts a piece of its own.
+            piece_start = k + 1;
+        }
+        done.push(step);
+    }
+    chain.links = backtrack(order, &done);
+    Ok(chain)
+}
+
+/// The best living state of a step.
+fn top(step: &Step) -> usize {
+    step.best_living(1)[0]
+}
+
+/// Repairs tile t around the best living poses of `prev` whose chains no candidate of t
+/// continues. Returns samples drawn and feasible samples found.
+fn repair_around<R: Repair>(
+    rules: &Rules,
+    prev: &Step,
+    t: usize,
+    pools: &mut [Vec<Sample>],
+    repair: &mut R,
+) -> Result<(u64, usize), R::Error> {
+    if rules.repair == 0 || !rules.reachable.get(t).copied().unwrap_or(false) {
+        return Ok((0, 0));
+    }
+    let (n, delta) = (rules.n, rules.delta);
+    let (mut drawn, mut found) = (0, 0);
+    let mut tried: Vec<Angles> = Vec::new();
+    for i in prev.best_living(usize::MAX) {
+        if tried.len() == REPAIR_AROUND {
+            break;
+        }
+        let pose = prev.samples[i].beta;
+        if tried.iter().any(|p| compatible(&p[..n], &pose[..n], delta)) {
+            continue;
+        }
+        tried.push(pose);
+        let continued = pools[t]
+            .iter()
+            .take(CHAIN_WIDTH)
+            .any(|s| compatible(&s.beta[..n], &pose[..n], delta));
+        if continued {
+            continue;
+        }
+        let Some(bounds) = bounds_of(&[pose], rules.limits, delta) else {
+            continue;
+        };
+        let (new, d) = repair.repair(t, &bounds, &[pose], rules.keep, rules.repair)?;
+        drawn += d;
+        found += new.len();
+        if !new.is_empty() {
+            // Ahead of the pool's best, so the pass's top candidates include them.
+            let mut merged = new;
+            merged.sort_unstable_by(Sample::rank);
+            merged.append(&mut pools[t]);
+            pools[t] = merged;
+        }
+    }
+    Ok((drawn, found))
+}
+
+/// Follows the back pointers from each piece's best last state.
+fn backtrack(order: &[(usize, usize)], done: &[Step]) -> Vec<Link> {
+    let mut links: Vec<Link> = order
+        .iter()
+        .map(|&(segment, tile)| Link {
+            segment,
+            tile,
+            sample: None,
+            piece: 0,
+        })
+        .collect();
+    let mut k = done.len();
+    while k > 0 {
+        let last = k - 1;
+        if !done[last].alive() {
+            k = last;
+            continue;
+        }
+        let mut i = Some(top(&done[last]));
+        let mut j = last;
+        while let Some(state) = i {
+            links[j].sample = Some(done[j].samples[state]);
+            i = done[j].back[state];
+            if i.is_none() {
+                break;
+            }
+            j -= 1;
+        }
+        k = j;
+    }
+    let (mut piece, mut started) = (0, false);
+    for j in 0..links.len() {
+        if links[j].sample.is_some() {
+            let opens =
+                j == 0 || links[j - 1].sample.is_none() || done[j].back.iter().all(Option::is_none);
+            if started && opens {
+                piece += 1;
+            }
+            started = true;
+        }
+        links[j].piece = piece;
+    }
+    links
+}
