@@ -3,7 +3,9 @@
 
 mod fill;
 mod refine;
+mod repair;
 mod select;
+mod start;
 
 pub use fill::{ROUND, round_size};
 pub use select::{Row, Shortfall, TileReport, TileState};
@@ -225,7 +227,7 @@ pub fn path_chain(
 ) -> Result<Option<Chain>, GenerateError> {
     let grid = Grid::new(s);
     let filled = fill::fill(s, &grid, backend, progress)?;
-    Ok(refine::auto_chain(s, &grid, backend, &filled)?.map(|(_, c)| c))
+    Ok(start::auto_chain(s, &grid, backend, &filled)?.map(|(_, c)| c))
 }
 
 pub fn generate(
@@ -252,7 +254,7 @@ pub fn generate(
             if segments.is_empty() {
                 None
             } else {
-                refine::question(s, &grid, backend, &filled, p, segments)?
+                start::question(s, &grid, backend, &filled, p, segments)?
             }
         }
         _ => None,
