@@ -25,8 +25,10 @@ fn scenarios_lists_every_built_in() {
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
     for name in BUILTIN_NAMES {
+        // The whole first word: `obstacle-fine` must not stand in for `obstacle`.
         assert!(
-            text.lines().any(|l| l.starts_with(name)),
+            text.lines()
+                .any(|l| l.split_whitespace().next() == Some(name)),
             "{name} missing from\n{text}"
         );
     }

@@ -463,9 +463,11 @@ fn paper_counts() {
     assert!(g.short_tiles().is_empty());
     assert!(!g.budget_spent, "every pool filled");
     let pools = std::fs::read_to_string(dir.path().join("pools.csv")).unwrap();
+    // The documented columns, written out here: a change to the writer's header fails.
     assert_eq!(
         pools.lines().next().unwrap(),
-        dataset::POOLS_HEADER.trim_end()
+        "tile_col,tile_row,active,landed,pooled,after_smoothing,kept,feasible,refined,shortfall,\
+         state,component,ref_col,ref_row,repaired,repair_samples"
     );
     let active_full = pools
         .lines()

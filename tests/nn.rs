@@ -201,14 +201,26 @@ fn br_fits_the_two_link_inverse_with_gamma_in_range() {
 #[test]
 fn scg_reduces_the_error_but_less_than_lm() {
     let data = two_link_data();
-    let mut net = new_network(&data, 8, 3).unwrap();
-    let mut first = None;
-    let report = train(&mut net, &data, &options(Method::Scg, 300), &mut |r| {
-        first.get_or_insert(r.performance);
-    })
-    .unwrap();
-    assert!(report.performance < first.unwrap() / 100.0);
-    assert!(report.gamma.is_none());
+    let trained = |method| {
+        let mut net = new_network(&data, 8, 3).unwrap();
+        let mut first = None;
+        let report = train(&mut net, &data, &options(method, 300), &mut |r| {
+            first.get_or_insert(r.performance);
+        })
+        .unwrap();
+        (first.unwrap(), report)
+    };
+    let (start, scg) = trained(Method::Scg);
+    let (lm_start, lm) = trained(Method::Lm);
+    assert_eq!(start, lm_start, "one starting network");
+    assert!(scg.performance < start / 100.0, "scg reduces the error");
+    assert!(
+        lm.performance < scg.performance,
+        "lm ends below scg: {} vs {}",
+        lm.performance,
+        scg.performance
+    );
+    assert!(scg.gamma.is_none());
 }
 
 #[test]
@@ -1239,9 +1251,10 @@ fn cli_trains_with_the_clearance_term_on_the_obstacles_of_a_scenario() {
 
     let o = preselect(&["run", "--help"]);
     let help = String::from_utf8_lossy(&o.stdout);
+    let default = preselect::experiment::DEFAULT_CLEARANCE_WEIGHT;
     assert!(
         help.contains("--clearance-weight <W>")
-            && help.contains("Default: 10 with the end-point term"),
+            && help.contains(&format!("Default: {default} with the end-point term")),
         "{help}"
     );
 }

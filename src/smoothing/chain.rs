@@ -1,6 +1,6 @@
-//! The path's poses chosen jointly (issue 20): one candidate per tile the path passes
-//! through, consecutive candidates compatible (every angle within delta), summed fitness
-//! highest. Growth one tile at a time never looks back, so a family that cannot continue
+//! The path's poses chosen jointly (issue 20, SPEC 6c): one candidate per tile the path
+//! passes through, consecutive candidates compatible (every angle within delta), keeping to
+//! the automatic start's family where it can, then summed fitness highest. Growth one tile at a time never looks back, so a family that cannot continue
 //! ends in a seam on the path; a Viterbi pass over the tiles' best candidates keeps every
 //! family alive until one of them reaches the end. Where none continues, the tile is
 //! repaired around the best surviving poses before the chain is cut; a cut (a break) is
@@ -54,15 +54,6 @@ pub struct Chain {
 }
 
 impl Chain {
-    /// The chosen pose of each tile of the chain, by tile.
-    pub fn pose_of(&self, tile: usize) -> Option<Angles> {
-        self.links
-            .iter()
-            .find(|l| l.tile == tile)
-            .and_then(|l| l.sample)
-            .map(|s| s.beta)
-    }
-
     /// The first tile with a pose: where the smoothing starts.
     pub fn first(&self) -> Option<(usize, Sample)> {
         self.links
@@ -408,4 +399,86 @@ fn backtrack(order: &[(usize, usize)], done: &[Step]) -> Vec<Link> {
         links[j].piece = piece;
     }
     links
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::{Order, builtin};
+    use crate::smoothing::NoRepair;
+
+    fn sample(index: u64, b0: f32, fitness: f32) -> Sample {
+        let mut beta = [0.0; crate::scenario::MAX_LINKS];
+        beta[0] = b0;
+        Sample {
+            fitness,
+            stream: 0,
+            index,
+            beta,
+            end: [0.0, 0.0],
+        }
+    }
+
+    /// A row of `cols` tiles and a path along it, through every tile's centre.
+    fn row_of(cols: usize) -> (Grid, Vec<[f64; 2]>) {
+        let mut g = Grid::new(&builtin("free").expect("built-in"));
+        (g.cols, g.rows, g.active) = (cols, 1, vec![true; cols]);
+        let at = |c: usize| [g.x_min + (c as f64 + 0.5) * g.side, g.y_min + 0.5 * g.side];
+        let path = vec![at(0), at(cols - 1)];
+        (g, path)
+    }
+
+    fn chain_of(grid: &Grid, path: &[[f64; 2]], pools: &mut [Vec<Sample>]) -> Chain {
+        let limits = [3.0f32; 7];
+        let rules = Rules {
+            grid,
+            n: 7,
+            delta: 0.5,
+            keep: 1,
+            limits: &limits,
+            order: Order::PathFirst,
+            path: &[],
+            repair: 0,
+            reachable: &[],
+        };
+        choose(&rules, path, pools, &[], &mut NoRepair).expect("infallible")
+    }
+
+    /// The best pose at either end leads to a dead end: greedy growth from either end would
+    /// cut the path, the chain looks back and takes the one family that goes through.
+    #[test]
+    fn the_chain_leaves_a_dead_end_family_for_one_that_continues() {
+        let (grid, path) = row_of(4);
+        let mut pools = vec![
+            vec![sample(0, 0.0, 10.0), sample(1, 1.0, 1.0)],
+            vec![sample(2, 0.3, 10.0), sample(3, 1.2, 1.0)],
+            vec![sample(5, 2.6, 10.0), sample(4, 1.6, 1.0)],
+            vec![sample(7, 3.0, 10.0), sample(6, 1.8, 1.0)],
+        ];
+        let c = chain_of(&grid, &path, &mut pools);
+        assert!(c.breaks.is_empty(), "{:?}", c.breaks);
+        let chosen: Vec<u64> = c.links.iter().map(|l| l.sample.unwrap().index).collect();
+        assert_eq!(chosen, vec![1, 3, 4, 6]);
+        assert!(c.links.iter().all(|l| l.piece == 0));
+    }
+
+    /// Of two families that both continue, the one with the higher summed fitness; and where
+    /// nothing continues, the chain is cut there and reported, and goes on in a new piece.
+    #[test]
+    fn the_chain_sums_fitness_and_reports_where_it_breaks() {
+        let (grid, path) = row_of(4);
+        let mut pools = vec![
+            vec![sample(0, 0.0, 5.0), sample(1, 1.0, 4.0)],
+            vec![sample(2, 0.2, 1.0), sample(3, 1.2, 4.0)],
+            vec![sample(4, 1.4, 1.0)],
+            vec![sample(5, -1.0, 1.0)],
+        ];
+        let c = chain_of(&grid, &path, &mut pools);
+        let chosen: Vec<u64> = c.links.iter().map(|l| l.sample.unwrap().index).collect();
+        assert_eq!(chosen, vec![1, 3, 4, 5]);
+        assert_eq!(c.breaks.len(), 1);
+        assert_eq!((c.breaks[0].tile, c.breaks[0].candidates), (3, 1));
+        let pieces: Vec<u32> = c.links.iter().map(|l| l.piece).collect();
+        assert_eq!(pieces, vec![0, 0, 0, 1]);
+    }
 }
