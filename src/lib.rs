@@ -2,9 +2,11 @@
 //! Monte-Carlo data preselected by feasibility and fitness functions.
 //!
 //! Pipeline, one module per stage: [`scenario`] -> [`sampling`] (cpu | gpu) -> [`tiles`]
-//! (pools) -> [`smoothing`] (smoothing, refinement) -> [`dataset`] -> [`nn`] (training)
-//! -> [`eval`] with [`check`] and [`readjust`] -> [`render`] (figures) and [`viewer`] (the
-//! interactive page).
+//! (pools) -> [`smoothing`] (the passes, the path's chain, the allowed boxes) -> [`dataset`]
+//! -> [`nn`] (training) -> [`eval`] with [`check`] and [`readjust`] -> [`render`] (figures)
+//! and [`viewer`] (the interactive page). [`generate`] runs the first stages (sampling into
+//! pools, smoothing with repair, refinement, selection); [`experiment`] runs them all, as
+//! `preselect run` does; [`io`] writes every file atomically, into folders staged whole.
 
 pub mod arm;
 pub mod bench;

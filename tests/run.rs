@@ -133,11 +133,27 @@ fn run_writes_every_output_and_a_readable_report() {
         let err: f64 = r.split('|').nth(4).unwrap().trim().parse().unwrap();
         assert!(err <= 1e-5, "remaining error in {r}");
     }
-    // The best networks are copies of the best run by training performance.
+    // The best network is a copy of the run with the lowest training objective, recomputed
+    // here from every run's own file.
     let best: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out_dir.join("best-br.json")).unwrap())
             .unwrap();
     let run = best["training"]["run"].as_u64().unwrap();
+    let lowest = (1..=2u64)
+        .map(|r| {
+            let text = std::fs::read_to_string(out_dir.join(format!("net-br-{r}.json"))).unwrap();
+            let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+            (
+                v["training"]["objective"].as_f64().expect("an objective"),
+                r,
+            )
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .unwrap();
+    assert_eq!(
+        run, lowest.1,
+        "best-br.json is run {run}; the lowest objective is {lowest:?}"
+    );
     let same = std::fs::read(out_dir.join(format!("net-br-{run}.json"))).unwrap();
     assert_eq!(std::fs::read(out_dir.join("best-br.json")).unwrap(), same);
 }

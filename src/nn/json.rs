@@ -45,6 +45,11 @@ pub struct TrainingInfo {
     pub epochs: usize,
     /// Mean squared error of the angles on the training rows, rad².
     pub final_performance: f64,
+    /// E_D / N of the whole objective on the training rows (the angles' mse without an
+    /// end-point term): what `run` compares to pick each method's best run. Files from
+    /// before it have none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub objective: Option<f64>,
     /// Weight w of the end-point term (0: trained on the angles alone; files from before the
     /// term have none and read as 0).
     #[serde(default)]
@@ -96,6 +101,7 @@ impl TrainingInfo {
             seed,
             epochs: r.epochs,
             final_performance: r.performance,
+            objective: Some(r.objective),
             position_weight: r.position_weight,
             clearance_weight: r.clearance.map_or(0.0, |c| c.0),
             clearance_margin: r.clearance.map(|c| c.1),

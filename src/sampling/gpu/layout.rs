@@ -2,8 +2,23 @@
 //! buffer size in one place ([`BufferSizes`], after vello's), so that no size is computed
 //! twice or from a bare number.
 
-use super::probe::ProbeOut;
+use crate::scenario::MAX_LINKS;
 use std::mem::size_of;
+
+/// Twin of `struct ProbeOut` in `shaders/passes.wgsl`: everything the kernel computes for
+/// one sample.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct ProbeOut {
+    pub tile: i32,
+    /// A `Verdict` code; `GpuSampler::probe` hands on only known ones.
+    pub verdict: u32,
+    pub fitness: f32,
+    pub _pad0: u32,
+    pub beta: [f32; MAX_LINKS],
+    pub px: [f32; MAX_LINKS],
+    pub py: [f32; MAX_LINKS],
+}
 
 /// Invocations per workgroup (the WGSL's `WG_SIZE`, from the generated header).
 pub const WG_SIZE: u32 = 64;

@@ -26,9 +26,9 @@ mod readback;
 mod schedule;
 
 pub use adapter::{AdapterSummary, find_adapter, instance};
+pub use layout::ProbeOut;
 pub use layout::{GpuCandidate, Job, SAMPLES_PER_INVOCATION, WG_SIZE};
 pub use pipelines::{SHADER, SHADER_FILES, shader_header};
-pub use probe::ProbeOut;
 pub use schedule::Returned;
 
 use super::SamplingError;

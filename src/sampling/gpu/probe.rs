@@ -2,29 +2,13 @@
 //! verdict, fitness), computed by the kernel's own functions through the `probe` entry
 //! point, so each stage can be compared with `kernel::evaluate`.
 
-use super::layout::BufferSizes;
+use super::layout::{BufferSizes, ProbeOut};
 use super::pipelines::shape;
 use super::readback::submit_and_read;
 use super::schedule::Piece;
 use super::{GpuSampler, err};
 use crate::sampling::kernel::Verdict;
 use crate::sampling::{Draw, SampleBatch, SamplingError, Tables};
-use crate::scenario::MAX_LINKS;
-
-/// Twin of `struct ProbeOut` in `shaders/passes.wgsl`: everything the kernel computes for
-/// one sample.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct ProbeOut {
-    pub tile: i32,
-    /// A [`Verdict`] code; [`GpuSampler::probe`] hands on only known ones.
-    pub verdict: u32,
-    pub fitness: f32,
-    pub _pad0: u32,
-    pub beta: [f32; MAX_LINKS],
-    pub px: [f32; MAX_LINKS],
-    pub py: [f32; MAX_LINKS],
-}
 
 impl GpuSampler {
     /// Every output (twin of `kernel::evaluate`) of samples `skip .. skip + count` of
