@@ -6,7 +6,8 @@
 //! paper's arm (7 links of 25); otherwise a smooth synthetic one of 1680 rows.
 
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
-use preselect::experiment::{DEFAULT_CLEARANCE_WEIGHT, DEFAULT_POSITION_WEIGHT, clearance_term};
+use preselect::experiment::{DEFAULT_CLEARANCE_WEIGHT, DEFAULT_POSITION_WEIGHT};
+use preselect::nn::clearance::ClearanceTerm;
 use preselect::nn::{
     Dataset, Method, PositionTerm, TrainOptions, data, new_network, position, train,
 };
@@ -43,7 +44,7 @@ fn training(c: &mut Criterion) {
     let scenario = preselect::scenario::builtin("obstacle-refined").expect("a built-in");
     let mut clear = both.clone();
     if let Some(p) = clear.position.as_mut() {
-        p.clearance = clearance_term(&scenario, DEFAULT_CLEARANCE_WEIGHT, None);
+        p.clearance = ClearanceTerm::for_scenario(&scenario, DEFAULT_CLEARANCE_WEIGHT, None);
     }
     let size = format!("2-19-{}_{}_rows_1000_epochs", data.outputs, data.rows());
     let mut group = c.benchmark_group("training");

@@ -7,13 +7,14 @@ use super::config;
 use super::exit::{DONE, bad};
 use super::progress::Bars;
 use anyhow::{Context, Result};
+use preselect::eval;
+use preselect::nn::clearance::ClearanceTerm;
 use preselect::nn::runs::{RunPlan, summary_line, train_runs};
 use preselect::nn::{
     self, Dataset, History, Method, NnError, PositionTerm, TrainOptions, json, rows_near_path,
 };
 use preselect::progress::Progress;
 use preselect::scenario::Scenario;
-use preselect::{eval, experiment};
 use std::io::Write;
 use std::path::Path;
 
@@ -53,7 +54,7 @@ fn position_term(
         weight,
         links: s.arm.links.clone(),
         epochs: a.position_epochs,
-        clearance: experiment::clearance_term(s, clearance.0, clearance.1),
+        clearance: ClearanceTerm::for_scenario(s, clearance.0, clearance.1),
     })
 }
 

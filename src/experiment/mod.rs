@@ -9,7 +9,7 @@ mod report;
 mod train;
 
 pub use check::DenseCheck;
-pub use train::{TrainedNet, clearance_term};
+pub use train::TrainedNet;
 
 use crate::dataset;
 use crate::eval::PathError;
@@ -45,9 +45,7 @@ pub const DEFAULT_POSITION_WEIGHT: f64 = 20.0;
 /// their errors (obstacle-refined 0.11 %) and their 0 violations.
 pub const DEFAULT_CLEARANCE_WEIGHT: f64 = 10.0;
 
-/// The default clearance margin as a fraction of the mean link length: 1 unit for the
-/// paper's arm (links of 25), a twentieth of a tile-wide miss.
-pub const DEFAULT_CLEARANCE_MARGIN: f64 = 0.04;
+pub use crate::nn::clearance::DEFAULT_CLEARANCE_MARGIN;
 
 #[derive(Clone, Debug)]
 pub struct RunOptions {

@@ -135,7 +135,11 @@ fn clearance_line(s: &Scenario, opts: &RunOptions) -> String {
     if opts.position_weight == 0.0 {
         return String::new();
     }
-    match super::clearance_term(s, opts.clearance_weight, opts.clearance_margin) {
+    match crate::nn::clearance::ClearanceTerm::for_scenario(
+        s,
+        opts.clearance_weight,
+        opts.clearance_margin,
+    ) {
         None => String::new(),
         Some(c) => format!(
             " In those epochs the clearance term (weight {}, margin {}) adds c (margin - \

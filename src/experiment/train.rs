@@ -3,7 +3,6 @@
 
 use super::{RunError, RunOptions, io_error};
 use crate::eval::{self, PathError, Summary};
-use crate::geometry::AboveBox;
 use crate::nn::clearance::ClearanceTerm;
 use crate::nn::runs::{RunPlan, train_runs};
 use crate::nn::{self, Dataset, History, Method, Mlp, PositionTerm, TrainReport, json};
@@ -95,7 +94,7 @@ fn plan(s: &Scenario, o: &RunOptions, method: Method) -> RunPlan {
             weight: o.position_weight,
             links: s.arm.links.clone(),
             epochs: o.position_epochs,
-            clearance: clearance_term(s, o.clearance_weight, o.clearance_margin),
+            clearance: ClearanceTerm::for_scenario(s, o.clearance_weight, o.clearance_margin),
         }),
     }
 }
@@ -117,38 +116,4 @@ fn best_of_each(o: &RunOptions, nets: &[TrainedNet]) -> Vec<(Method, usize)> {
             (method, i)
         })
         .collect()
-}
-
-/// The clearance term of a training on `s`'s data: its obstacles, and F4's regions (when
-/// the scenario asks for approach from above) widened by one tile each side, since the rows
-/// of the tile beside an obstacle and the path between them are where a fit tips the last
-/// link up. None without obstacles or at weight 0.
-pub fn clearance_term(s: &Scenario, weight: f64, margin: Option<f64>) -> Option<ClearanceTerm> {
-    if weight == 0.0 || s.obstacles.is_empty() {
-        return None;
-    }
-    let polygons = s.polygons();
-    let above = if s.feasibility.approach_from_above {
-        let pad = s.area.tile;
-        polygons
-            .iter()
-            .map(|p| {
-                let a = AboveBox::of(p);
-                AboveBox {
-                    x_lo: a.x_lo - pad,
-                    x_hi: a.x_hi + pad,
-                    top: a.top,
-                }
-            })
-            .collect()
-    } else {
-        Vec::new()
-    };
-    let mean_link = s.reach() / s.n_links() as f64;
-    Some(ClearanceTerm {
-        weight,
-        margin: margin.unwrap_or(super::DEFAULT_CLEARANCE_MARGIN * mean_link),
-        obstacles: polygons,
-        above,
-    })
 }

@@ -24,6 +24,7 @@
 
 use super::mlp::{Batch, Forward, Mlp};
 use crate::geometry::{AboveBox, segments_intersect};
+use crate::scenario::Scenario;
 use nalgebra::DMatrix;
 
 /// The clearance term: its weight, margin and the scenario's obstacles.
@@ -38,6 +39,46 @@ pub struct ClearanceTerm {
     pub obstacles: Vec<Vec<[f64; 2]>>,
     /// F4's regions, empty when approach from above is off.
     pub above: Vec<AboveBox>,
+}
+
+/// The default clearance margin as a fraction of the mean link length: 1 unit for the
+/// paper's arm (links of 25), a twentieth of a tile-wide miss.
+pub const DEFAULT_CLEARANCE_MARGIN: f64 = 0.04;
+
+impl ClearanceTerm {
+    /// The clearance term of a training on `s`'s data: its obstacles, and F4's regions (when
+    /// the scenario asks for approach from above) widened by one tile each side, since the rows
+    /// of the tile beside an obstacle and the path between them are where a fit tips the last
+    /// link up. None without obstacles or at weight 0.
+    pub fn for_scenario(s: &Scenario, weight: f64, margin: Option<f64>) -> Option<ClearanceTerm> {
+        if weight == 0.0 || s.obstacles.is_empty() {
+            return None;
+        }
+        let polygons = s.polygons();
+        let above = if s.feasibility.approach_from_above {
+            let pad = s.area.tile;
+            polygons
+                .iter()
+                .map(|p| {
+                    let a = AboveBox::of(p);
+                    AboveBox {
+                        x_lo: a.x_lo - pad,
+                        x_hi: a.x_hi + pad,
+                        top: a.top,
+                    }
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let mean_link = s.reach() / s.n_links() as f64;
+        Some(ClearanceTerm {
+            weight,
+            margin: margin.unwrap_or(DEFAULT_CLEARANCE_MARGIN * mean_link),
+            obstacles: polygons,
+            above,
+        })
+    }
 }
 
 /// A weight is finite and >= 0, a margin finite and > 0; the residuals join the end-point
