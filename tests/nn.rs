@@ -414,10 +414,19 @@ fn the_safeguard_keeps_the_first_stage_when_the_end_point_stage_diverges() {
     }
 }
 
+/// Rows whose angles carry noise: a network big enough to fit the noise gets better on
+/// its training rows and worse on the validation rows after some epoch. The training must
+/// stop 6 failures after that epoch (Matlab's max_fail) and hand back the network of that
+/// epoch: its validation error is the lowest the records show, and the epoch's own.
 #[test]
 fn validation_stops_and_keeps_the_best_network() {
-    let data = two_link_data();
-    let mut net = new_network(&data, 8, 3).unwrap();
+    use rand::{RngExt, SeedableRng};
+    let mut data = two_link_data();
+    let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(4);
+    for t in data.targets.iter_mut() {
+        *t += rng.random_range(-0.4..=0.4);
+    }
+    let mut net = new_network(&data, 30, 3).unwrap();
     let opts = TrainOptions {
         method: Method::Lm,
         epochs: 1000,
@@ -425,10 +434,33 @@ fn validation_stops_and_keeps_the_best_network() {
         seed: 9,
         position: None,
     };
-    let report = train(&mut net, &data, &opts, &mut |_| {}).unwrap();
+    let mut records = Vec::new();
+    let report = train(&mut net, &data, &opts, &mut |r| records.push(*r)).unwrap();
     assert_eq!(report.training_rows, 158, "70 % of 225");
-    assert!(report.validation_performance.is_some() && report.test_performance.is_some());
-    assert!(report.best_epoch.unwrap() <= report.epochs);
+    assert_eq!(
+        report.stop,
+        preselect::nn::StopReason::Validation,
+        "{report:?}"
+    );
+    let best = report.best_epoch.expect("a best epoch");
+    assert!(best < report.epochs && report.epochs < 1000, "{report:?}");
+    let val: Vec<f64> = records.iter().map(|r| r.validation.unwrap()).collect();
+    assert_eq!(
+        records.len(),
+        report.epochs + 1,
+        "one record per epoch from 0"
+    );
+    let lowest = val.iter().copied().fold(f64::INFINITY, f64::min);
+    assert_eq!(
+        val[best], lowest,
+        "the best epoch has the lowest validation error"
+    );
+    // The last 6 records are failures: each worse than the best.
+    assert!(val[report.epochs - 5..].iter().all(|&v| v > lowest));
+    assert!(val[best + 1..].iter().filter(|&&v| v > lowest).count() >= 6);
+    // The network handed back is the best epoch's, not the last one's.
+    assert_eq!(report.validation_performance, Some(lowest));
+    assert!(val[report.epochs] > lowest);
     let opts = TrainOptions {
         method: Method::Br,
         ..opts

@@ -8,7 +8,6 @@ use super::exit::{DONE, bad};
 use super::progress::Bars;
 use anyhow::{Context, Result};
 use preselect::eval;
-use preselect::nn::clearance::ClearanceTerm;
 use preselect::nn::runs::{RunPlan, summary_line, train_runs};
 use preselect::nn::{
     self, Dataset, History, Method, NnError, PositionTerm, TrainOptions, json, rows_near_path,
@@ -50,12 +49,7 @@ fn position_term(
     weight: f64,
     clearance: (f64, Option<f64>),
 ) -> Option<PositionTerm> {
-    scenario.map(|s| PositionTerm {
-        weight,
-        links: s.arm.links.clone(),
-        epochs: a.position_epochs,
-        clearance: ClearanceTerm::for_scenario(s, clearance.0, clearance.1),
-    })
+    scenario.map(|s| PositionTerm::for_scenario(s, weight, a.position_epochs, clearance))
 }
 
 fn runs(a: &TrainArgs, data: &Dataset, s: Option<&Scenario>, progress: &Bars) -> Result<u8> {

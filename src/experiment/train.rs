@@ -3,7 +3,6 @@
 
 use super::{RunError, RunOptions, io_error};
 use crate::eval::{self, PathError, Summary};
-use crate::nn::clearance::ClearanceTerm;
 use crate::nn::runs::{RunPlan, train_runs};
 use crate::nn::{self, Dataset, History, Method, Mlp, PositionTerm, TrainReport, json};
 use crate::progress::Progress;
@@ -90,12 +89,12 @@ fn plan(s: &Scenario, o: &RunOptions, method: Method) -> RunPlan {
         seed: o.train_seed,
         epochs: o.epochs,
         validation: false,
-        position: Some(PositionTerm {
-            weight: o.position_weight,
-            links: s.arm.links.clone(),
-            epochs: o.position_epochs,
-            clearance: ClearanceTerm::for_scenario(s, o.clearance_weight, o.clearance_margin),
-        }),
+        position: Some(PositionTerm::for_scenario(
+            s,
+            o.position_weight,
+            o.position_epochs,
+            (o.clearance_weight, o.clearance_margin),
+        )),
     }
 }
 

@@ -52,6 +52,23 @@ pub struct PositionTerm {
 pub const DEFAULT_EPOCHS: usize = 80;
 
 impl PositionTerm {
+    /// The term on `s`'s arm: `weight` for `epochs`, with the clearance term of
+    /// `clearance` (weight, margin) on its obstacles (none without obstacles or at weight
+    /// 0). The one construction `run` and `train` share.
+    pub fn for_scenario(
+        s: &crate::scenario::Scenario,
+        weight: f64,
+        epochs: usize,
+        clearance: (f64, Option<f64>),
+    ) -> Self {
+        Self {
+            weight,
+            links: s.arm.links.clone(),
+            epochs,
+            clearance: ClearanceTerm::for_scenario(s, clearance.0, clearance.1),
+        }
+    }
+
     /// L, the length a residual is divided by: the mean link length.
     pub fn length_scale(&self) -> f64 {
         self.links.iter().sum::<f64>() / self.links.len() as f64
