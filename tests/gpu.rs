@@ -1,7 +1,8 @@
 //! GPU against CPU, stage by stage: random bits, verdicts and tiles (exact but for
 //! documented boundary cases), positions and fitness (a stated tolerance), candidates, and
-//! the whole obstacle-refined dataset. Without an adapter each test prints `SKIP` and
-//! passes, unless `PRESELECT_REQUIRE_GPU=1` (CI, with lavapipe), where it fails.
+//! the whole obstacle-refined dataset. On a Linux machine without a Vulkan driver they are
+//! ignored (`build.rs`); where a driver is installed but no adapter opens, each test prints
+//! `SKIP` and passes; with `PRESELECT_REQUIRE_GPU=1` (CI, with lavapipe) either fails.
 
 use preselect::generate;
 use preselect::sampling::gpu::{self, GpuSampler, ProbeOut};
@@ -115,6 +116,10 @@ fn key_of<'a>(batch: &SampleBatch, boxes: &'a [JointBox], n: usize, v: u64) -> (
 }
 
 #[test]
+#[cfg_attr(
+    no_gpu,
+    ignore = "no Vulkan driver on the machine that built the tests"
+)]
 fn stream_angles_are_bit_identical_past_2_32() {
     let Some(mut b) = gpu_or_skip("stream_angles_are_bit_identical_past_2_32") else {
         return;
@@ -323,6 +328,10 @@ fn check(what: &str, r: &Parity) {
 }
 
 #[test]
+#[cfg_attr(
+    no_gpu,
+    ignore = "no Vulkan driver on the machine that built the tests"
+)]
 fn verdicts_tiles_positions_and_fitness_agree_on_1e7_samples() {
     let Some(mut b) = gpu_or_skip("verdicts_tiles_positions_and_fitness_agree_on_1e7_samples")
     else {
@@ -339,6 +348,10 @@ fn verdicts_tiles_positions_and_fitness_agree_on_1e7_samples() {
 }
 
 #[test]
+#[cfg_attr(
+    no_gpu,
+    ignore = "no Vulkan driver on the machine that built the tests"
+)]
 fn refinement_and_readjustment_agree() {
     let Some(mut b) = gpu_or_skip("refinement_and_readjustment_agree") else {
         return;
@@ -390,6 +403,10 @@ fn refinement_and_readjustment_agree() {
 /// Polygons of 3 and 5 edges: the shader's edge loops run over the padded table (5 edges
 /// each, the triangle's last repeated), the CPU over the same table.
 #[test]
+#[cfg_attr(
+    no_gpu,
+    ignore = "no Vulkan driver on the machine that built the tests"
+)]
 fn polygons_of_different_sizes_agree() {
     let Some(mut b) = gpu_or_skip("polygons_of_different_sizes_agree") else {
         return;
@@ -431,6 +448,10 @@ fn sorted(mut r: BatchResult) -> BatchResult {
 }
 
 #[test]
+#[cfg_attr(
+    no_gpu,
+    ignore = "no Vulkan driver on the machine that built the tests"
+)]
 fn candidates_and_counts_match_the_cpu_executor() {
     let Some(mut b) = gpu_or_skip("candidates_and_counts_match_the_cpu_executor") else {
         return;
@@ -526,6 +547,10 @@ fn candidates_and_counts_match_the_cpu_executor() {
 }
 
 #[test]
+#[cfg_attr(
+    no_gpu,
+    ignore = "no Vulkan driver on the machine that built the tests"
+)]
 fn obstacle_refined_dataset_matches_the_cpu() {
     let Some(mut b) = gpu_or_skip("obstacle_refined_dataset_matches_the_cpu") else {
         return;

@@ -2,8 +2,9 @@
 //! self-test (`viewer.html#selftest`, read back with `chromium --dump-dom`) must agree with
 //! the Rust: the networks' angles and reached points at the path points (`eval.csv`), along
 //! the dense path and over the area within 1e-9, and every violation flag exactly; a
-//! screenshot must show the obstacle and the arm. Without a browser the browser tests print
-//! `SKIP` and pass, unless `PRESELECT_REQUIRE_BROWSER=1` (CI), where they fail.
+//! screenshot must show the obstacle and the arm. Without a browser on PATH when the tests
+//! are built, the browser tests are ignored (`build.rs`); with `PRESELECT_REQUIRE_BROWSER=1`
+//! (CI) a missing browser fails them.
 
 use preselect::check::{Checker, dense_path};
 use preselect::experiment::DENSE_STEP;
@@ -362,6 +363,7 @@ fn report_dense(f: &Fixture) -> (String, usize) {
 }
 
 #[test]
+#[cfg_attr(no_browser, ignore = "no Chromium on PATH when the tests were built")]
 fn the_pages_numbers_and_flags_are_the_rusts() {
     let Some(exe) = browser("the_pages_numbers_and_flags_are_the_rusts") else {
         return;
@@ -457,6 +459,7 @@ fn compare_rows(t: &mut Tally, f: &Fixture, page: &Value, checker: &Checker) {
 }
 
 #[test]
+#[cfg_attr(no_browser, ignore = "no Chromium on PATH when the tests were built")]
 fn a_screenshot_shows_the_obstacle_and_the_arm() {
     let Some(exe) = browser("a_screenshot_shows_the_obstacle_and_the_arm") else {
         return;
