@@ -5,10 +5,11 @@
 //! (`PRESELECT_REQUIRE_GPU=1`, `PRESELECT_REQUIRE_BROWSER=1`) nothing is ignored: a missing
 //! one fails its tests.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
+    println!("cargo:rerun-if-changed=tests/support/find_browser.rs");
     println!("cargo::rustc-check-cfg=cfg(cpu_avx2)");
     println!("cargo::rustc-check-cfg=cfg(cpu_avx512)");
     println!("cargo::rustc-check-cfg=cfg(no_gpu)");
@@ -25,7 +26,7 @@ fn main() {
     if !required("PRESELECT_REQUIRE_GPU") && !vulkan_installed() {
         println!("cargo::rustc-cfg=no_gpu");
     }
-    if !required("PRESELECT_REQUIRE_BROWSER") && browser().is_none() {
+    if !required("PRESELECT_REQUIRE_BROWSER") && find_browser().is_none() {
         println!("cargo::rustc-cfg=no_browser");
     }
     #[cfg(target_arch = "x86_64")]
@@ -77,21 +78,4 @@ fn vulkan_installed() -> bool {
     loader && icd
 }
 
-/// The browser the viewer's tests would use: `PRESELECT_BROWSER`, or a Chromium on PATH
-/// (the same names as `tests/viewer.rs`).
-fn browser() -> Option<PathBuf> {
-    std::env::var_os("PRESELECT_BROWSER")
-        .map(PathBuf::from)
-        .or_else(|| {
-            let path = std::env::var_os("PATH").unwrap_or_default();
-            [
-                "chromium",
-                "chromium-browser",
-                "google-chrome",
-                "google-chrome-stable",
-            ]
-            .iter()
-            .flat_map(|name| std::env::split_paths(&path).map(move |d| d.join(name)))
-            .find(|p| p.is_file())
-        })
-}
+include!("tests/support/find_browser.rs");

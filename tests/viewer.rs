@@ -157,22 +157,11 @@ fn assert_one_line_exit_2(out: &Output, needle: &str) {
     assert!(err.contains(needle), "{needle:?} not in {err}");
 }
 
+include!("support/find_browser.rs");
+
 /// A Chromium-family browser, or None after a loud SKIP (a failure where one is required).
 fn browser(test: &str) -> Option<PathBuf> {
-    let found = std::env::var_os("PRESELECT_BROWSER")
-        .map(PathBuf::from)
-        .or_else(|| {
-            let path = std::env::var_os("PATH").unwrap_or_default();
-            [
-                "chromium",
-                "chromium-browser",
-                "google-chrome",
-                "google-chrome-stable",
-            ]
-            .iter()
-            .flat_map(|name| std::env::split_paths(&path).map(move |d| d.join(name)))
-            .find(|p| p.is_file())
-        });
+    let found = find_browser();
     if found.is_none() {
         if std::env::var("PRESELECT_REQUIRE_BROWSER").is_ok_and(|v| v == "1") {
             panic!("PRESELECT_REQUIRE_BROWSER=1 but no chromium on PATH (or PRESELECT_BROWSER)");

@@ -53,7 +53,8 @@ pub struct Generated {
     /// The start tile, and how it was chosen under `start = "auto"`.
     pub start: usize,
     pub start_choice: Option<StartChoice>,
-    /// The path's poses chosen jointly, under `auto` with a graph order.
+    /// The path's poses chosen jointly, where they were laid (under `auto`, where growth
+    /// alone crossed a seam on the path).
     pub chain: Option<Chain>,
     /// A given start that `auto` beats on the path.
     pub start_question: Option<StartQuestion>,

@@ -9,14 +9,14 @@ use super::start::choose;
 use crate::progress::Progress;
 use crate::sampling::{Backend, Draw, Params, SampleBatch, Tables, kernel};
 use crate::scenario::{Grid, Order, Scenario};
-use crate::smoothing::{self, Angles, Chain, Rules, Smoothed, StartChoice, StartPose};
+use crate::smoothing::{self, Chain, Rules, Smoothed, StartChoice, StartPose};
 use crate::tiles::{Pools, Sample};
 use std::time::Instant;
 
 pub(super) struct Refined {
     pub smoothed: Smoothed,
     pub start_choice: Option<StartChoice>,
-    /// The path's chain, under `auto` with a graph order.
+    /// The path's chain, where it was laid (under `auto`, where growth alone crossed a seam).
     pub chain: Option<Chain>,
     pub survival_pct: f64,
     pub final_survival_pct: f64,
@@ -159,11 +159,7 @@ fn passes(
 
 /// Seams the path crosses in a smoothing's result, counted as `select` will find them.
 fn path_seams(s: &Scenario, grid: &Grid, sm: &Smoothed) -> usize {
-    let keep = s.smoothing.keep;
-    let best: Vec<Option<Angles>> = sm.tiles.iter().map(|t| t.first().map(|s| s.beta)).collect();
-    let full: Vec<bool> = (0..grid.len())
-        .map(|t| grid.active[t] && sm.tiles[t].len() >= keep)
-        .collect();
+    let (best, full) = (sm.best_rows(), sm.full(grid, s.smoothing.keep));
     smoothing::path_crossings(grid, &s.path, &best, &full, s.n_links(), s.smoothing.delta)
         .iter()
         .filter(|c| matches!(c, smoothing::Crossing::Seam { .. }))

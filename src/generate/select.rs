@@ -4,7 +4,7 @@
 use super::fill::Filled;
 use super::refine::Refined;
 use crate::scenario::{Grid, Scenario};
-use crate::smoothing::{self, Angles, Crossing, Seam, TilePass};
+use crate::smoothing::{self, Crossing, Seam, TilePass};
 use crate::tiles::{Origin, Sample};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -159,8 +159,7 @@ pub(super) fn select(s: &Scenario, grid: &Grid, f: &Filled, r: &Refined) -> Sele
         tiles.push(report);
     }
     let n = s.n_links();
-    let best: Vec<Option<Angles>> = sm.tiles.iter().map(|t| t.first().map(|s| s.beta)).collect();
-    let full: Vec<bool> = tiles.iter().map(|t| t.active && t.kept >= keep).collect();
+    let (best, full) = (sm.best_rows(), sm.full(grid, keep));
     Selected {
         seams: smoothing::seams(grid, &best, n, s.smoothing.delta),
         crossings: smoothing::path_crossings(grid, &s.path, &best, &full, n, s.smoothing.delta),

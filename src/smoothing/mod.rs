@@ -161,6 +161,21 @@ impl Smoothed {
             .map_or(0, |&k| k as usize + 1)
     }
 
+    /// Each tile's best row (None: no rows): what seams and the path's crossings compare.
+    pub fn best_rows(&self) -> Vec<Option<Angles>> {
+        self.tiles
+            .iter()
+            .map(|t| t.first().map(|s| s.beta))
+            .collect()
+    }
+
+    /// Whether each tile is active and holds `keep` rows.
+    pub fn full(&self, grid: &Grid, keep: usize) -> Vec<bool> {
+        (0..grid.len())
+            .map(|t| grid.active[t] && self.tiles[t].len() >= keep)
+            .collect()
+    }
+
     pub fn repair_samples(&self) -> u64 {
         self.repair_drawn.iter().sum()
     }
