@@ -25,6 +25,20 @@ pub enum Rule {
     Approach { obstacle: usize },
 }
 
+impl Rule {
+    /// A short stable name of the rule and where it is broken (`obstacle:3:0`): `solve`'s
+    /// CSV cell, and the string the viewer page's checker writes, so that the two can be
+    /// compared flag by flag.
+    pub fn key(&self) -> String {
+        match self {
+            Rule::JointLimit { joint, .. } => format!("joint_limit:{joint}"),
+            Rule::SelfCrossing { links } => format!("self_crossing:{}-{}", links.0, links.1),
+            Rule::Obstacle { link, obstacle } => format!("obstacle:{link}:{obstacle}"),
+            Rule::Approach { obstacle } => format!("approach:{obstacle}"),
+        }
+    }
+}
+
 impl std::fmt::Display for Rule {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {

@@ -185,3 +185,37 @@ pub fn write_all(dir: &Path, g: &Generated, s: &Scenario) -> std::io::Result<Vec
     paths.push(sp);
     Ok(paths)
 }
+
+/// Why the scenario of a `summary.json` could not be had.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SummaryError {
+    /// The file could not be read.
+    Read(String),
+    /// It was read, but holds no valid scenario.
+    Format(String),
+}
+
+impl std::fmt::Display for SummaryError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SummaryError::Read(r) | SummaryError::Format(r) => f.write_str(r),
+        }
+    }
+}
+
+/// The resolved scenario a run recorded in its `summary.json`, validated (the viewer's and
+/// the solver's one reader).
+pub fn read_summary_scenario(path: &Path) -> Result<Scenario, SummaryError> {
+    let text = std::fs::read_to_string(path).map_err(|e| SummaryError::Read(e.to_string()))?;
+    let format = SummaryError::Format;
+    let summary: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| format(format!("not JSON: {e}")))?;
+    let value = summary
+        .get("scenario")
+        .ok_or_else(|| format("no \"scenario\" field".into()))?;
+    let s: Scenario = serde_json::from_value(value.clone())
+        .map_err(|e| format(format!("the \"scenario\" field is not a scenario: {e}")))?;
+    s.validate()
+        .map_err(|e| format(format!("the \"scenario\" field: {e}")))?;
+    Ok(s)
+}

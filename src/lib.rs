@@ -24,5 +24,6 @@ pub mod render;
 pub mod sampling;
 pub mod scenario;
 pub mod smoothing;
+pub mod solve;
 pub mod tiles;
 pub mod viewer;

@@ -13,6 +13,7 @@
 //! `viewer.html#selftest`, is held to the Rust by `tests/viewer.rs`).
 
 use crate::check::{Checker, DENSE_STEP, Rule};
+use crate::dataset::SummaryError;
 use crate::nn::json::{self, NetworkFile};
 use crate::readjust;
 use crate::scenario::{Grid, Scenario};
@@ -151,19 +152,8 @@ pub struct ReadjustView {
     pub beta: Vec<f64>,
     pub max_change_deg: f64,
     pub error: f64,
-    /// [`rule_key`] of every rule the corrected pose breaks.
+    /// [`Rule::key`] of every rule the corrected pose breaks.
     pub violations: Vec<String>,
-}
-
-/// A rule as one short key, the same string the page's checker writes, so that the two can
-/// be compared flag by flag.
-pub fn rule_key(r: &Rule) -> String {
-    match r {
-        Rule::JointLimit { joint, .. } => format!("joint_limit:{joint}"),
-        Rule::SelfCrossing { links } => format!("self_crossing:{}-{}", links.0, links.1),
-        Rule::Obstacle { link, obstacle } => format!("obstacle:{link}:{obstacle}"),
-        Rule::Approach { obstacle } => format!("approach:{obstacle}"),
-    }
 }
 
 /// Reads a run folder into what the page embeds.
@@ -311,24 +301,10 @@ fn check_out(dir: &Path, out: &Path) -> Result<bool, ViewerError> {
 /// The resolved scenario `run` recorded in `summary.json`.
 fn load_scenario(path: &Path) -> Result<Scenario, ViewerError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| ViewerError::Read {
-        file: file.clone(),
-        reason: e.to_string(),
-    })?;
-    let format = |reason: String| ViewerError::Format {
-        file: file.clone(),
-        reason,
-    };
-    let summary: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| format(format!("not JSON: {e}")))?;
-    let value = summary
-        .get("scenario")
-        .ok_or_else(|| format("no \"scenario\" field".into()))?;
-    let s: Scenario = serde_json::from_value(value.clone())
-        .map_err(|e| format(format!("the \"scenario\" field is not a scenario: {e}")))?;
-    s.validate()
-        .map_err(|e| format(format!("the \"scenario\" field: {e}")))?;
-    Ok(s)
+    crate::dataset::read_summary_scenario(path).map_err(|e| match e {
+        SummaryError::Read(reason) => ViewerError::Read { file, reason },
+        SummaryError::Format(reason) => ViewerError::Format { file, reason },
+    })
 }
 
 /// The rows, read and checked as `train` reads a dataset (every value finite, angles in
@@ -552,7 +528,7 @@ fn load_net(path: &Path, name: &str, s: &Scenario) -> Result<NetView, ViewerErro
                 beta: r.beta,
                 max_change_deg: r.max_change_deg,
                 error: r.error,
-                violations: r.violations.iter().map(rule_key).collect(),
+                violations: r.violations.iter().map(Rule::key).collect(),
             }
         })
         .collect();

@@ -6,11 +6,10 @@
 //! are built, the browser tests are ignored (`build.rs`); with `PRESELECT_REQUIRE_BROWSER=1`
 //! (CI) a missing browser fails them.
 
-use preselect::check::{Checker, dense_path};
+use preselect::check::{Checker, Rule, dense_path};
 use preselect::experiment::DENSE_STEP;
 use preselect::nn::{Dataset, Mlp, json};
 use preselect::scenario::Scenario;
-use preselect::viewer::rule_key;
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -270,7 +269,7 @@ impl Tally {
     }
 
     fn flags(&mut self, what: &str, page: &Value, checker: &Checker, beta: &[f64]) {
-        let rust: Vec<String> = checker.violations(beta).iter().map(rule_key).collect();
+        let rust: Vec<String> = checker.violations(beta).iter().map(Rule::key).collect();
         assert_eq!(strings(page), rust, "{what}: violations of {beta:?}");
         self.flags += 1;
         self.flagged += usize::from(!rust.is_empty());

@@ -36,6 +36,11 @@ pub enum Command {
     Train(TrainArgs),
     /// Evaluate a network on a scenario's path (SPEC 9 table).
     Eval(EvalArgs),
+    /// Solve targets with a trained network: for each, a pose that reaches it exactly and
+    /// breaks no rule (network, feasibility-aware readjustment, the kept rows, random
+    /// restarts); a batch from a CSV file or stdin, or a path walked point by point.
+    /// Writes one CSV row per target; a summary line on stderr.
+    Solve(SolveArgs),
     /// Raw samples per second of the GPU and the CPU measured in the same run, and the whole
     /// generate of the scenario on each; prints a table.
     Bench(BenchArgs),
@@ -191,6 +196,10 @@ pub struct RunArgs {
     /// (1 for links of 25).
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub clearance_margin: Option<f64>,
+    /// Random targets of the area section (report.md, summary.json): the chosen network as
+    /// a solver over the covered tiles, beside a numerical IK with restarts. 0 leaves it out.
+    #[arg(long, value_name = "N", default_value_t = 2000)]
+    pub area_targets: usize,
 }
 
 #[derive(clap::Args, Clone, Debug)]
@@ -313,6 +322,67 @@ pub struct EvalArgs {
     /// into this folder; created if missing.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+#[command(
+    after_help = "Output columns: x, y, [segment, step_deg, seam with --path], status \
+(exact, exact-but-infeasible, unreachable, outside-covered-area, no-feasible-pose-found), \
+method (network, feasible-readjust, tile-rows, restart, warm-start), error (end-point \
+distance), iterations, violations (rules broken, `;`-separated), beta_1..beta_n (radians)."
+)]
+pub struct SolveArgs {
+    /// Run folder written by `preselect run`: its scenario (summary.json), best network
+    /// (best-br.json, else best-lm.json, else best-scg.json) and kept rows (dataset.csv).
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["net", "scenario", "dataset"])]
+    pub run: Option<PathBuf>,
+
+    /// Network file written by `preselect train` or `run` (needs --scenario).
+    #[arg(long, value_name = "FILE", requires = "scenario")]
+    pub net: Option<PathBuf>,
+
+    /// The network's scenario: a built-in name or a TOML file (with --net).
+    #[arg(long, value_name = "NAME|FILE", requires = "net")]
+    pub scenario: Option<String>,
+
+    /// With --net: the dataset.csv it was trained on, whose rows seed the search and whose
+    /// tiles are the covered area (without it: every active tile within reach, no row seeds).
+    #[arg(long, value_name = "FILE", requires = "net")]
+    pub dataset: Option<PathBuf>,
+
+    /// Targets: a CSV file with columns x and y (header required; other columns ignored),
+    /// or - for stdin.
+    #[arg(long, value_name = "FILE.csv", conflicts_with = "path")]
+    pub targets: Option<PathBuf>,
+
+    /// A path instead of targets: points "x,y x,y ...", walked in steps of --step, each
+    /// point warm-started from the previous exact pose; seams are reported.
+    #[arg(long, value_name = "\"x,y x,y ...\"", allow_hyphen_values = true)]
+    pub path: Option<String>,
+
+    /// Largest spacing of the points along --path, length units.
+    #[arg(long, default_value_t = 0.5, value_name = "D")]
+    pub step: f64,
+
+    /// Output CSV file (written whole, or not at all), or - for stdout.
+    #[arg(long, short, default_value = "-", value_name = "FILE.csv")]
+    pub out: PathBuf,
+
+    /// Seed of the random restarts (answers depend on it and the targets only).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+
+    /// Random restarts per target at most, after the network and the rows.
+    #[arg(long, default_value_t = 20)]
+    pub restarts: usize,
+
+    /// Solver threads (0: one per core). Answers do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+
+    /// No summary on stderr.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 #[derive(clap::Args)]

@@ -10,6 +10,7 @@ use preselect::nn::position::check_weight;
 use preselect::nn::{Method, Mlp};
 use preselect::sampling::BackendChoice;
 use preselect::scenario::Scenario;
+use preselect::solve::area::AreaOptions;
 use std::path::PathBuf;
 
 pub struct Sampling {
@@ -141,6 +142,10 @@ pub fn run(a: &RunArgs) -> Result<Run> {
             position_epochs: a.position_epochs,
             clearance_weight,
             clearance_margin: a.clearance_margin,
+            area: AreaOptions {
+                targets: a.area_targets,
+                ..AreaOptions::default()
+            },
         },
         sampling,
     })

@@ -9,6 +9,7 @@ mod exit;
 mod interrupt;
 mod print;
 mod progress;
+mod solve;
 mod train;
 
 use args::{Cli, Command, ScenarioCommand};
@@ -23,6 +24,7 @@ pub fn main() -> ExitCode {
         Command::Generate(a) => commands::generate(a),
         Command::Train(a) => train::train(a),
         Command::Eval(a) => train::eval(a),
+        Command::Solve(a) => solve::solve(a),
         Command::Bench(a) => commands::bench(a),
         Command::View(a) => commands::view(a),
         Command::Scenarios => commands::scenarios(),

@@ -3,11 +3,13 @@
 //! readjust exactly, draw the figures and write a report a person can read. Every file goes
 //! into one folder the caller gives (the binary's staging folder).
 
+mod area;
 mod check;
 mod figures;
 mod report;
 mod train;
 
+pub use area::Area;
 pub use check::DenseCheck;
 pub use train::TrainedNet;
 
@@ -63,6 +65,8 @@ pub struct RunOptions {
     pub clearance_weight: f64,
     /// Its margin in length units; None: [`DEFAULT_CLEARANCE_MARGIN`] of the mean link.
     pub clearance_margin: Option<f64>,
+    /// The area section's draw; 0 targets leaves it out.
+    pub area: crate::solve::area::AreaOptions,
 }
 
 pub struct RunOutcome {
@@ -74,6 +78,8 @@ pub struct RunOutcome {
     pub chosen: usize,
     pub dense: DenseCheck,
     pub readjusted: Vec<(PathError, Readjusted)>,
+    /// The chosen network as a solver over the covered area.
+    pub area: Option<Area>,
     pub stage_seconds: Vec<(&'static str, f64)>,
     /// Every file written into the folder.
     pub files: Vec<PathBuf>,
@@ -146,6 +152,18 @@ pub fn run(
     let t = Instant::now();
     let readjusted = check::readjust_path(s, &nets[chosen]);
     timed(&mut stages, "readjustment", t);
+    if o.area.targets > 0 {
+        progress.note(&format!(
+            "      solving {} random targets over the covered area",
+            o.area.targets
+        ));
+    }
+    let t = Instant::now();
+    let area = area::area(s, &nets[chosen], dir, &o.area)?;
+    if let Some(a) = &area {
+        area::add_to_summary(dir, a)?;
+        timed(&mut stages, "area", t);
+    }
     progress.note("[5/5] drawing figures");
     let t = Instant::now();
     files.extend(figures::draw(s, &g, &nets, chosen, &dense, dir)?);
@@ -157,6 +175,7 @@ pub fn run(
         chosen,
         dense,
         readjusted,
+        area,
         stage_seconds: stages,
         files,
     };

@@ -165,6 +165,9 @@ pub(super) fn report_md(s: &Scenario, o: &RunOutcome, opts: &RunOptions) -> Stri
     r += &path_errors_md(o);
     r += &dense_md(o);
     r += &readjustment_md(o);
+    if let Some(a) = &o.area {
+        r += &super::area::markdown(a);
+    }
     r += &figures_md();
     r
 }

@@ -130,7 +130,7 @@
   const deg = (r) => (r * 180) / Math.PI;
 
   /** check::Checker::violations: every rule broken, in the Rust's order, each with the key
-   * of viewer::rule_key, its name, and the joints or links to draw red. */
+   * of check::Rule::key, its name, and the joints or links to draw red. */
   function violations(beta, p64) {
     const out = [];
     const limits = GEO.limits_rad;
