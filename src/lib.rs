@@ -3,7 +3,8 @@
 //!
 //! Pipeline, one module per stage: [`scenario`] -> [`sampling`] (cpu | gpu) -> [`tiles`]
 //! (pools) -> [`smoothing`] (the passes, the path's chain, the allowed boxes) -> [`dataset`]
-//! -> [`nn`] (training) -> [`eval`] with [`check`] and [`readjust`] -> [`render`] (figures)
+//! -> [`nn`] (training) -> [`eval`] with [`check`] and [`readjust`], and [`solve`] (the
+//! network as an IK solver over the whole covered area) -> [`render`] (figures)
 //! and [`viewer`] (the interactive page). [`generate`] runs the first stages (sampling into
 //! pools, smoothing with repair, refinement, selection); [`experiment`] runs them all, as
 //! `preselect run` does; [`io`] writes every file atomically, into folders staged whole.

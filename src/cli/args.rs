@@ -332,8 +332,9 @@ method (network, feasible-readjust, tile-rows, restart, warm-start), error (end-
 distance), iterations, violations (rules broken, `;`-separated), beta_1..beta_n (radians)."
 )]
 pub struct SolveArgs {
-    /// Run folder written by `preselect run`: its scenario (summary.json), best network
-    /// (best-br.json, else best-lm.json, else best-scg.json) and kept rows (dataset.csv).
+    /// Run folder written by `preselect run`: its scenario (summary.json), the network `run`
+    /// chose (summary.json's area.network_file; else best-br.json, best-lm.json,
+    /// best-scg.json) and its kept rows (dataset.csv).
     #[arg(long, value_name = "DIR", conflicts_with_all = ["net", "scenario", "dataset"])]
     pub run: Option<PathBuf>,
 
@@ -364,7 +365,8 @@ pub struct SolveArgs {
     #[arg(long, default_value_t = 0.5, value_name = "D")]
     pub step: f64,
 
-    /// Output CSV file (written whole, or not at all), or - for stdout.
+    /// Output CSV file (written whole, or not at all; not inside the --run folder), or - for
+    /// stdout.
     #[arg(long, short, default_value = "-", value_name = "FILE.csv")]
     pub out: PathBuf,
 

@@ -109,6 +109,19 @@ pub fn run(o: &RunOutcome, out: &Path, seconds: f64) {
         o.readjusted.len(),
         o.readjusted.iter().map(|r| r.1.error).fold(0.0, f64::max)
     );
+    if let Some(a) = &o.area {
+        let r = &a.report;
+        println!(
+            "solver over the area: {:.2} % of {} random targets exact and feasible ({:.1} us each; network alone {:.2} % feasible, cold + 20 restarts {:.2} % in {:.1} us); `preselect solve --run {}`",
+            r.solver.success_pct,
+            r.targets,
+            r.solver.microseconds_per_target,
+            r.network.success_pct,
+            r.restarts.success_pct,
+            r.restarts.microseconds_per_target,
+            out.display()
+        );
+    }
     println!(
         "wrote {} files to {} in {seconds:.1} s; see report.md",
         o.files.len(),

@@ -46,8 +46,9 @@ fn read_targets(file: &Path) -> Result<Vec<[f64; 2]>> {
     table::read_targets(&bytes, &name).map_err(|e| BadInput(e.to_string()).into())
 }
 
-/// Refuses an --out that cannot be written before any work.
-fn check_out(out: &Path) -> Result<()> {
+/// Refuses, before any work, an --out that cannot be written or that lies in the run
+/// folder (whose files it would replace).
+fn check_out(out: &Path, run: Option<&Path>) -> Result<()> {
     if out == Path::new("-") {
         return Ok(());
     }
@@ -58,6 +59,16 @@ fn check_out(out: &Path) -> Result<()> {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
+    if let (Some(run), Ok(folder)) = (run, std::fs::canonicalize(parent))
+        && let Ok(run) = std::fs::canonicalize(run)
+        && folder.starts_with(&run)
+    {
+        return bad(format!(
+            "--out {}: inside the run folder {}, whose files it would replace; write it elsewhere",
+            out.display(),
+            run.display()
+        ));
+    }
     tempfile::Builder::new()
         .prefix(".preselect-write-test.")
         .tempfile_in(parent)
@@ -93,7 +104,7 @@ pub fn solve(a: &SolveArgs) -> Result<u8> {
     if !(a.step.is_finite() && a.step > 0.0) {
         return bad(format!("--step {}: must be a positive length", a.step));
     }
-    check_out(&a.out)?;
+    check_out(&a.out, a.run.as_deref())?;
     let options = SolveOptions {
         seed: a.seed,
         restarts: a.restarts,
