@@ -1,6 +1,7 @@
 use super::penalty::{Penalty, Points, pair_clearance};
 use super::push::{EXACT, Readjuster, forward};
 use super::*;
+use crate::check::Rule;
 use crate::scenario::{MAX_LINKS, builtin};
 
 fn points(s: &Scenario, beta: &[f64]) -> Points {
