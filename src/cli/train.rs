@@ -8,10 +8,9 @@ use super::exit::{DONE, bad};
 use super::progress::Bars;
 use anyhow::{Context, Result};
 use preselect::eval;
+use preselect::nn::finetune::{self, FinetunePlan};
 use preselect::nn::runs::{RunPlan, summary_line, train_runs};
-use preselect::nn::{
-    self, Dataset, History, Method, NnError, PositionTerm, TrainOptions, json, rows_near_path,
-};
+use preselect::nn::{self, Dataset, History, Method, NnError, PositionTerm, json};
 use preselect::progress::Progress;
 use preselect::scenario::Scenario;
 use std::io::Write;
@@ -109,66 +108,42 @@ fn finetune(
     scenario: &Scenario,
     progress: &Bars,
 ) -> Result<u8> {
-    let (mut net, source) = json::load(net_path)?;
-    let before = eval::summarize(&eval::path_errors(&net, scenario)?);
-    let rows = rows_near_path(data, scenario, a.near_path)?;
-    let near = data.subset(&rows);
-    if near.rows() < net.n_params() {
-        return bad(format!(
-            "only {} rows of {} lie within {} tile(s) of the path of `{}`, fewer than the {} parameters of the network; use a larger --near-path",
-            near.rows(),
-            data.file,
-            a.near_path,
-            scenario.name,
-            net.n_params()
-        ));
-    }
     let method = Method::from(a.method);
-    let weight = a.position_weight.unwrap_or(source.position_weight);
-    let opts = TrainOptions {
+    let plan = FinetunePlan {
         method,
         epochs: a.epochs,
         validation: a.validation,
-        seed: source.seed,
-        position: position_term(
-            a,
-            Some(scenario),
-            weight,
-            (
-                a.clearance_weight.unwrap_or(source.clearance_weight),
-                a.clearance_margin.or(source.clearance_margin),
-            ),
-        ),
+        near_path: a.near_path,
+        position_weight: a.position_weight,
+        position_epochs: a.position_epochs,
+        clearance_weight: a.clearance_weight,
+        clearance_margin: a.clearance_margin,
     };
-    opts.check()?;
+    let prepared = finetune::prepare(net_path, data, scenario, &plan)?;
     let output = replaced_output(&a.out)?;
-    let mut history = History::new();
-    let label = format!("finetune {method} ({} rows near the path)", near.rows());
-    progress.start(&label, "epochs", a.epochs as u64);
-    let report = nn::train(&mut net, &near, &opts, &mut |r| {
-        history.push(method, source.run, r);
-        progress.advance(r.epoch as u64, "");
-    })?;
-    progress.finish();
-    progress.note(&summary_line(&label, &report, net.n_params()));
-    let after = eval::summarize(&eval::path_errors(&net, scenario)?);
+    let label = format!(
+        "finetune {method} ({} rows near the path)",
+        prepared.near.rows()
+    );
+    let mut f = finetune::finetune(prepared, scenario, net_path, a.near_path, &label, progress)?;
+    progress.note(&summary_line(&label, &f.report, f.net.n_params()));
     progress.note(&format!(
         "path of `{}`: max rel error {:.2} % -> {:.2} %, mean {:.2} % -> {:.2} %",
         scenario.name,
-        before.max_rel_pct,
-        after.max_rel_pct,
-        before.mean_rel_pct,
-        after.mean_rel_pct
+        f.before.max_rel_pct,
+        f.after.max_rel_pct,
+        f.before.mean_rel_pct,
+        f.after.mean_rel_pct
     ));
-    let mut info = nn::TrainingInfo::from_report(method, source.run, source.seed, &report);
-    info.finetuned_from = Some(net_path.display().to_string());
-    info.near_path = Some(a.near_path);
     let stem = net_path
         .file_stem()
         .map_or("net".into(), |s| s.to_string_lossy().into_owned());
     let path = output.dir().join(format!("{stem}-finetune.json"));
-    json::save(&path, &net, info).with_context(|| format!("writing {}", path.display()))?;
-    nn::write_atomic(&output.dir().join("training-finetune.csv"), history.bytes())?;
+    json::save(&path, &f.net, f.info).with_context(|| format!("writing {}", path.display()))?;
+    nn::write_atomic(
+        &output.dir().join("training-finetune.csv"),
+        f.history.bytes(),
+    )?;
     output
         .commit_merge(&|_| false)
         .with_context(|| format!("writing into {}", a.out.display()))?;

@@ -5,6 +5,7 @@
 pub mod br;
 pub mod clearance;
 pub mod data;
+pub mod finetune;
 pub mod history;
 pub mod json;
 pub mod lm;
@@ -357,23 +358,7 @@ pub fn train(
     opts: &TrainOptions,
     on_epoch: &mut dyn FnMut(&EpochRecord),
 ) -> Result<TrainReport, NnError> {
-    if data.outputs != net.outputs() {
-        return Err(NnError::DataMismatch {
-            net: net.outputs(),
-            data: data.outputs,
-            file: data.file.clone(),
-        });
-    }
-    opts.check()?;
-    if let Some(p) = &opts.position
-        && p.links.len() != data.outputs
-    {
-        return Err(NnError::LinksMismatch {
-            links: p.links.len(),
-            data: data.outputs,
-            file: data.file.clone(),
-        });
-    }
+    check_inputs(net, data, opts)?;
     let start = Instant::now();
     let (train_rows, val_rows, test_rows) = if opts.validation {
         divide(data.rows(), opts.seed)
@@ -385,34 +370,14 @@ pub fn train(
     let mut outcome = run_method(net, &plain, opts.method, opts.epochs, on_epoch);
     let position = opts.active_position();
     let train_data = data.subset(&rows[0]);
-    let mut verdict = None;
-    let batches = match position {
-        None => plain,
+    let (batches, verdict) = match position {
+        None => (plain, None),
         Some(p) => {
-            // Angles first: their fit picks the branch of the redundancy (the preselected
-            // poses), which the end-point term alone cannot see; then both, for p.epochs.
             let both = Batches::new(net, data, &rows, Some(p));
-            let fit = |net: &Mlp| safeguard::Fit {
-                angle_mse: angle_mse(net, &both.train),
-                end_point_rms: end_point_rms(net, &train_data, &p.links),
-            };
-            let (first, before) = (net.params(), fit(net));
-            let offset = outcome.epochs;
-            let second = run_method(net, &both, opts.method, p.epochs, &mut |r| {
-                if r.epoch > 0 {
-                    on_epoch(&EpochRecord {
-                        epoch: r.epoch + offset,
-                        ..*r
-                    })
-                }
-            });
+            let (verdict, second) =
+                end_point_stage(net, &both, &train_data, p, opts, outcome.epochs, on_epoch);
             outcome = outcome.then(second);
-            let v = safeguard::judge(before, fit(net));
-            if !v.kept {
-                net.set_params(&first);
-            }
-            verdict = Some(v);
-            both
+            (both, Some(verdict))
         }
     };
     let seconds = start.elapsed().as_secs_f64();
@@ -446,6 +411,61 @@ pub fn train(
         training_rows: rows[0].len(),
         end_point_stage: verdict,
     })
+}
+
+/// The network, the data and the options fit together.
+fn check_inputs(net: &Mlp, data: &Dataset, opts: &TrainOptions) -> Result<(), NnError> {
+    if data.outputs != net.outputs() {
+        return Err(NnError::DataMismatch {
+            net: net.outputs(),
+            data: data.outputs,
+            file: data.file.clone(),
+        });
+    }
+    opts.check()?;
+    if let Some(p) = &opts.position
+        && p.links.len() != data.outputs
+    {
+        return Err(NnError::LinksMismatch {
+            links: p.links.len(),
+            data: data.outputs,
+            file: data.file.clone(),
+        });
+    }
+    Ok(())
+}
+
+/// After the angles alone, both residual kinds for `p.epochs`: the angles' fit picks the
+/// branch of the redundancy (the preselected poses), which the end-point term alone cannot
+/// see. The stage is kept only where the safeguard judges it better; else the angles-alone
+/// network is restored.
+fn end_point_stage(
+    net: &mut Mlp,
+    both: &Batches,
+    train_data: &Dataset,
+    p: &PositionTerm,
+    opts: &TrainOptions,
+    offset: usize,
+    on_epoch: &mut dyn FnMut(&EpochRecord),
+) -> (safeguard::StageVerdict, TrainingOutcome) {
+    let fit = |net: &Mlp| safeguard::Fit {
+        angle_mse: angle_mse(net, &both.train),
+        end_point_rms: end_point_rms(net, train_data, &p.links),
+    };
+    let (first, before) = (net.params(), fit(net));
+    let second = run_method(net, both, opts.method, p.epochs, &mut |r| {
+        if r.epoch > 0 {
+            on_epoch(&EpochRecord {
+                epoch: r.epoch + offset,
+                ..*r
+            })
+        }
+    });
+    let v = safeguard::judge(before, fit(net));
+    if !v.kept {
+        net.set_params(&first);
+    }
+    (v, second)
 }
 
 /// The training, validation and test rows as batches of one objective.
