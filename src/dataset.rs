@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use crate::io::write_atomic;
 
 /// The header line of `dataset.csv` (the schema is [`crate::io::dataset_columns`]).
-pub fn dataset_header(n: usize) -> String {
+fn dataset_header(n: usize) -> String {
     crate::io::dataset_columns(n).join(",") + "\n"
 }
 
@@ -29,7 +29,7 @@ pub fn dataset_csv(g: &Generated, n: usize) -> String {
     out
 }
 
-pub const POOLS_HEADER: &str = "tile_col,tile_row,active,landed,pooled,after_smoothing,kept,feasible,refined,shortfall,\
+const POOLS_HEADER: &str = "tile_col,tile_row,active,landed,pooled,after_smoothing,kept,feasible,refined,shortfall,\
      state,component,ref_col,ref_row,repaired,repair_samples\n";
 
 pub fn pools_csv(g: &Generated) -> String {
@@ -59,12 +59,12 @@ pub fn pools_csv(g: &Generated) -> String {
     out
 }
 
-pub const SEAMS_HEADER: &str =
+const SEAMS_HEADER: &str =
     "tile_col_a,tile_row_a,tile_col_b,tile_row_b,component_a,component_b,joint,difference_rad\n";
 
 /// One line per seam: the two tiles, their components, the joint (1-based) whose best-row
 /// angles differ most and by how much.
-pub fn seams_csv(g: &Generated) -> String {
+fn seams_csv(g: &Generated) -> String {
     let mut out = String::from(SEAMS_HEADER);
     let comp = |t: usize| g.smoothed.component[t].map_or(String::new(), |c| c.to_string());
     for s in &g.seams {
@@ -80,7 +80,7 @@ pub fn seams_csv(g: &Generated) -> String {
     out
 }
 
-pub fn summary_json(g: &Generated, s: &Scenario, write_seconds: f64) -> serde_json::Value {
+fn summary_json(g: &Generated, s: &Scenario, write_seconds: f64) -> serde_json::Value {
     let raw = g.raw_samples();
     let short: Vec<serde_json::Value> = g
         .short_tiles()

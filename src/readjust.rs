@@ -10,7 +10,7 @@ use crate::check::{Checker, Rule};
 use std::f64::consts::PI;
 
 /// Largest change of either angle accepted from the two-link solution.
-pub const MAX_TWO_LINK_CHANGE_DEG: f64 = 30.0;
+const MAX_TWO_LINK_CHANGE_DEG: f64 = 30.0;
 /// Damping of the least-squares steps, in length units.
 const DLS_LAMBDA: f64 = 1.0;
 const TOLERANCE: f64 = 1e-9;
@@ -87,12 +87,7 @@ pub fn two_link(links: &[f64], limits: &[f64], beta: &[f64], target: [f64; 2]) -
 }
 
 /// Damped least squares on all joints from `beta`, clamped to the joint limits.
-pub fn damped_least_squares(
-    links: &[f64],
-    limits: &[f64],
-    beta: &[f64],
-    target: [f64; 2],
-) -> Vec<f64> {
+fn damped_least_squares(links: &[f64], limits: &[f64], beta: &[f64], target: [f64; 2]) -> Vec<f64> {
     let lo: Vec<f64> = limits.iter().map(|l| -l).collect();
     arm::reach_within(links, &lo, limits, beta, target, DLS_LAMBDA, TOLERANCE, 500)
 }

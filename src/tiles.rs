@@ -81,7 +81,7 @@ impl Pool {
         self.samples.is_empty()
     }
 
-    pub fn is_full(&self) -> bool {
+    fn is_full(&self) -> bool {
         self.samples.len() >= self.cap
     }
 

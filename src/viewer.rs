@@ -37,10 +37,10 @@ const DATA_TAG: &str = r#"<script type="application/json" id="viewer-data">null<
 
 /// The networks the page offers, in the order of its selector (each file optional: the
 /// methods option of `run` may have left it out).
-pub const NETWORKS: [&str; 3] = ["br", "lm", "scg"];
+const NETWORKS: [&str; 3] = ["br", "lm", "scg"];
 
 /// The page's file name in a run folder.
-pub const FILE_NAME: &str = "viewer.html";
+const FILE_NAME: &str = "viewer.html";
 
 #[derive(Debug, thiserror::Error)]
 pub enum ViewerError {

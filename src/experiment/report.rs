@@ -451,7 +451,7 @@ fn figures_md() -> String {
 
 /// `text` as plain Markdown text: HTML (a tag, an unclosed `<!--`) and the characters that
 /// would start Markdown syntax are escaped, so a scenario's description shows as written.
-pub fn markdown_text(text: &str) -> String {
+fn markdown_text(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     for c in text.chars() {
         match c {

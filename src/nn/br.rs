@@ -92,7 +92,7 @@ impl Bayes {
 /// E_k = X_k L_k^-ᵀ and S = A_hh - Σ E_k E_kᵀ = L_S L_Sᵀ,
 /// tr(A^-1) = ||L^-1||_F² = Σ ||L_k^-1||² + ||L_S^-1||² + ||L_S^-1 [X_k D_k^-1]_k||²,
 /// all in small dense products: a third of the work of factoring A whole.
-pub fn trace_of_inverse_arrow(
+fn trace_of_inverse_arrow(
     j: &DMatrix<f64>,
     scale: f64,
     shift: f64,
@@ -130,7 +130,7 @@ pub fn trace_of_inverse_arrow(
 
 /// tr(A^-1) for A = scale J + shift I, symmetric positive definite, from its Cholesky
 /// factor: tr(A^-1) = ||L^-1||_F².
-pub fn trace_of_inverse(j: &DMatrix<f64>, scale: f64, shift: f64) -> Option<f64> {
+fn trace_of_inverse(j: &DMatrix<f64>, scale: f64, shift: f64) -> Option<f64> {
     let mut a = j * scale;
     for i in 0..a.nrows() {
         a[(i, i)] += shift;

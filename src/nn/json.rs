@@ -146,7 +146,7 @@ impl NetworkFile {
     }
 
     /// The network, after checking every shape and range the evaluation relies on.
-    pub fn to_mlp(&self) -> Result<Mlp, String> {
+    fn to_mlp(&self) -> Result<Mlp, String> {
         let (h, n) = (self.hidden, self.outputs);
         if self.inputs != 2 {
             return Err(format!(

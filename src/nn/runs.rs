@@ -32,7 +32,7 @@ impl RunPlan {
     }
 
     /// Epochs a run takes at most: the angles, then the end-point stage.
-    pub fn max_epochs(&self) -> usize {
+    fn max_epochs(&self) -> usize {
         self.epochs
             + self
                 .position

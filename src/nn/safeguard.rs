@@ -9,13 +9,13 @@ use serde::{Deserialize, Serialize};
 
 /// How far the angles' mse may rise in the end-point stage, as a factor: the stage trades
 /// some of the angle fit for the end point.
-pub const MAX_ANGLE_MSE_RISE: f64 = 3.0;
+const MAX_ANGLE_MSE_RISE: f64 = 3.0;
 
 /// An angles' mse the end-point stage may always reach, rad²: an rms of 0.5 rad per joint,
 /// the paper's delta of compatibility. Where the angles alone miss the end point by many
 /// units (13 on mid-obstacle's rows), the stage raises their mse 7 to 10x, to 0.17-0.23,
 /// and brings the miss under 1; the ten-link arm that left its family went to 2.55.
-pub const FAMILY_ANGLE_MSE: f64 = 0.25;
+const FAMILY_ANGLE_MSE: f64 = 0.25;
 
 /// A network's fit over the training rows.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

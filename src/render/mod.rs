@@ -34,24 +34,24 @@ pub const DENSE: Rgb = [0, 190, 225];
 /// Active tiles in the tiles plot.
 pub const ACTIVE: Rgb = [205, 205, 205];
 /// Active tiles behind data (results, generator): lighter, so markers keep their contrast.
-pub const ACTIVE_LIGHT: Rgb = [238, 238, 238];
-pub const GRID: Rgb = [150, 150, 150];
+const ACTIVE_LIGHT: Rgb = [238, 238, 238];
+const GRID: Rgb = [150, 150, 150];
 /// Tiles of components after the first (the first is [`ACTIVE`]), cycled.
-pub const COMPONENT_COLOURS: [Rgb; 4] = [
+const COMPONENT_COLOURS: [Rgb; 4] = [
     [170, 200, 240],
     [180, 225, 170],
     [215, 190, 235],
     [240, 220, 150],
 ];
 /// Reached tiles holding fewer than `keep` rows.
-pub const SHORT: Rgb = [250, 160, 90];
+const SHORT: Rgb = [250, 160, 90];
 /// Active tiles no feasible sample reached.
-pub const UNREACHABLE: Rgb = [245, 200, 200];
+const UNREACHABLE: Rgb = [245, 200, 200];
 /// Edges between adjacent tiles whose best rows are incompatible.
-pub const SEAM: Rgb = [200, 0, 160];
-pub const GRID_LIGHT: Rgb = [215, 215, 215];
+const SEAM: Rgb = [200, 0, 160];
+const GRID_LIGHT: Rgb = [215, 215, 215];
 /// Outline of the working area.
-pub const AREA_EDGE: Rgb = [90, 90, 90];
+const AREA_EDGE: Rgb = [90, 90, 90];
 /// Generator stages (Fig. 10).
 pub const SURVIVED: Rgb = [125, 165, 235];
 pub const REFINED: Rgb = [245, 140, 20];
@@ -72,7 +72,7 @@ pub const NET_COLOURS: [Rgb; 8] = [
     [23, 190, 160],
 ];
 /// One marker per network, in order (cycled); the cross is left to the required points.
-pub const NET_MARKERS: [Marker; 5] = [
+const NET_MARKERS: [Marker; 5] = [
     Marker::Circle,
     Marker::Square,
     Marker::Triangle,

@@ -193,7 +193,7 @@ impl Params {
         &self.edges[k * e..k * e + e]
     }
 
-    pub fn links_vec(&self) -> [f32; MAX_LINKS] {
+    fn links_vec(&self) -> [f32; MAX_LINKS] {
         std::array::from_fn(|i| if i < self.n() { self.link(i) } else { 0.0 })
     }
 }
@@ -273,7 +273,7 @@ pub fn feasibility(
 /// Every test of [`feasibility`] but the last, F1 (twin of `feasibility_but_self_crossing`):
 /// the GPU runs F1 and the fitness in a pass of their own over the survivors of these.
 #[inline(always)]
-pub fn feasibility_but_self_crossing(
+fn feasibility_but_self_crossing(
     p: &Params,
     tile: i32,
     pose: &Pose,

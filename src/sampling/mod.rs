@@ -201,7 +201,7 @@ impl OwnedBatch {
         }
     }
 
-    pub fn as_batch(&self) -> SampleBatch<'_> {
+    fn as_batch(&self) -> SampleBatch<'_> {
         SampleBatch {
             stream: self.stream,
             draw: match &self.draw {

@@ -32,7 +32,7 @@ const USER_SCENARIOS: [(&str, &str); 5] = [
 ];
 
 /// The 13-point path shared by all built-ins: every table I point and (-20, 70).
-pub const PAPER_PATH: [[f64; 2]; 13] = [
+const PAPER_PATH: [[f64; 2]; 13] = [
     [0.0, 40.0],
     [-10.0, 40.0],
     [-20.0, 40.0],

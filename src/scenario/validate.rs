@@ -36,14 +36,14 @@ impl ScenarioError {
 }
 
 /// Refinement rounds at most.
-pub const MAX_ROUNDS: u32 = 100;
+const MAX_ROUNDS: u32 = 100;
 /// Refinement samples per tile and round at most.
-pub const MAX_PER_TILE: u32 = 10_000_000;
+const MAX_PER_TILE: u32 = 10_000_000;
 /// Pool size per tile at most (samples held in memory per tile).
-pub const MAX_POOL: usize = 1_000_000;
+const MAX_POOL: usize = 1_000_000;
 
 /// Repair samples per tile and reference at most: beyond it a tile is not short of samples.
-pub const MAX_REPAIR: u32 = 10_000_000;
+const MAX_REPAIR: u32 = 10_000_000;
 
 fn bad(field: impl Into<String>, value: impl std::fmt::Debug, rule: &str) -> ScenarioError {
     ScenarioError::Invalid {
@@ -97,7 +97,7 @@ fn point_in_area(field: &str, p: [f64; 2], a: &Area) -> Result<(), ScenarioError
 }
 
 /// Lengths and coordinates at most this large: beyond it f32 kinematics lose the tile.
-pub const MAX_MAGNITUDE: f64 = 1e6;
+const MAX_MAGNITUDE: f64 = 1e6;
 
 /// A finite number of sane size.
 fn magnitude(field: &str, v: f64) -> Result<(), ScenarioError> {

@@ -14,7 +14,7 @@ use rayon::prelude::*;
 /// Candidates per tile the pass compares at most, best first. The whole pool is needed: with
 /// the best 512 of 5000 by fitness, one family filled them all and the chain broke on wrap
 /// and two-obstacles, where the whole pool carries it through.
-pub const CHAIN_WIDTH: usize = 8192;
+const CHAIN_WIDTH: usize = 8192;
 
 /// Surviving poses a dead step is repaired around, before the chain is cut: the best, then
 /// each next best that is not compatible with one already tried (another family).

@@ -162,7 +162,7 @@ pub fn measure(solver: &Solver, o: &AreaOptions) -> AreaReport {
 
 /// Seeded straight segments of the options' length lying in the covered area, each point
 /// of them covered.
-pub fn random_segments(solver: &Solver, o: &AreaOptions) -> Vec<[[f64; 2]; 2]> {
+fn random_segments(solver: &Solver, o: &AreaOptions) -> Vec<[[f64; 2]; 2]> {
     let mut out = Vec::new();
     let starts = random_targets(solver, 50 * o.segments, o.seed ^ 0x5e6);
     for (i, a) in starts.into_iter().enumerate() {

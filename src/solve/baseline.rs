@@ -7,7 +7,7 @@ use super::push::{Reached, Readjuster};
 use super::{Solver, random_pose};
 
 /// Steps of one damped least-squares solve (as `readjust.rs`).
-pub const BUDGET: usize = 500;
+const BUDGET: usize = 500;
 /// Random restarts after the cold start, at most.
 pub const RESTARTS: usize = 20;
 

@@ -9,6 +9,23 @@
 //! Every step is a pure function of the target and the options' seed (the restarts draw
 //! from a counter-based stream keyed by the target's bits), so a batch gives the same
 //! answers in any order and on any number of threads.
+//!
+//! ```
+//! use preselect::nn::{Mlp, Scaling};
+//! use preselect::scenario::builtin;
+//! use preselect::solve::{SolveOptions, Solver, Status};
+//!
+//! let scenario = builtin("free").unwrap();
+//! // Any network with one output per link serves; a trained one (`Solver::from_run` on a
+//! // folder `preselect run` wrote) starts the search at the answer.
+//! let scaling = |lo: f64, hi: f64, n| Scaling { min: vec![lo; n], max: vec![hi; n] };
+//! let net = Mlp::nguyen_widrow(19, scaling(-90.0, 90.0, 2), scaling(-1.0, 1.0, 7), 1);
+//! let solver = Solver::new(net, scenario, None, SolveOptions::default()).unwrap();
+//! let answers = solver.solve(&[[0.0, 80.0], [500.0, 0.0]]);
+//! assert_eq!(answers[0].status, Status::Exact);
+//! assert!(answers[0].error < 1e-9 && answers[0].violations.is_empty());
+//! assert_eq!(answers[1].status, Status::Unreachable);
+//! ```
 
 mod answer;
 pub mod area;
@@ -106,7 +123,7 @@ fn chosen_network(summary: &Path) -> Option<String> {
 
 /// The networks a run folder may hold, in the order the solver prefers them where summary.json
 /// names none.
-pub const RUN_NETWORKS: [&str; 3] = ["best-br.json", "best-lm.json", "best-scg.json"];
+const RUN_NETWORKS: [&str; 3] = ["best-br.json", "best-lm.json", "best-scg.json"];
 
 impl Solver {
     /// `net` for `scenario`; with `rows` (the dataset it was trained on) the covered area is

@@ -33,7 +33,7 @@ pub struct Penalty {
 /// (`check.rs`), which counts touching as meeting, sees the links apart.
 pub const MARGIN: f64 = 0.01;
 /// Inside each joint limit, radians (half a degree).
-pub const ANGLE_MARGIN: f64 = 0.5 * std::f64::consts::PI / 180.0;
+const ANGLE_MARGIN: f64 = 0.5 * std::f64::consts::PI / 180.0;
 
 impl Penalty {
     pub fn new(s: &Scenario) -> Self {
@@ -199,7 +199,7 @@ impl Penalty {
 
 /// grad_j += c · dir · d q / d beta_j for a point q on link `link` (0-based): turning joint j
 /// (j <= link) swings q about p_j.
-pub fn add_point_gradient(
+fn add_point_gradient(
     c: f64,
     q: [f64; 2],
     dir: [f64; 2],

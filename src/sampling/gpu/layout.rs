@@ -146,7 +146,7 @@ impl BufferSizes {
     /// Words of the landed buffer: its first half, then pass 2's survivors, a count and a
     /// list per workgroup, so a word more per workgroup (a workgroup holds at least WG_SIZE
     /// entries).
-    pub fn landed_words(&self) -> u64 {
+    fn landed_words(&self) -> u64 {
         2 * self.landed_entries + self.landed_entries / WG_SIZE as u64
     }
 

@@ -43,7 +43,7 @@ use std::collections::{HashMap, VecDeque};
 pub const SUBMIT_SECONDS: f64 = 0.025;
 /// The GPU fitness may differ from the CPU's in the last bits (an approximate sqrt): the
 /// threshold test on the GPU is this much looser, relative, so boundary cases come back.
-pub const THRESHOLD_SLACK: f32 = 1e-5;
+const THRESHOLD_SLACK: f32 = 1e-5;
 
 /// A threshold as the GPU tests it: looser by [`THRESHOLD_SLACK`], relative (and absolute
 /// near zero), so a sample the CPU keeps is not lost to the GPU's last bits.
