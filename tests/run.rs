@@ -243,44 +243,77 @@ fn dense_line(stdout: &str) -> [usize; 4] {
     numbers.try_into().unwrap()
 }
 
-/// The coverage scenario with an obstacle in the middle, as shipped, with `run`'s defaults
-/// (issues 10 and 11): the path crosses no seam, so the chosen network's poses along it must
-/// all be feasible, and those at the dataset rows mostly (718 of 2030 break a rule without
-/// the clearance term, 177 with it).
+/// The coverage scenario with an obstacle in the middle, as shipped, over three seeds:
+/// `run`'s defaults, training seed 4 and sampling seed 2 (issues 10, 11 and 22). The path
+/// crosses no seam at any of them. The chosen network's dense poses along it are all
+/// feasible at the defaults, and at most 6 of the 59 break a rule at the other seeds (the
+/// bound README states: 1 at training seeds 4 to 6, 6 at sampling seed 2, all left of the
+/// obstacle near the path's start); its poses at the dataset rows mostly feasible (718 of
+/// 2030 break a rule without the clearance term, 177 with it at the defaults, under a fifth
+/// at the other seeds). What holds at every seed is
+/// the solver's: each dense point of the path gets an exact pose that breaks no rule.
 #[test]
-fn mid_obstacle_with_defaults_keeps_the_dense_path_feasible() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = bin()
-        .args([
-            "run",
-            "-q",
-            "--scenario",
-            "mid-obstacle",
-            "--backend",
-            "cpu",
-            "--out",
-        ])
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let [poses, violating, bad_rows, rows] = dense_line(&stdout);
-    assert_eq!((poses, violating), (59, 0), "{stdout}");
-    assert_eq!(rows, 2030);
-    assert!(
-        bad_rows * 8 < rows,
-        "{bad_rows} of {rows} dataset rows: {stdout}"
-    );
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+fn mid_obstacle_keeps_the_dense_path_feasible_over_seeds() {
+    // (seeds, dense poses with a violation at most, rows with one at most: a fraction 1/k)
+    for (seeds, bound, k) in [
+        (vec![], 0, 8),
+        (vec!["--train-seed", "4"], 6, 5),
+        (vec!["--seed", "2"], 6, 5),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = bin()
+            .args(["run", "-q", "--scenario", "mid-obstacle", "--backend", "cpu"])
+            .args(["--area-targets", "0"])
+            .args(&seeds)
+            .arg("--out")
+            .arg(dir.path())
+            .output()
             .unwrap();
-    assert_eq!(summary["path_crosses_seam"], false);
-    assert_eq!(summary["coverage_pct"], 100.0);
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let [poses, violating, bad_rows, rows] = dense_line(&stdout);
+        assert_eq!(poses, 59, "{seeds:?}: {stdout}");
+        assert!(violating <= bound, "{seeds:?}: {violating} of {poses}: {stdout}");
+        assert_eq!(rows, 2030);
+        assert!(
+            bad_rows * k < rows,
+            "{seeds:?}: {bad_rows} of {rows} dataset rows: {stdout}"
+        );
+        let summary: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(summary["path_crosses_seam"], false, "{seeds:?}");
+        assert_eq!(summary["coverage_pct"], 100.0, "{seeds:?}");
+        let path: Vec<String> = summary["scenario"]["path"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| format!("{},{}", p[0], p[1]))
+            .collect();
+        let solved = bin()
+            .args(["solve", "--quiet", "--step", "2", "--run"])
+            .arg(dir.path())
+            .args(["--path", &path.join(" ")])
+            .output()
+            .unwrap();
+        assert!(solved.status.success());
+        let answers = String::from_utf8(solved.stdout).unwrap();
+        let statuses: Vec<&str> = answers
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(5).unwrap())
+            .collect();
+        assert!(statuses.len() >= poses, "{}", statuses.len());
+        assert!(
+            statuses.iter().all(|s| *s == "exact"),
+            "{seeds:?}: {statuses:?}"
+        );
+    }
 }
 
 /// The clearance options are refused before any work; its default follows the end-point
