@@ -7,7 +7,8 @@
 use preselect::generate;
 use preselect::sampling::gpu::{self, GpuSampler, ProbeOut};
 use preselect::sampling::kernel::{self, FLAG_F5, FLAG_F6, Source, Verdict};
-use preselect::sampling::passes::{sample_key, source};
+use preselect::sampling::passes::sample_key;
+use preselect::sampling::source;
 use preselect::sampling::{
     Backend, BackendChoice, BatchResult, Draw, GpuBackend, JointBox, Params, SampleBatch, Tables,
 };

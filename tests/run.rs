@@ -262,7 +262,14 @@ fn mid_obstacle_keeps_the_dense_path_feasible_over_seeds() {
     ] {
         let dir = tempfile::tempdir().unwrap();
         let out = bin()
-            .args(["run", "-q", "--scenario", "mid-obstacle", "--backend", "cpu"])
+            .args([
+                "run",
+                "-q",
+                "--scenario",
+                "mid-obstacle",
+                "--backend",
+                "cpu",
+            ])
             .args(["--area-targets", "0"])
             .args(&seeds)
             .arg("--out")
@@ -277,7 +284,10 @@ fn mid_obstacle_keeps_the_dense_path_feasible_over_seeds() {
         );
         let [poses, violating, bad_rows, rows] = dense_line(&stdout);
         assert_eq!(poses, 59, "{seeds:?}: {stdout}");
-        assert!(violating <= bound, "{seeds:?}: {violating} of {poses}: {stdout}");
+        assert!(
+            violating <= bound,
+            "{seeds:?}: {violating} of {poses}: {stdout}"
+        );
         assert_eq!(rows, 2030);
         assert!(
             bad_rows * k < rows,

@@ -177,7 +177,7 @@ fn refinement_round(
     progress: &dyn Progress,
 ) -> Result<(Vec<Vec<Sample>>, u64), GenerateError> {
     let grid = repair.grid;
-    let boxes = smoothing::allowed_boxes(&smoothed.bounds, s.n_links());
+    let boxes = crate::sampling::kernel::allowed_boxes(&smoothed.bounds, s.n_links());
     let sources: Vec<u32> = (0..grid.len())
         .filter(|&t| smoothed.bounds[t].is_some())
         .map(|t| t as u32)

@@ -2,9 +2,10 @@
 //! executor, and the tables every pass of one generation borrows.
 
 use crate::arm;
+use crate::sampling::kernel::{EMPTY_BOX, joint_boxes};
 use crate::sampling::{Backend, Draw, Params, SampleBatch, SamplingError, Tables, kernel};
 use crate::scenario::{Grid, MAX_LINKS, Scenario};
-use crate::smoothing::{Angles, Bounds, EMPTY_BOX, Repair, Rules, joint_boxes, path_tiles};
+use crate::smoothing::{Angles, Bounds, Repair, Rules, path_tiles};
 use crate::tiles::{REPAIR_STREAM, Sample};
 use std::time::Instant;
 
@@ -55,29 +56,49 @@ impl BackendRepair<'_> {
                 arm::reach_within(&self.links, &lo, &hi, &start, centre, 1.0, 1e-3, 20)
             })
             .collect();
-        // The shared tables, the tile's box set for the check and cleared after it.
-        for (i, jb) in joint_boxes(bounds, n).enumerate() {
+        let chosen = self.tables_for(tile, bounds, |_, t| {
+            let feasible = |b: &Vec<f64>| {
+                let mut beta = [0.0f32; MAX_LINKS];
+                for i in 0..n {
+                    beta[i] = b[i] as f32;
+                }
+                let pose = kernel::fk(t.params, beta);
+                let at = kernel::tile_of(t.params, pose.px[n - 1], pose.py[n - 1]);
+                at == tile as i32
+                    && kernel::feasibility(t.params, at, &pose, t.active, t.boxes)
+                        == kernel::Verdict::Feasible
+            };
+            aimed
+                .iter()
+                .find(|b| feasible(b))
+                .or(aimed.first())
+                .cloned()
+        });
+        chosen.expect("repair aims from at least one pose")
+    }
+
+    /// The sampler's tables with `tile`'s box set to `bounds` (every other box stays empty)
+    /// for `f`, the box cleared again after: the one table every check and draw of repair
+    /// borrows.
+    fn tables_for<T>(
+        &mut self,
+        tile: usize,
+        bounds: &Bounds,
+        f: impl FnOnce(&mut Backend, &Tables) -> T,
+    ) -> T {
+        let n = self.params.n();
+        for (i, jb) in joint_boxes(&bounds[..n]).enumerate() {
             self.boxes[tile * n + i] = jb;
         }
-        let boxes = &self.boxes;
-        let feasible = |b: &Vec<f64>| {
-            let mut beta = [0.0f32; MAX_LINKS];
-            for i in 0..n {
-                beta[i] = b[i] as f32;
-            }
-            let pose = kernel::fk(&self.params, beta);
-            let t = kernel::tile_of(&self.params, pose.px[n - 1], pose.py[n - 1]);
-            t == tile as i32
-                && kernel::feasibility(&self.params, t, &pose, &self.active, boxes)
-                    == kernel::Verdict::Feasible
+        let tables = Tables {
+            params: &self.params,
+            active: &self.active,
+            boxes: &self.boxes,
+            thresholds: &self.thresholds,
         };
-        let chosen = aimed
-            .iter()
-            .find(|b| feasible(b))
-            .or(aimed.first())
-            .cloned();
+        let out = f(self.backend, &tables);
         self.boxes[tile * n..tile * n + n].fill(EMPTY_BOX);
-        chosen.expect("repair aims from at least one pose")
+        out
     }
 
     /// The k-th box to draw in: around the aimed pose, then the whole allowed box.
@@ -94,27 +115,17 @@ impl BackendRepair<'_> {
 
     /// Feasible samples of one batch drawn inside `b` that land in `tile`.
     fn draw(&mut self, tile: usize, b: &Bounds, count: u32) -> Result<Vec<Sample>, SamplingError> {
-        let n = self.params.n();
-        for (i, jb) in joint_boxes(b, n).enumerate() {
-            self.boxes[tile * n + i] = jb;
-        }
-        let tables = Tables {
-            params: &self.params,
-            active: &self.active,
-            boxes: &self.boxes,
-            thresholds: &self.thresholds,
-        };
+        let stream = self.next_stream;
+        self.next_stream += 1;
+        let sources = [tile as u32];
         let batch = SampleBatch {
-            stream: self.next_stream,
+            stream,
             draw: Draw::Boxes {
-                sources: &[tile as u32],
+                sources: &sources,
                 per_tile: count,
             },
         };
-        self.next_stream += 1;
-        let r = self.backend.run(&tables, &batch);
-        self.boxes[tile * n..tile * n + n].fill(EMPTY_BOX);
-        let r = r?;
+        let r = self.tables_for(tile, b, |backend, tables| backend.run(tables, &batch))?;
         Ok(r.candidates
             .iter()
             .filter(|c| c.tile as usize == tile)
@@ -273,7 +284,7 @@ mod tests {
                 assert_eq!(drawn, 30_000, "gave up before the budget was spent");
             }
             let mut boxes = vec![EMPTY_BOX; grid.len() * n];
-            for (i, b) in joint_boxes(&bounds, n).enumerate() {
+            for (i, b) in joint_boxes(&bounds[..n]).enumerate() {
                 boxes[tile * n + i] = b;
             }
             let [x0, y0, x1, y1] = grid.rect(tile);

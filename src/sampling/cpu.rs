@@ -6,9 +6,9 @@
 //! because pools keep a total order and every width is bit for bit the scalar kernel.
 
 use super::kernel::{self, JointBox, Params, Pose, Verdict};
-use super::passes::{TileBox, active_box};
 use super::stream::{THREEFRY_PARITY, THREEFRY_ROT, stream_key};
 use super::{BatchResult, Candidate, Draw, SampleBatch, Tables};
+use super::{TileBox, active_box};
 use crate::arm::{C1, C2, C3, PIO2_HI, PIO2_LO, PIO2_MID, S1, S2, S3, TWO_OVER_PI};
 use crate::scenario::MAX_LINKS;
 use rayon::prelude::*;

@@ -429,6 +429,48 @@ impl Backend {
     }
 }
 
+/// The columns and rows (inclusive) holding every active tile: pass 1 and the SIMD lanes
+/// test an end point against it before they read the active table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TileBox {
+    pub col_lo: u32,
+    pub col_hi: u32,
+    pub row_lo: u32,
+    pub row_hi: u32,
+}
+
+/// The [`TileBox`] of the tiles of a row-major grid of `cols` columns that `active` marks
+/// (non-zero); None when no tile is active.
+pub fn active_box(active: &[u32], cols: u32) -> Option<TileBox> {
+    let mut b: Option<TileBox> = None;
+    for (i, _) in active.iter().enumerate().filter(|(_, a)| **a != 0) {
+        let (c, r) = (i as u32 % cols, i as u32 / cols);
+        b = Some(match b {
+            None => TileBox {
+                col_lo: c,
+                col_hi: c,
+                row_lo: r,
+                row_hi: r,
+            },
+            Some(b) => TileBox {
+                col_lo: b.col_lo.min(c),
+                col_hi: b.col_hi.max(c),
+                row_lo: b.row_lo.min(r),
+                row_hi: b.row_hi.max(r),
+            },
+        });
+    }
+    b
+}
+
+/// The angle source of a key's tile (see [`passes::sample_key`]) among `boxes`, n per tile.
+pub fn source<'a>(tile: Option<u32>, boxes: &'a [JointBox], n: usize) -> kernel::Source<'a> {
+    match tile {
+        None => kernel::Source::Limits,
+        Some(t) => kernel::Source::Box(&boxes[t as usize * n..t as usize * n + n]),
+    }
+}
+
 use crate::progress::Progress;
 
 #[derive(Debug, thiserror::Error)]

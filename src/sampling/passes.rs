@@ -1,13 +1,13 @@
 //! The rules of the GPU's passes that are not the kernel's, as scalar Rust (twins of the
 //! functions of the same names in `shaders/passes.wgsl`): which key a sample of a draw
 //! has (`sample_key`), and pass 1's fused end point and its mark (`end_point`, `mark`),
-//! which the shader computes without a pose. The tests hold them to [`kernel::evaluate`],
+//! which the shader computes without a pose. The tests hold them to [`super::kernel::evaluate`],
 //! so that these rules are checked on machines without an adapter too; the CPU executor
 //! uses the same [`active_box`] to pre-test its SIMD lanes.
 
-use super::Draw;
-use super::kernel::{self, Params, Source};
+use super::kernel::{Params, Source};
 use super::stream::{angle_from_bits, counter, stream_key, threefry4x32_20};
+use super::{Draw, TileBox};
 use crate::arm::sin_cos;
 use crate::geometry::P2;
 
@@ -25,43 +25,9 @@ pub fn sample_key(draw: &Draw, v: u64) -> (u64, Option<u32>) {
     }
 }
 
-/// The columns and rows (inclusive) holding every active tile: pass 1 and the SIMD lanes
-/// test an end point against it before they read the active table.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct TileBox {
-    pub col_lo: u32,
-    pub col_hi: u32,
-    pub row_lo: u32,
-    pub row_hi: u32,
-}
-
-/// The [`TileBox`] of the tiles of a row-major grid of `cols` columns that `active` marks
-/// (non-zero); None when no tile is active.
-pub fn active_box(active: &[u32], cols: u32) -> Option<TileBox> {
-    let mut b: Option<TileBox> = None;
-    for (i, _) in active.iter().enumerate().filter(|(_, a)| **a != 0) {
-        let (c, r) = (i as u32 % cols, i as u32 / cols);
-        b = Some(match b {
-            None => TileBox {
-                col_lo: c,
-                col_hi: c,
-                row_lo: r,
-                row_hi: r,
-            },
-            Some(b) => TileBox {
-                col_lo: b.col_lo.min(c),
-                col_hi: b.col_hi.max(c),
-                row_lo: b.row_lo.min(r),
-                row_hi: b.row_hi.max(r),
-            },
-        });
-    }
-    b
-}
-
 /// The end point of a sample: `draw_angles` and `fk` fused, no pose kept, for the many
 /// samples that land nowhere useful (twin of `end_point`). The same operations as
-/// [`kernel::evaluate`]'s, so the same bits.
+/// [`super::kernel::evaluate`]'s, so the same bits.
 pub fn end_point(p: &Params, stream: u32, index: u64, source: Source) -> P2 {
     let key = stream_key(p.key());
     let (mut x, mut y, mut alpha) = (0.0f32, 0.0f32, 0.0f32);
@@ -98,22 +64,15 @@ pub fn mark(p: &Params, tile_box: Option<TileBox>, active: &[u32], e: P2) -> boo
     inside && active[r as usize * p.cols as usize + c as usize] != 0
 }
 
-/// The angle source of a key's tile (see [`sample_key`]) among `boxes`, n per tile.
-pub fn source<'a>(tile: Option<u32>, boxes: &'a [kernel::JointBox], n: usize) -> Source<'a> {
-    match tile {
-        None => Source::Limits,
-        Some(t) => Source::Box(&boxes[t as usize * n..t as usize * n + n]),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::sampling::kernel::{Verdict, evaluate};
+    use crate::sampling::{active_box, source};
     use crate::scenario::{Grid, builtin};
 
     /// Allowed boxes of varied widths around the joint limits' centre, as refinement gives.
-    fn boxes(p: &Params, tiles: usize) -> Vec<kernel::JointBox> {
+    fn boxes(p: &Params, tiles: usize) -> Vec<crate::sampling::JointBox> {
         let n = p.n();
         (0..tiles * n)
             .map(|k| {

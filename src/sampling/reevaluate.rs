@@ -5,7 +5,7 @@
 
 use super::gpu::{GpuCandidate, loosen};
 use super::kernel::{self, Verdict};
-use super::passes::source;
+use super::source;
 use super::{Candidate, OwnedBatch, OwnedDraw, OwnedTables};
 use rayon::prelude::*;
 

@@ -15,7 +15,6 @@ mod paper;
 pub mod seams;
 pub mod start;
 
-use crate::sampling::JointBox;
 use crate::scenario::{Grid, MAX_LINKS, Order};
 use crate::tiles::Sample;
 
@@ -213,29 +212,6 @@ pub fn bounds_of(refs: &[Angles], limits: &[f32], delta: f64) -> Option<Bounds> 
         b[i] = [lo, hi];
     }
     Some(b)
-}
-
-/// The kernel's box of a tile: (center, half, lo, hi) per joint.
-pub fn joint_boxes(bounds: &Bounds, n: usize) -> impl Iterator<Item = JointBox> + '_ {
-    bounds[..n]
-        .iter()
-        .map(|&[lo, hi]| [(lo + hi) / 2.0, (hi - lo) / 2.0, lo, hi])
-}
-
-/// A box F6 rejects everything in (lo > hi).
-pub const EMPTY_BOX: JointBox = [0.0, 0.0, 1.0, -1.0];
-
-/// The allowed box of every tile, n per tile; tiles never reached get an empty box, so F6
-/// rejects everything that lands there.
-pub fn allowed_boxes(bounds: &[Option<Bounds>], n: usize) -> Vec<JointBox> {
-    let mut boxes = Vec::with_capacity(bounds.len() * n);
-    for b in bounds {
-        match b {
-            Some(b) => boxes.extend(joint_boxes(b, n)),
-            None => boxes.extend(std::iter::repeat_n(EMPTY_BOX, n)),
-        }
-    }
-    boxes
 }
 
 /// Where a pass starts: a tile, and the pose its samples must be compatible with (None: the

@@ -5,7 +5,7 @@
 use super::layout::{BufferSizes, Job, MAX_JOBS, MIN_BUFFER_BYTES, TILE_BITS};
 use super::schedule::InFlight;
 use super::{GpuSampler, loosen};
-use crate::sampling::passes::active_box;
+use crate::sampling::active_box;
 use crate::sampling::{JointBox, Params, SamplingError, Tables};
 use std::mem::{size_of, size_of_val};
 use wgpu::BufferUsages as U;
