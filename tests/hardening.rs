@@ -1,6 +1,7 @@
 //! The hardening catalogue (issue 12): every bad input and fault a hostile but fair user tried,
 //! each a test that failed before its fix. Numbers refer to the issue's items.
 
+use preselect::progress::Stage;
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -288,9 +289,9 @@ fn item_2_an_interrupt_at_any_stage_leaves_the_previous_folder() {
     assert!(first.status.success());
     let before = snapshot(&out);
     for (stage, signal, code) in [
-        ("generation", "INT", 130),
-        ("training", "INT", 130),
-        ("figures", "TERM", 143),
+        (Stage::Generation.name(), "INT", 130),
+        (Stage::Training.name(), "INT", 130),
+        (Stage::Figures.name(), "TERM", 143),
         ("commit", "INT", 130),
     ] {
         let mut child = run_into(&s, &out, &["--runs", "1", "--seed", "9"])

@@ -136,17 +136,3 @@ pub fn pause_at(stage: &str) {
         std::thread::sleep(std::time::Duration::from_secs(secs));
     }
 }
-
-/// The stages of `run`'s headings ("[2/5] training ..."), for [`pause_at`].
-pub fn pause_at_heading(line: &str) {
-    const STAGES: [(&str, &str); 5] = [
-        ("[1/5]", "generation"),
-        ("[2/5]", "training"),
-        ("[3/5]", "check"),
-        ("[4/5]", "readjustment"),
-        ("[5/5]", "figures"),
-    ];
-    if let Some((_, stage)) = STAGES.iter().find(|(h, _)| line.starts_with(h)) {
-        pause_at(stage);
-    }
-}

@@ -1,10 +1,10 @@
 //! Progress on stderr: one indicatif bar at a time and plain lines between, or nothing with
-//! `--quiet`. `PRESELECT_PAUSE_AT=STAGE` holds the process at a stage heading, so tests can
-//! interrupt a run at a known point.
+//! `--quiet`. `PRESELECT_PAUSE_AT=STAGE` (a [`Stage`]'s name) holds the process where that
+//! stage begins, so tests can interrupt a run at a known point.
 
 use super::interrupt;
 use indicatif::{ProgressBar, ProgressStyle};
-use preselect::progress::Progress;
+use preselect::progress::{Progress, Stage};
 use std::sync::Mutex;
 
 pub struct Bars {
@@ -61,8 +61,12 @@ impl Progress for Bars {
         }
     }
 
+    fn stage(&self, stage: Stage, what: &str) {
+        interrupt::pause_at(stage.name());
+        self.note(&stage.heading(what));
+    }
+
     fn note(&self, line: &str) {
-        interrupt::pause_at_heading(line);
         if !self.quiet {
             eprintln!("{line}");
         }

@@ -17,7 +17,7 @@ use crate::dataset;
 use crate::eval::PathError;
 use crate::generate::{self, GenerateError, Generated};
 use crate::nn::{Method, NnError};
-use crate::progress::Progress;
+use crate::progress::{Progress, Stage};
 use crate::readjust::Readjusted;
 use crate::sampling::Backend;
 use crate::scenario::Scenario;
@@ -119,11 +119,14 @@ pub fn run(
     let mut stages = Vec::new();
     let timed =
         |stages: &mut Vec<_>, name, t: Instant| stages.push((name, t.elapsed().as_secs_f64()));
-    progress.note(&format!(
-        "[1/5] generating the training set of `{}` on {}",
-        s.name,
-        backend.describe()
-    ));
+    progress.stage(
+        Stage::Generation,
+        &format!(
+            "generating the training set of `{}` on {}",
+            s.name,
+            backend.describe()
+        ),
+    );
     let t = Instant::now();
     let g = generate::generate(s, backend, progress)?;
     let mut files = dataset::write_all(dir, &g, s).map_err(io_error(dir))?;
@@ -140,15 +143,16 @@ pub fn run(
     files.extend(trained.files);
     timed(&mut stages, "training", t);
     let (nets, best) = (trained.nets, trained.best);
-    progress.note(&format!(
-        "[3/5] checking poses every {DENSE_STEP} units along the path"
-    ));
+    progress.stage(
+        Stage::Check,
+        &format!("checking poses every {DENSE_STEP} units along the path"),
+    );
     let t = Instant::now();
     let chosen = check::choose(&nets, &best);
     let ends: Vec<[f64; 2]> = g.rows.iter().map(|r| r.sample.end.map(f64::from)).collect();
     let dense = check::dense(s, &nets[chosen].net, &ends);
     timed(&mut stages, "dense check", t);
-    progress.note("[4/5] readjusting the path points exactly");
+    progress.stage(Stage::Readjustment, "readjusting the path points exactly");
     let t = Instant::now();
     let readjusted = check::readjust_path(s, &nets[chosen]);
     timed(&mut stages, "readjustment", t);
@@ -164,7 +168,7 @@ pub fn run(
         area::add_to_summary(dir, a)?;
         timed(&mut stages, "area", t);
     }
-    progress.note("[5/5] drawing figures");
+    progress.stage(Stage::Figures, "drawing figures");
     let t = Instant::now();
     files.extend(figures::draw(s, &g, &nets, chosen, &dense, dir)?);
     timed(&mut stages, "rendering", t);

@@ -5,7 +5,7 @@ use super::{RunError, RunOptions, io_error};
 use crate::eval::{self, PathError, Summary};
 use crate::nn::runs::{RunPlan, train_runs};
 use crate::nn::{self, Dataset, History, Method, Mlp, PositionTerm, TrainReport, json};
-use crate::progress::Progress;
+use crate::progress::{Progress, Stage};
 use crate::scenario::Scenario;
 use std::path::{Path, PathBuf};
 
@@ -31,13 +31,16 @@ pub(super) fn train(
     dir: &Path,
     progress: &dyn Progress,
 ) -> Result<Trained, RunError> {
-    progress.note(&format!(
-        "[2/5] training {} x {} networks 2-{}-{}",
-        o.methods.len(),
-        o.runs,
-        o.hidden,
-        s.n_links()
-    ));
+    progress.stage(
+        Stage::Training,
+        &format!(
+            "training {} x {} networks 2-{}-{}",
+            o.methods.len(),
+            o.runs,
+            o.hidden,
+            s.n_links()
+        ),
+    );
     let data = Dataset::read(&dir.join("dataset.csv")).map_err(nn::NnError::from)?;
     let mut history = History::new();
     let (mut nets, mut files) = (Vec::new(), Vec::new());
