@@ -13,6 +13,7 @@ pub mod arm;
 pub mod bench;
 pub mod check;
 pub mod dataset;
+pub mod error;
 pub mod eval;
 pub mod experiment;
 pub mod generate;

@@ -60,13 +60,6 @@ pub enum ViewerError {
     Data(String),
 }
 
-impl ViewerError {
-    /// Everything but a failed write is a problem of the run folder given (exit code 2).
-    pub fn is_bad_input(&self) -> bool {
-        !matches!(self, ViewerError::Write { .. })
-    }
-}
-
 /// Everything the page embeds, as JSON.
 #[derive(Serialize, Clone, Debug)]
 pub struct ViewerData {

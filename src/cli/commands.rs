@@ -2,7 +2,7 @@
 //! folder, calls the library and prints.
 
 use super::args::{BenchArgs, GenerateArgs, RunArgs, ViewArgs};
-use super::exit::{BadInput, DONE, SHORT_TILES};
+use super::exit::{BadInput, Exit};
 use super::interrupt::Output;
 use super::progress::Bars;
 use super::{config, print};
@@ -29,7 +29,7 @@ fn note_fallback(backend: &mut Backend, progress: &dyn Progress) {
     }
 }
 
-pub fn run(a: &RunArgs) -> Result<u8> {
+pub fn run(a: &RunArgs) -> Result<Exit> {
     let c = config::run(a)?;
     let progress = Bars::new(c.sampling.quiet);
     let output = replaced_output(&c.out)?;
@@ -43,10 +43,10 @@ pub fn run(a: &RunArgs) -> Result<u8> {
         .with_context(|| format!("replacing {}", c.out.display()))?;
     print::generation(&o.generated, s);
     print::run(&o, &c.out, started.elapsed().as_secs_f64());
-    Ok(DONE)
+    Ok(Exit::Done)
 }
 
-pub fn generate(a: &GenerateArgs) -> Result<u8> {
+pub fn generate(a: &GenerateArgs) -> Result<Exit> {
     let c = config::generate(a)?;
     let progress = Bars::new(c.sampling.quiet);
     let output = replaced_output(&c.out)?;
@@ -70,36 +70,36 @@ pub fn generate(a: &GenerateArgs) -> Result<u8> {
             g.short_tiles().len(),
             s.smoothing.keep
         );
-        return Ok(SHORT_TILES);
+        return Ok(Exit::ShortTiles);
     }
-    Ok(DONE)
+    Ok(Exit::Done)
 }
 
-pub fn bench(a: &BenchArgs) -> Result<u8> {
+pub fn bench(a: &BenchArgs) -> Result<Exit> {
     let c = config::bench(a)?;
     let progress = Bars::new(c.quiet);
     let report = preselect::bench::bench(&c.scenario, &c.options, &progress)?;
     print!("{}", report.table());
-    Ok(DONE)
+    Ok(Exit::Done)
 }
 
-pub fn view(a: &ViewArgs) -> Result<u8> {
+pub fn view(a: &ViewArgs) -> Result<Exit> {
     let file = preselect::viewer::write(&a.run_dir, a.out.as_deref())?;
     println!("wrote {}", file.display());
-    Ok(DONE)
+    Ok(Exit::Done)
 }
 
-pub fn scenarios() -> Result<u8> {
+pub fn scenarios() -> Result<Exit> {
     for name in BUILTIN_NAMES {
         let s = builtin(name).expect("listed built-in");
         println!("{name:<18} {}", s.description);
     }
-    Ok(DONE)
+    Ok(Exit::Done)
 }
 
-pub fn show(name: &str) -> Result<u8> {
+pub fn show(name: &str) -> Result<Exit> {
     print!("{}", Scenario::resolve(name)?.to_toml());
-    Ok(DONE)
+    Ok(Exit::Done)
 }
 
 /// A folder `eval` can write into, found before any work.

@@ -1,27 +1,46 @@
 //! The exit codes of `preselect`, in one table (README lists it), and which errors are the
 //! user's input rather than a failure of the run.
 
+use preselect::error::Classified;
 use preselect::io::StagingError;
 use preselect::nn::{DataError, NnError};
 use preselect::scenario::ScenarioError;
+use preselect::solve::SolveError;
 use preselect::viewer::ViewerError;
 use std::process::ExitCode;
 
-pub const DONE: u8 = 0;
-/// The run failed while working (a GPU, a full disk, a training that diverged).
-pub const FAILED: u8 = 1;
-/// Bad input: an option, a scenario, a data or network file, an output folder; nothing was
-/// done.
-pub const BAD_INPUT: u8 = 2;
-/// `generate --require-full` left tiles short of rows.
-pub const SHORT_TILES: u8 = 3;
-/// Interrupted by a signal: 128 + its number (SIGHUP 1, SIGINT 2, SIGQUIT 3, SIGUSR1 10,
-/// SIGTERM 15).
-pub const INTERRUPTED_HUP: u8 = 129;
-pub const INTERRUPTED_INT: u8 = 130;
-pub const INTERRUPTED_QUIT: u8 = 131;
-pub const INTERRUPTED_USR1: u8 = 138;
-pub const INTERRUPTED_TERM: u8 = 143;
+/// How `preselect` ends.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Exit {
+    Done = 0,
+    /// The run failed while working (a GPU, a full disk, a training that diverged).
+    Failed = 1,
+    /// Bad input: an option, a scenario, a data or network file, an output folder; nothing
+    /// was done.
+    BadInput = 2,
+    /// `generate --require-full` left tiles short of rows.
+    ShortTiles = 3,
+    /// Interrupted by a signal: 128 + its number (SIGHUP 1, SIGINT 2, SIGQUIT 3, SIGUSR1
+    /// 10, SIGTERM 15).
+    Hup = 129,
+    Int = 130,
+    Quit = 131,
+    Usr1 = 138,
+    Term = 143,
+}
+
+impl Exit {
+    pub fn code(self) -> u8 {
+        self as u8
+    }
+}
+
+impl From<Exit> for ExitCode {
+    fn from(e: Exit) -> Self {
+        ExitCode::from(e.code())
+    }
+}
 
 /// Bad input found by the binary's own checks.
 #[derive(Debug, thiserror::Error)]
@@ -32,18 +51,22 @@ pub fn bad<T>(message: impl Into<String>) -> anyhow::Result<T> {
     Err(BadInput(message.into()).into())
 }
 
+/// Some cause in the chain is bad input, as the binary's own checks or the library's error
+/// types ([`Classified`]) say.
 fn is_bad_input(e: &anyhow::Error) -> bool {
+    fn says<E: Classified + std::error::Error + 'static>(
+        c: &(dyn std::error::Error + 'static),
+    ) -> bool {
+        c.downcast_ref::<E>().is_some_and(Classified::is_bad_input)
+    }
     e.chain().any(|c| {
         c.is::<BadInput>()
-            || c.is::<ScenarioError>()
-            || c.is::<DataError>()
-            || matches!(
-                c.downcast_ref::<NnError>(),
-                Some(e) if !matches!(e, NnError::Diverged { .. } | NnError::NonFiniteOutput { .. })
-            )
-            || c.is::<StagingError>()
-            || c.downcast_ref::<ViewerError>()
-                .is_some_and(ViewerError::is_bad_input)
+            || says::<ScenarioError>(c)
+            || says::<DataError>(c)
+            || says::<NnError>(c)
+            || says::<StagingError>(c)
+            || says::<ViewerError>(c)
+            || says::<SolveError>(c)
     })
 }
 
@@ -54,10 +77,14 @@ pub fn report(e: &anyhow::Error) -> ExitCode {
             .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
     });
     if broken_pipe {
-        return ExitCode::from(DONE);
+        return Exit::Done.into();
     }
     eprintln!("error: {}", one_line(e));
-    ExitCode::from(if is_bad_input(e) { BAD_INPUT } else { FAILED })
+    if is_bad_input(e) {
+        Exit::BadInput.into()
+    } else {
+        Exit::Failed.into()
+    }
 }
 
 /// The error's chain on one line, each cause once (an error that shows its source in its
@@ -102,6 +129,43 @@ fn user_paths(text: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Each error type's own word decides the code, wherever it sits in the chain.
+    #[test]
+    fn each_error_type_says_whether_it_is_bad_input() {
+        let failed = NnError::Diverged {
+            method: preselect::nn::Method::Br,
+            epochs: 3,
+            file: "d.csv".into(),
+        };
+        let bad = NnError::OutputsMismatch {
+            net: 7,
+            links: 6,
+            scenario: "s".into(),
+        };
+        let cases: Vec<(anyhow::Error, bool)> = vec![
+            (anyhow::Error::new(failed).context("training"), false),
+            (anyhow::Error::new(bad).context("eval"), true),
+            (anyhow::Error::new(ScenarioError::Toml("x".into())), true),
+            (
+                anyhow::Error::new(ViewerError::Write {
+                    file: "f".into(),
+                    reason: "full".into(),
+                }),
+                false,
+            ),
+            (anyhow::Error::new(ViewerError::Data("rows".into())), true),
+            (anyhow::Error::new(SolveError::Input("--path".into())), true),
+            (anyhow::Error::new(BadInput("--runs 0".into())), true),
+            (anyhow::Error::new(std::io::Error::other("disk")), false),
+        ];
+        for (e, want) in cases {
+            assert_eq!(is_bad_input(&e), want, "{e:#}");
+        }
+        assert_eq!(Exit::BadInput.code(), 2);
+        assert_eq!(Exit::Int.code(), 128 + 2);
+        assert_eq!(Exit::Term.code(), 128 + 15);
+    }
 
     #[test]
     fn a_full_disk_names_the_users_folder_and_its_cause_once() {

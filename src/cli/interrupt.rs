@@ -5,9 +5,7 @@
 //! first (it holds the same lock); a signal that arrives once the output is complete says
 //! so and exits 0, since the folder then holds the new output.
 
-use super::exit::{
-    DONE, INTERRUPTED_HUP, INTERRUPTED_INT, INTERRUPTED_QUIT, INTERRUPTED_TERM, INTERRUPTED_USR1,
-};
+use super::exit::Exit;
 use preselect::io::{Staging, StagingError};
 use signal_hook::consts::{SIGHUP, SIGINT, SIGQUIT, SIGTERM, SIGUSR1};
 use std::path::{Path, PathBuf};
@@ -18,12 +16,12 @@ static OPEN: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 /// Output folders this process has swapped in (under `OPEN`'s lock).
 static DONE_FOLDERS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 
-const SIGNALS: [(i32, &str, u8); 5] = [
-    (SIGINT, "SIGINT", INTERRUPTED_INT),
-    (SIGTERM, "SIGTERM", INTERRUPTED_TERM),
-    (SIGHUP, "SIGHUP", INTERRUPTED_HUP),
-    (SIGQUIT, "SIGQUIT", INTERRUPTED_QUIT),
-    (SIGUSR1, "SIGUSR1", INTERRUPTED_USR1),
+const SIGNALS: [(i32, &str, Exit); 5] = [
+    (SIGINT, "SIGINT", Exit::Int),
+    (SIGTERM, "SIGTERM", Exit::Term),
+    (SIGHUP, "SIGHUP", Exit::Hup),
+    (SIGQUIT, "SIGQUIT", Exit::Quit),
+    (SIGUSR1, "SIGUSR1", Exit::Usr1),
 ];
 
 pub fn install() {
@@ -40,11 +38,11 @@ pub fn install() {
                     }
                 }
             }
-            let (_, name, code) = SIGNALS.into_iter().find(|s| s.0 == sig).unwrap_or((
-                sig,
-                "a signal",
-                INTERRUPTED_TERM,
-            ));
+            let (_, name, code) =
+                SIGNALS
+                    .into_iter()
+                    .find(|s| s.0 == sig)
+                    .unwrap_or((sig, "a signal", Exit::Term));
             let done = DONE_FOLDERS.lock().unwrap_or_else(|p| p.into_inner());
             if open.is_empty()
                 && let Some(dir) = done.last()
@@ -53,10 +51,10 @@ pub fn install() {
                     "preselect: interrupted ({name}) after the output was complete: {} holds the new output",
                     dir.display()
                 );
-                std::process::exit(DONE as i32);
+                std::process::exit(Exit::Done.code() as i32);
             }
             eprintln!("preselect: interrupted ({name}); the output folder is as it was");
-            std::process::exit(code as i32);
+            std::process::exit(code.code() as i32);
         }
     });
 }

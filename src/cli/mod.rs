@@ -33,7 +33,7 @@ pub fn main() -> ExitCode {
         } => commands::show(name),
     };
     match result {
-        Ok(code) => ExitCode::from(code),
+        Ok(code) => code.into(),
         Err(e) => exit::report(&e),
     }
 }

@@ -1,7 +1,7 @@
 //! `preselect solve`: targets (a CSV file, stdin or a path) in, one answer per target out.
 
 use super::args::SolveArgs;
-use super::exit::{BadInput, DONE, bad};
+use super::exit::{BadInput, Exit, bad};
 use anyhow::{Context, Result};
 use preselect::nn::{Dataset, json};
 use preselect::scenario::Scenario;
@@ -100,7 +100,7 @@ fn counts(statuses: impl Iterator<Item = Status>) -> String {
         .join(", ")
 }
 
-pub fn solve(a: &SolveArgs) -> Result<u8> {
+pub fn solve(a: &SolveArgs) -> Result<Exit> {
     if !(a.step.is_finite() && a.step > 0.0) {
         return bad(format!("--step {}: must be a positive length", a.step));
     }
@@ -171,7 +171,7 @@ pub fn solve(a: &SolveArgs) -> Result<u8> {
             eprintln!("{line}");
         }
     }
-    Ok(DONE)
+    Ok(Exit::Done)
 }
 
 fn max_change_deg(a: &[f64], b: &[f64]) -> f64 {

@@ -4,7 +4,7 @@
 use super::args::{EvalArgs, TrainArgs};
 use super::commands::{replaced_output, writable};
 use super::config;
-use super::exit::{DONE, bad};
+use super::exit::{Exit, bad};
 use super::progress::Bars;
 use anyhow::{Context, Result};
 use preselect::eval;
@@ -16,7 +16,7 @@ use preselect::scenario::Scenario;
 use std::io::Write;
 use std::path::Path;
 
-pub fn train(a: &TrainArgs) -> Result<u8> {
+pub fn train(a: &TrainArgs) -> Result<Exit> {
     let scenario = config::train(a)?;
     // A run folder's report, best networks and page describe the networks `run` trained
     // there: new ones beside them would contradict it.
@@ -51,7 +51,7 @@ fn position_term(
     scenario.map(|s| PositionTerm::for_scenario(s, weight, a.position_epochs, clearance))
 }
 
-fn runs(a: &TrainArgs, data: &Dataset, s: Option<&Scenario>, progress: &Bars) -> Result<u8> {
+fn runs(a: &TrainArgs, data: &Dataset, s: Option<&Scenario>, progress: &Bars) -> Result<Exit> {
     data.check_capacity(a.hidden)?;
     let method = Method::from(a.method);
     let plan = RunPlan {
@@ -98,7 +98,7 @@ fn runs(a: &TrainArgs, data: &Dataset, s: Option<&Scenario>, progress: &Bars) ->
     output
         .commit_merge(&|name| name.starts_with(&prefix) && name.ends_with(".json"))
         .with_context(|| format!("writing into {}", a.out.display()))?;
-    Ok(DONE)
+    Ok(Exit::Done)
 }
 
 fn finetune(
@@ -107,7 +107,7 @@ fn finetune(
     net_path: &Path,
     scenario: &Scenario,
     progress: &Bars,
-) -> Result<u8> {
+) -> Result<Exit> {
     let method = Method::from(a.method);
     let plan = FinetunePlan {
         method,
@@ -147,10 +147,10 @@ fn finetune(
     output
         .commit_merge(&|_| false)
         .with_context(|| format!("writing into {}", a.out.display()))?;
-    Ok(DONE)
+    Ok(Exit::Done)
 }
 
-pub fn eval(a: &EvalArgs) -> Result<u8> {
+pub fn eval(a: &EvalArgs) -> Result<Exit> {
     let c = config::eval(a)?;
     let (net, info) = json::load(&a.net)?;
     if net.outputs() != c.scenario.n_links() {
@@ -188,5 +188,5 @@ pub fn eval(a: &EvalArgs) -> Result<u8> {
     )
     .and_then(|_| eval::write_table(&mut out, &rows))
     .and_then(|_| out.flush())?;
-    Ok(DONE)
+    Ok(Exit::Done)
 }

@@ -1,5 +1,6 @@
 //! The loader on small hand-made run folders.
 use super::*;
+use crate::error::Classified;
 use crate::scenario::builtin;
 
 #[test]
