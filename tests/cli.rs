@@ -1,23 +1,12 @@
 //! The built binary: scenario listing and round trip, and every bad-input case of the
 //! scenario file giving a one-line error naming the field, exit code 2, and no output.
 
+mod common;
+use common::{assert_refused, bin, show};
+
 use preselect::scenario::{BUILTIN_NAMES, Scenario};
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_preselect"))
-}
-
-fn show(name: &str) -> String {
-    let out = bin().args(["scenario", "show", name]).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
+use std::process::Output;
 
 #[test]
 fn scenarios_lists_every_built_in() {
@@ -83,17 +72,7 @@ fn generate_with(toml: &str) -> (Output, tempfile::TempDir) {
 
 fn assert_bad(toml: &str, needles: &[&str]) {
     let (out, dir) = generate_with(toml);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "exit code for {needles:?}; stderr: {err}"
-    );
-    assert!(!err.contains("panicked"), "{err}");
-    for n in needles {
-        assert!(err.contains(n), "stderr lacks {n:?}: {err}");
-    }
-    assert_eq!(err.trim_end().lines().count(), 1, "one-line error: {err}");
+    assert_refused(&out, needles);
     assert!(
         !Path::new(&dir.path().join("out/dataset.csv")).exists(),
         "nothing written"

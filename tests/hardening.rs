@@ -1,19 +1,12 @@
 //! The hardening catalogue (issue 12): every bad input and fault a hostile but fair user tried,
 //! each a test that failed before its fix. Numbers refer to the issue's items.
 
+mod common;
+use common::{assert_refused, bin, show};
+
 use preselect::progress::Stage;
 use std::path::Path;
 use std::process::{Command, Output};
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_preselect"))
-}
-
-fn show(name: &str) -> String {
-    let out = bin().args(["scenario", "show", name]).output().unwrap();
-    assert!(out.status.success());
-    String::from_utf8(out.stdout).unwrap()
-}
 
 /// `obstacle` as TOML with `old` replaced by `new` (once).
 fn with(old: &str, new: &str) -> String {
@@ -32,18 +25,13 @@ fn generate(scenario: &Path, out: Option<&Path>) -> Output {
     c.output().unwrap()
 }
 
-/// Exit 2, one line naming every needle, nothing written.
-fn assert_refused(toml: &str, needles: &[&str]) {
+/// A scenario refused: exit 2, one line naming every needle, nothing written.
+fn assert_toml_refused(toml: &str, needles: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
     let f = dir.path().join("s.toml");
     std::fs::write(&f, toml).unwrap();
     let out = generate(&f, Some(&dir.path().join("out")));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{needles:?}: {err}");
-    for n in needles {
-        assert!(err.contains(n), "stderr lacks {n:?}: {err}");
-    }
-    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+    assert_refused(&out, needles);
     assert!(!dir.path().join("out/dataset.csv").exists());
 }
 
@@ -51,7 +39,7 @@ fn assert_refused(toml: &str, needles: &[&str]) {
 #[test]
 fn item_4_a_scenario_name_is_not_a_path() {
     for name in ["../../x", "/tmp/abs", "", ".hidden", "a/b", &"n".repeat(65)] {
-        assert_refused(
+        assert_toml_refused(
             &with("name = \"obstacle\"", &format!("name = {name:?}")),
             &["`name`", "letters, digits"],
         );
@@ -73,21 +61,21 @@ fn item_4_a_scenario_name_is_not_a_path() {
 /// 7: an area no pose can reach, and absurd magnitudes, are refused before sampling.
 #[test]
 fn item_7_unreachable_areas_and_absurd_magnitudes() {
-    assert_refused(
+    assert_toml_refused(
         &with(
             "links = [25.0, 25.0, 25.0, 25.0, 25.0, 25.0, 25.0]",
             "links = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]",
         ),
         &["`active`", "reach (7", "arm.links"],
     );
-    assert_refused(
+    assert_toml_refused(
         &with(
             "links = [25.0, 25.0, 25.0, 25.0, 25.0, 25.0, 25.0]",
             "links = [1e300, 25.0, 25.0, 25.0, 25.0, 25.0, 25.0]",
         ),
         &["arm.links[0]", "at most 1e6"],
     );
-    assert_refused(
+    assert_toml_refused(
         &with("x = [-90.0, 90.0]", "x = [-9e9, 90.0]"),
         &["area.x[0]", "at most 1e6"],
     );
@@ -158,7 +146,7 @@ fn item_8_long_lines_are_cut_and_huge_files_refused() {
 #[test]
 fn item_9_a_star_is_not_convex() {
     let rect = "[obstacles.rect]\nx = [10.0, 50.0]\ny = [20.0, 70.0]";
-    assert_refused(
+    assert_toml_refused(
         &with(
             rect,
             "polygon = [[30.0, 70.0], [18.24, 33.82], [48.99, 56.18], [11.01, 56.18], [41.76, 33.82]]",
@@ -170,11 +158,11 @@ fn item_9_a_star_is_not_convex() {
 /// 6: refinement rounds are bounded, and refinement counts against the sample budget.
 #[test]
 fn item_6_refinement_is_bounded_by_rounds_and_the_budget() {
-    assert_refused(
+    assert_toml_refused(
         &with("rounds = 0", "rounds = 1000000000"),
         &["refinement.rounds", "at most 100"],
     );
-    assert_refused(
+    assert_toml_refused(
         &with("rounds = 0", "rounds = 100").replacen("per_tile = 20000", "per_tile = 1000000", 1),
         &["refinement.per_tile", "exceeds sampling.budget"],
     );
@@ -618,7 +606,7 @@ fn item_14_messages_name_the_option_or_field() {
         assert_eq!(out.status.code(), Some(2), "{err}");
         assert!(err.contains(&format!("{opt} must be at least 1")), "{err}");
     }
-    assert_refused(
+    assert_toml_refused(
         &with("tile = 10.0", "tile = 500.0"),
         &["area.tile", "larger than the working area"],
     );
@@ -696,16 +684,6 @@ fn view(run: &Path, out: Option<&Path>) -> Output {
     c.output().unwrap()
 }
 
-fn assert_exit_2(out: &Output, needles: &[&str]) -> String {
-    let err = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    for n in needles {
-        assert!(err.contains(n), "stderr lacks {n:?}: {err}");
-    }
-    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
-    err
-}
-
 /// 24.1: a folder is preselect's by its manifest, not by a file named `summary.json`; one
 /// `train` wrote is recognised too.
 #[test]
@@ -729,7 +707,7 @@ fn second_1_a_foreign_folder_with_a_summary_json_is_refused() {
         v
     };
     let before = listing(&other);
-    assert_exit_2(&generate_into(&other), &["did not write", "manifest"]);
+    assert_refused(&generate_into(&other), &["did not write", "manifest"]);
     assert_eq!(listing(&other), before);
     assert!(other.join("src/main.c").exists());
 
@@ -737,7 +715,7 @@ fn second_1_a_foreign_folder_with_a_summary_json_is_refused() {
     let ours = dir.path().join("ours");
     assert!(generate_into(&ours).status.success());
     std::fs::write(ours.join("notes.txt"), "mine").unwrap();
-    assert_exit_2(&generate_into(&ours), &["did not write", "notes.txt"]);
+    assert_refused(&generate_into(&ours), &["did not write", "notes.txt"]);
     assert!(ours.join("notes.txt").exists());
     std::fs::remove_file(ours.join("notes.txt")).unwrap();
     assert!(generate_into(&ours).status.success());
@@ -769,7 +747,7 @@ fn second_2_planted_links_are_never_written_through() {
     // The lock beside the folder.
     let out = dir.path().join("out");
     symlink(&victim, dir.path().join(".out.preselect-lock")).unwrap();
-    assert_exit_2(&generate_into(&out), &["lock", "symbolic link"]);
+    assert_refused(&generate_into(&out), &["lock", "symbolic link"]);
     intact();
     assert!(!out.exists());
 
@@ -838,7 +816,7 @@ fn second_3_7_links_and_impossible_targets_are_settled_up_front() {
         (Path::new("/proc").to_path_buf(), "mount point"),
     ] {
         let started = std::time::Instant::now();
-        assert_exit_2(&generate_into(&out), &[needle]);
+        assert_refused(&generate_into(&out), &[needle]);
         assert!(
             started.elapsed().as_secs() < 5,
             "{out:?}: refused only after work"
@@ -859,7 +837,7 @@ fn second_4_view_never_overwrites_the_runs_own_files() {
     let before = snapshot(&run);
     for name in ["summary.json", "dataset.csv", "page.html"] {
         let v = view(&run, Some(&run.join(name)));
-        assert_exit_2(&v, &["inside the run folder"]);
+        assert_refused(&v, &["inside the run folder"]);
     }
     assert_eq!(snapshot(&run), before);
     // Its own page may be written there, and the folder stays preselect's.
@@ -889,7 +867,7 @@ fn second_9_view_refuses_an_impossible_out_with_exit_2() {
         file.join("page.html"),
     ] {
         let v = view(&run, Some(&out));
-        assert_exit_2(&v, &["--out"]);
+        assert_refused(&v, &["--out"]);
     }
 }
 
@@ -901,7 +879,7 @@ fn second_8_an_obstacle_over_the_base_is_refused() {
         "x = [-5.0, 5.0]\ny = [-5.0, 5.0]",
     );
     assert!(toml.contains("x = [-5.0, 5.0]"), "{toml}");
-    assert_refused(&toml, &["obstacles[0]", "covers the arm's base"]);
+    assert_toml_refused(&toml, &["obstacles[0]", "covers the arm's base"]);
 }
 
 /// 24.11: a pair given three numbers is refused as one number is.
@@ -916,13 +894,13 @@ fn second_11_a_pair_of_three_numbers_is_refused() {
         ),
         ("x = [10.0, 50.0]", "x = [10.0, 50.0, 60.0]"),
     ] {
-        assert_refused(&with(old, new), &["invalid length 3", "length 2"]);
+        assert_toml_refused(&with(old, new), &["invalid length 3", "length 2"]);
     }
     let polygon = with(
         "[obstacles.rect]\nx = [10.0, 50.0]\ny = [20.0, 70.0]",
         "polygon = [[10.0, 20.0], [50.0, 20.0, 9.0], [50.0, 70.0]]",
     );
-    assert_refused(&polygon, &["invalid length 3"]);
+    assert_toml_refused(&polygon, &["invalid length 3"]);
 }
 
 /// 24.10, 24.13: weights and margins out of their documented ranges, and a margin that is
@@ -960,11 +938,11 @@ fn second_10_13_weights_and_margins_are_bounded() {
         let mut a = args.clone();
         a.extend(["--scenario", "obstacle"]);
         let t = train(&data, &out, &a);
-        assert_exit_2(&t, &[needle]);
+        assert_refused(&t, &[needle]);
         let r = run_into(&small(dir.path()), &dir.path().join("run"), &args)
             .output()
             .unwrap();
-        assert_exit_2(&r, &[needle]);
+        assert_refused(&r, &[needle]);
     }
     assert!(!out.exists() && !dir.path().join("run").exists());
 }
@@ -1091,7 +1069,7 @@ fn second_12_view_checks_the_run_folder() {
     for (file, change, needle) in cases {
         edit(file, &*change);
         let v = view(&run, None);
-        assert_exit_2(&v, &[file, needle]);
+        assert_refused(&v, &[file, needle]);
         restore();
     }
     // The size cap: a pools.csv over 64 MiB is refused before it is read.
@@ -1101,7 +1079,7 @@ fn second_12_view_checks_the_run_folder() {
         .unwrap();
     big.set_len(65 << 20).unwrap();
     let v = view(&run, None);
-    assert_exit_2(&v, &["pools.csv", "64 MiB"]);
+    assert_refused(&v, &["pools.csv", "64 MiB"]);
     restore();
     let v = view(&run, None);
     assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stderr));
@@ -1118,7 +1096,7 @@ fn second_14_train_refuses_a_run_folder() {
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let before = snapshot(&run);
     let t = train(&run.join("dataset.csv"), &run, &[]);
-    assert_exit_2(&t, &["a folder `run` wrote", "report.md"]);
+    assert_refused(&t, &["a folder `run` wrote", "report.md"]);
     assert!(snapshot(&run) == before);
 }
 
@@ -1128,10 +1106,10 @@ fn second_14_train_refuses_a_run_folder() {
 fn second_19_the_lock_is_named_when_it_is_the_problem() {
     let dir = tempfile::tempdir().unwrap();
     let long = dir.path().join("n".repeat(240));
-    assert_exit_2(&generate_into(&long), &[".preselect-lock", "too long"]);
+    assert_refused(&generate_into(&long), &[".preselect-lock", "too long"]);
     let out = dir.path().join("out");
     std::fs::create_dir(dir.path().join(".out.preselect-lock")).unwrap();
-    assert_exit_2(
+    assert_refused(
         &generate_into(&out),
         &[".out.preselect-lock", "a folder is in its place"],
     );
@@ -1172,6 +1150,6 @@ fn second_5_18_a_description_is_escaped_and_a_bad_network_named_once() {
 
     std::fs::write(run.join("best-br.json"), "{ not a network").unwrap();
     let v = view(&run, None);
-    let err = assert_exit_2(&v, &["best-br.json", "not a network file"]);
+    let err = assert_refused(&v, &["best-br.json", "not a network file"]);
     assert_eq!(err.matches("best-br.json").count(), 1, "{err}");
 }

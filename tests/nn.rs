@@ -1,6 +1,9 @@
 //! The network stage through its public API and the built binary: Jacobian, training on a
 //! known function, reproducibility, the network file, bad input, evaluation, fine-tuning.
 
+mod common;
+use common::bin;
+
 use preselect::eval;
 use preselect::nn::clearance::{ClearanceTerm, link_clearance};
 use preselect::nn::json::{self, NetworkFile};
@@ -10,7 +13,6 @@ use preselect::nn::{
 };
 use preselect::scenario::Scenario;
 use std::path::Path;
-use std::process::Command;
 
 const TWO_LINKS: [f64; 2] = [25.0, 20.0];
 
@@ -842,10 +844,7 @@ fn fine_tuning_near_the_path_lowers_the_path_error() {
 // ---- the binary ----
 
 fn preselect(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_preselect"))
-        .args(args)
-        .output()
-        .unwrap()
+    bin().args(args).output().unwrap()
 }
 
 fn write_dataset(dir: &Path, data: &Dataset) -> String {

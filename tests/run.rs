@@ -1,17 +1,10 @@
 //! `preselect run` end to end on a small scenario, and its bad-input cases.
 
+mod common;
+use common::{assert_refused, bin, show};
+
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_preselect"))
-}
-
-fn show(name: &str) -> String {
-    let out = bin().args(["scenario", "show", name]).output().unwrap();
-    assert!(out.status.success());
-    String::from_utf8(out.stdout).unwrap()
-}
+use std::process::Output;
 
 /// obstacle-refined with small pools: the whole method in a couple of seconds.
 fn small_scenario(dir: &Path) -> std::path::PathBuf {
@@ -158,13 +151,6 @@ fn run_writes_every_output_and_a_readable_report() {
     assert_eq!(std::fs::read(out_dir.join("best-br.json")).unwrap(), same);
 }
 
-fn assert_one_line_bad_input(out: &Output, needle: &str) {
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
-    assert!(err.contains(needle), "{needle:?} not in {err}");
-}
-
 #[test]
 fn a_scenario_with_an_error_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
@@ -172,7 +158,7 @@ fn a_scenario_with_an_error_writes_nothing() {
     std::fs::write(&f, show("obstacle").replace("tile = 10.0", "tile = -1.0")).unwrap();
     let out_dir = dir.path().join("out");
     let out = run(&["--quiet"], &f, &out_dir);
-    assert_one_line_bad_input(&out, "area.tile");
+    assert_refused(&out, &["area.tile"]);
     assert!(!out_dir.exists());
 }
 
@@ -182,7 +168,7 @@ fn an_unwritable_output_folder_is_reported() {
     let blocker = dir.path().join("file");
     std::fs::write(&blocker, b"").unwrap();
     let out = run(&["--quiet"], Path::new("obstacle"), &blocker.join("out"));
-    assert_one_line_bad_input(&out, "cannot create output folder");
+    assert_refused(&out, &["cannot create output folder"]);
 }
 
 #[test]
@@ -223,7 +209,7 @@ fn a_network_for_another_arm_is_refused() {
         .arg(&out_dir)
         .output()
         .unwrap();
-    assert_one_line_bad_input(&e, "6 outputs");
+    assert_refused(&e, &["6 outputs"]);
     assert!(!out_dir.join("eval.csv").exists());
 }
 
@@ -338,16 +324,16 @@ fn clearance_options_are_checked_before_any_work() {
         &f,
         &out_dir,
     );
-    assert_one_line_bad_input(&out, "--clearance-weight 5 needs --position-weight > 0");
+    assert_refused(&out, &["--clearance-weight 5 needs --position-weight > 0"]);
     let out = run(&["-q", "--clearance-margin", "-1"], &f, &out_dir);
-    assert_one_line_bad_input(
+    assert_refused(
         &out,
-        "--clearance-margin must be a finite length > 0, not -1",
+        &["--clearance-margin must be a finite length > 0, not -1"],
     );
     let out = run(&["-q", "--clearance-weight", "inf"], &f, &out_dir);
-    assert_one_line_bad_input(
+    assert_refused(
         &out,
-        "--clearance-weight must be a number in [0, 1000], not inf",
+        &["--clearance-weight must be a number in [0, 1000], not inf"],
     );
     assert!(!out_dir.exists());
     let out = run(

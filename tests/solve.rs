@@ -3,24 +3,17 @@
 //! Two run folders, made once: the paper's obstacle-refined and our own three-sides (a
 //! rectangle floating above the base, path around it), both with small pools.
 
+mod common;
+use common::{bin, show};
+
 use preselect::check::{Checker, Rule};
 use preselect::solve::area::random_targets;
 use preselect::solve::{
     CONTINUITY_DEG_PER_UNIT, PathSolution, SeamReason, SolveOptions, Solver, Status, Step, densify,
 };
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Output, Stdio};
 use std::sync::OnceLock;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_preselect"))
-}
-
-fn show(name: &str) -> String {
-    let out = bin().args(["scenario", "show", name]).output().unwrap();
-    assert!(out.status.success());
-    String::from_utf8(out.stdout).unwrap()
-}
 
 /// `preselect run` of `scenario` (TOML text) with small pools and one BR network.
 fn make_run(name: &str, scenario: &str) -> PathBuf {

@@ -6,6 +6,9 @@
 //! are built, the browser tests are ignored (`build.rs`); with `PRESELECT_REQUIRE_BROWSER=1`
 //! (CI) a missing browser fails them.
 
+mod common;
+use common::{assert_refused, bin};
+
 use preselect::check::{Checker, Rule, dense_path};
 use preselect::experiment::DENSE_STEP;
 use preselect::nn::{Dataset, Mlp, json};
@@ -13,7 +16,7 @@ use preselect::scenario::Scenario;
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
@@ -22,10 +25,6 @@ const TOLERANCE: f64 = 1e-9;
 const WINDOW: (u32, u32) = (1000, 700);
 const OBSTACLE: [u8; 3] = [0x3c, 0x3c, 0x3c];
 const ARM: [u8; 3] = [0x1e, 0x50, 0xc8];
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_preselect"))
-}
 
 /// One small run for every test: `obstacle` with pools of 300, so that smoothing leaves
 /// short tiles and the small networks (2-4-7, 60 epochs) leave violations to compare.
@@ -142,18 +141,11 @@ fn view_writes_the_same_page_and_refuses_a_folder_that_is_not_a_run() {
         .arg(dir.path().join("none"))
         .output()
         .unwrap();
-    assert_one_line_exit_2(&missing, "no such folder");
+    assert_refused(&missing, &["no such folder"]);
     std::fs::copy(f.out.join("summary.json"), dir.path().join("summary.json")).unwrap();
     std::fs::copy(f.out.join("dataset.csv"), dir.path().join("dataset.csv")).unwrap();
     let no_pools = bin().arg("view").arg(dir.path()).output().unwrap();
-    assert_one_line_exit_2(&no_pools, "pools.csv");
-}
-
-fn assert_one_line_exit_2(out: &Output, needle: &str) {
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
-    assert!(err.contains(needle), "{needle:?} not in {err}");
+    assert_refused(&no_pools, &["pools.csv"]);
 }
 
 include!("support/find_browser.rs");
