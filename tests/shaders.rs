@@ -7,8 +7,8 @@ use naga::valid::{Capabilities, ValidationFlags, Validator};
 use preselect::geometry::Edge;
 use preselect::sampling::Params;
 use preselect::sampling::gpu::{
-    GpuCandidate, Job, ProbeOut, SAMPLES_PER_INVOCATION, SHADER, SHADER_FILES, WG_SIZE,
-    shader_header,
+    BINDINGS, BindingKind, GpuCandidate, Job, ProbeOut, SAMPLES_PER_INVOCATION, SHADER,
+    SHADER_FILES, WG_SIZE, shader_header,
 };
 use std::mem::{offset_of, size_of};
 
@@ -277,4 +277,45 @@ fn unrolled_code_refuses_more_links_than_it_covers() {
     let e = naga::front::wgsl::parse_str(&more).expect_err("MAX_LINKS = 20 refused");
     let why = e.emit_to_string(&more);
     assert!(why.contains("const_assert"), "{why}");
+}
+
+/// The host's binding table ([`BINDINGS`], which builds the layout and the bind groups) is
+/// the shader's: every `@group(0)` binding naga reflects has the table's index for its name
+/// and the table's kind (uniform, or storage read-only or read-write), and nothing else is
+/// bound. A swapped index or a binding made read-write in one place only fails here,
+/// without a GPU.
+#[test]
+fn the_binding_table_is_the_shaders() {
+    use naga::{AddressSpace, StorageAccess};
+    let module = module();
+    let mut reflected: Vec<(u32, String, &str)> = module
+        .global_variables
+        .iter()
+        .filter_map(|(_, g)| {
+            let b = g.binding.as_ref()?;
+            assert_eq!(b.group, 0, "{:?}", g.name);
+            let kind = match g.space {
+                AddressSpace::Uniform => "uniform",
+                AddressSpace::Storage { access } if access.contains(StorageAccess::STORE) => {
+                    "read-write"
+                }
+                AddressSpace::Storage { .. } => "read-only",
+                other => panic!("{:?}: {other:?}", g.name),
+            };
+            Some((b.binding, g.name.clone().expect("a named binding"), kind))
+        })
+        .collect();
+    reflected.sort();
+    let table: Vec<(u32, String, &str)> = BINDINGS
+        .iter()
+        .map(|b| {
+            let kind = match b.kind {
+                BindingKind::Uniform | BindingKind::DynamicUniform => "uniform",
+                BindingKind::ReadOnly => "read-only",
+                BindingKind::ReadWrite => "read-write",
+            };
+            (b.index, b.name.to_string(), kind)
+        })
+        .collect();
+    assert_eq!(reflected, table);
 }

@@ -2,7 +2,9 @@
 //! other), the tables every dispatch reads, and the bind group joining them to the
 //! bindings of `shaders/passes.wgsl`.
 
-use super::layout::{BufferSizes, Job, MAX_JOBS, MIN_BUFFER_BYTES, TILE_BITS};
+use super::layout::{
+    BINDINGS, BindingKind, BufferSizes, Job, MAX_JOBS, MIN_BUFFER_BYTES, TILE_BITS, binding_index,
+};
 use super::schedule::InFlight;
 use super::{GpuSampler, loosen};
 use crate::sampling::active_box;
@@ -116,35 +118,37 @@ impl TableBuffers {
     }
 }
 
-/// The layout of the kernel's bindings, `@group(0)` of `shaders/passes.wgsl`.
+/// The layout of the kernel's bindings, `@group(0)` of `shaders/passes.wgsl`, from
+/// [`BINDINGS`].
 pub fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
-    let entry =
-        |binding: u32, ty: wgpu::BufferBindingType, dynamic: bool| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty,
-                has_dynamic_offset: dynamic,
-                min_binding_size: None,
-            },
-            count: None,
-        };
-    let ro = wgpu::BufferBindingType::Storage { read_only: true };
-    let rw = wgpu::BufferBindingType::Storage { read_only: false };
+    let entries: Vec<wgpu::BindGroupLayoutEntry> = BINDINGS
+        .iter()
+        .map(|b| {
+            let (ty, dynamic) = match b.kind {
+                BindingKind::Uniform => (wgpu::BufferBindingType::Uniform, false),
+                BindingKind::DynamicUniform => (wgpu::BufferBindingType::Uniform, true),
+                BindingKind::ReadOnly => {
+                    (wgpu::BufferBindingType::Storage { read_only: true }, false)
+                }
+                BindingKind::ReadWrite => {
+                    (wgpu::BufferBindingType::Storage { read_only: false }, false)
+                }
+            };
+            wgpu::BindGroupLayoutEntry {
+                binding: b.index,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty,
+                    has_dynamic_offset: dynamic,
+                    min_binding_size: None,
+                },
+                count: None,
+            }
+        })
+        .collect();
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("sample"),
-        entries: &[
-            entry(0, wgpu::BufferBindingType::Uniform, false),
-            entry(1, wgpu::BufferBindingType::Uniform, true),
-            entry(2, ro, false),
-            entry(3, ro, false),
-            entry(4, ro, false),
-            entry(5, ro, false),
-            entry(6, rw, false),
-            entry(7, rw, false),
-            entry(8, rw, false),
-            entry(9, rw, false),
-        ],
+        entries: &entries,
     })
 }
 
@@ -237,14 +241,15 @@ impl GpuSampler {
     fn make_bind_group(&self, s: usize) -> wgpu::BindGroup {
         let tb = &self.tables;
         let slot = &self.slots[s];
-        fn entry(binding: u32, b: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+        // Each buffer by the shader's name of its binding.
+        fn entry<'a>(name: &str, b: &'a wgpu::Buffer) -> wgpu::BindGroupEntry<'a> {
             wgpu::BindGroupEntry {
-                binding,
+                binding: binding_index(name),
                 resource: b.as_entire_binding(),
             }
         }
         let job = wgpu::BindGroupEntry {
-            binding: 1,
+            binding: binding_index("job"),
             resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
                 buffer: &slot.jobs,
                 offset: 0,
@@ -257,16 +262,16 @@ impl GpuSampler {
                 label: Some("sample"),
                 layout: &self.bind_group_layout,
                 entries: &[
-                    entry(0, &tb.params),
+                    entry("params", &tb.params),
                     job,
-                    entry(2, &tb.active),
-                    entry(3, &tb.boxes),
-                    entry(4, &tb.thresholds),
-                    entry(5, &tb.sources),
-                    entry(6, &slot.counts),
-                    entry(7, &slot.candidates),
-                    entry(8, &tb.probe),
-                    entry(9, &slot.landed),
+                    entry("active_tiles", &tb.active),
+                    entry("boxes", &tb.boxes),
+                    entry("thresholds", &tb.thresholds),
+                    entry("sources", &tb.sources),
+                    entry("counts", &slot.counts),
+                    entry("candidates", &slot.candidates),
+                    entry("probe_out", &tb.probe),
+                    entry("landed", &slot.landed),
                 ],
             })
     }

@@ -20,6 +20,54 @@ pub struct ProbeOut {
     pub py: [f32; MAX_LINKS],
 }
 
+/// How the kernel reads a binding.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BindingKind {
+    Uniform,
+    /// A uniform at a dynamic offset (one job of a submit's jobs).
+    DynamicUniform,
+    ReadOnly,
+    ReadWrite,
+}
+
+/// One binding of `@group(0)` in `shaders/passes.wgsl`: its index, the shader's name of
+/// it, and how the kernel reads it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Binding {
+    pub index: u32,
+    pub name: &'static str,
+    pub kind: BindingKind,
+}
+
+const fn binding(index: u32, name: &'static str, kind: BindingKind) -> Binding {
+    Binding { index, name, kind }
+}
+
+/// The kernel's bindings, the one table the host's layout and bind groups are built from;
+/// `tests/shaders.rs` holds it to the bindings naga reflects from the shader, so a swapped
+/// index fails without a GPU.
+pub const BINDINGS: [Binding; 10] = [
+    binding(0, "params", BindingKind::Uniform),
+    binding(1, "job", BindingKind::DynamicUniform),
+    binding(2, "active_tiles", BindingKind::ReadOnly),
+    binding(3, "boxes", BindingKind::ReadOnly),
+    binding(4, "thresholds", BindingKind::ReadOnly),
+    binding(5, "sources", BindingKind::ReadOnly),
+    binding(6, "counts", BindingKind::ReadWrite),
+    binding(7, "candidates", BindingKind::ReadWrite),
+    binding(8, "probe_out", BindingKind::ReadWrite),
+    binding(9, "landed", BindingKind::ReadWrite),
+];
+
+/// The index of the binding the shader calls `name`.
+pub fn binding_index(name: &str) -> u32 {
+    BINDINGS
+        .iter()
+        .find(|b| b.name == name)
+        .unwrap_or_else(|| panic!("no binding {name} in BINDINGS"))
+        .index
+}
+
 /// Invocations per workgroup (the WGSL's `WG_SIZE`, from the generated header).
 pub const WG_SIZE: u32 = 64;
 /// Samples each invocation loops over at most (the WGSL's 32 * `MAX_MASK_WORDS`):

@@ -27,7 +27,9 @@ mod schedule;
 
 pub use adapter::{AdapterSummary, find_adapter, instance};
 pub use layout::ProbeOut;
-pub use layout::{GpuCandidate, Job, SAMPLES_PER_INVOCATION, WG_SIZE};
+pub use layout::{
+    BINDINGS, Binding, BindingKind, GpuCandidate, Job, SAMPLES_PER_INVOCATION, WG_SIZE,
+};
 pub use pipelines::{SHADER, SHADER_FILES, shader_header};
 pub use schedule::Returned;
 
