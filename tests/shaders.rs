@@ -306,7 +306,7 @@ fn the_binding_table_is_the_shaders() {
         })
         .collect();
     reflected.sort();
-    let table: Vec<(u32, String, &str)> = BINDINGS
+    let mut table: Vec<(u32, String, &str)> = BINDINGS
         .iter()
         .map(|b| {
             let kind = match b.kind {
@@ -317,5 +317,6 @@ fn the_binding_table_is_the_shaders() {
             (b.index, b.name.to_string(), kind)
         })
         .collect();
+    table.sort();
     assert_eq!(reflected, table);
 }
