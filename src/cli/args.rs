@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use preselect::experiment::DEFAULT_POSITION_WEIGHT;
 use preselect::nn::Method;
 use preselect::nn::position::DEFAULT_EPOCHS;
+use preselect::nn::{DEFAULT_HIDDEN, DEFAULT_MAX_EPOCHS, DEFAULT_RUNS};
 use preselect::sampling::BackendChoice;
 use std::path::PathBuf;
 
@@ -154,18 +155,17 @@ pub struct RunArgs {
     #[arg(long, short)]
     pub out: Option<PathBuf>,
     /// Independent trainings per method.
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = DEFAULT_RUNS)]
     pub runs: usize,
     /// Training methods, comma-separated, each once: br (Bayesian regularization), lm
     /// (Levenberg-Marquardt), scg (scaled conjugate gradient).
     #[arg(long, value_enum, value_delimiter = ',', default_values_t = [MethodArg::Br, MethodArg::Lm])]
     pub methods: Vec<MethodArg>,
     /// Neurons in the hidden layer (the paper: 19, a 2-19-7 network).
-    #[arg(long, default_value_t = 19)]
+    #[arg(long, default_value_t = DEFAULT_HIDDEN)]
     pub hidden: usize,
-    /// Maximum training epochs per run.
-    #[arg(long, default_value_t = 1000)]
-    pub epochs: usize,
+    #[command(flatten)]
+    pub training: TrainingArgs,
     /// Seed of the first run's initial weights; run r uses seed + r - 1.
     #[arg(long, default_value_t = 1)]
     pub train_seed: u64,
@@ -179,10 +179,6 @@ pub struct RunArgs {
         default_value_t = DEFAULT_POSITION_WEIGHT
     )]
     pub position_weight: f64,
-    /// With --position-weight > 0: training first fits the angles alone (--epochs), then
-    /// continues for this many epochs on both residual kinds.
-    #[arg(long, value_name = "N", default_value_t = DEFAULT_EPOCHS)]
-    pub position_epochs: usize,
     /// Weight w of the clearance term, in the same epochs as the end-point term: where the
     /// network's pose at a training row brings a link within --clearance-margin of an
     /// obstacle (or through it), or over an obstacle lets the last link drop less than the
@@ -192,14 +188,28 @@ pub struct RunArgs {
     /// --position-weight 0 (the term needs it).
     #[arg(long, value_name = "W", allow_negative_numbers = true)]
     pub clearance_weight: Option<f64>,
-    /// The clearance term's margin in length units. Default: 0.04 of the mean link length
-    /// (1 for links of 25).
-    #[arg(long, value_name = "M", allow_negative_numbers = true)]
-    pub clearance_margin: Option<f64>,
     /// Random targets of the area section (report.md, summary.json): the chosen network as
     /// a solver over the covered tiles, beside a numerical IK with restarts. 0 leaves it out.
     #[arg(long, value_name = "N", default_value_t = 2000)]
     pub area_targets: usize,
+}
+
+/// The training options `run` and `train` share, each with its one default.
+#[derive(clap::Args, Clone, Debug)]
+pub struct TrainingArgs {
+    /// Maximum training epochs per run (Matlab's default 1000; use a few tens with
+    /// `train --finetune`).
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_MAX_EPOCHS)]
+    pub epochs: usize,
+    /// With --position-weight > 0: training first fits the angles alone (--epochs, exactly
+    /// as without the term: that fit picks the branch of the redundancy), then continues for
+    /// this many epochs on both residual kinds.
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_EPOCHS)]
+    pub position_epochs: usize,
+    /// The clearance term's margin in length units. Default: 0.04 of the mean link length
+    /// (1 for links of 25); with `train --finetune`, the network's own.
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    pub clearance_margin: Option<f64>,
 }
 
 #[derive(clap::Args, Clone, Debug)]
@@ -219,7 +229,7 @@ pub struct TrainArgs {
     #[arg(
         long,
         value_name = "H",
-        default_value_t = 19,
+        default_value_t = DEFAULT_HIDDEN,
         conflicts_with = "finetune"
     )]
     pub hidden: usize,
@@ -228,7 +238,7 @@ pub struct TrainArgs {
     #[arg(
         long,
         value_name = "N",
-        default_value_t = 3,
+        default_value_t = DEFAULT_RUNS,
         conflicts_with = "finetune"
     )]
     pub runs: usize,
@@ -244,9 +254,8 @@ pub struct TrainArgs {
     )]
     pub seed: u64,
 
-    /// Maximum training epochs (Matlab's default 1000; use a few tens with --finetune).
-    #[arg(long, value_name = "N", default_value_t = 1000)]
-    pub epochs: usize,
+    #[command(flatten)]
+    pub training: TrainingArgs,
 
     /// Output folder for net-<method>-<run>.json and training.csv (fine-tuning writes
     /// <net>-finetune.json and training-finetune.csv); created if missing. The files appear
@@ -285,22 +294,11 @@ pub struct TrainArgs {
     #[arg(long, value_name = "W", allow_negative_numbers = true)]
     pub position_weight: Option<f64>,
 
-    /// With --position-weight > 0: training first fits the angles alone (--epochs, exactly
-    /// as without the term: that fit picks the branch of the redundancy), then continues for
-    /// this many epochs on both residual kinds.
-    #[arg(long, value_name = "N", default_value_t = DEFAULT_EPOCHS)]
-    pub position_epochs: usize,
-
     /// Weight w of the clearance term (see `preselect run --help`), which needs --scenario
     /// (its obstacles) and --position-weight > 0. Default 0; with --finetune, the network's
     /// own. `preselect run` uses 10.
     #[arg(long, value_name = "W", allow_negative_numbers = true)]
     pub clearance_weight: Option<f64>,
-
-    /// The clearance term's margin in length units. Default: 0.04 of the mean link length;
-    /// with --finetune, the network's own.
-    #[arg(long, value_name = "M", allow_negative_numbers = true)]
-    pub clearance_margin: Option<f64>,
 
     /// No progress on stderr.
     #[arg(long, short)]

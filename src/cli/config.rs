@@ -104,19 +104,23 @@ pub fn methods(list: &[MethodArg]) -> Result<Vec<Method>> {
 pub fn run(a: &RunArgs) -> Result<Run> {
     at_least_one("--runs", a.runs)?;
     at_least_one("--hidden", a.hidden)?;
-    at_least_one("--epochs", a.epochs)?;
-    at_least_one("--position-epochs", a.position_epochs)?;
+    at_least_one("--epochs", a.training.epochs)?;
+    at_least_one("--position-epochs", a.training.position_epochs)?;
     check_weight(a.position_weight)?;
     let clearance_weight = a.clearance_weight.unwrap_or(if a.position_weight > 0.0 {
         DEFAULT_CLEARANCE_WEIGHT
     } else {
         0.0
     });
-    check_clearance(clearance_weight, a.clearance_margin, a.position_weight)?;
+    check_clearance(
+        clearance_weight,
+        a.training.clearance_margin,
+        a.position_weight,
+    )?;
     let methods = methods(&a.methods)?;
     let sampling = sampling(&a.sampling)?;
     let s = &sampling.scenario;
-    check_margin(a.clearance_margin, s)?;
+    check_margin(a.training.clearance_margin, s)?;
     let params = Mlp::param_count(a.hidden, s.n_links());
     let rows = s.max_rows();
     if rows < params {
@@ -136,12 +140,12 @@ pub fn run(a: &RunArgs) -> Result<Run> {
             methods,
             runs: a.runs,
             hidden: a.hidden,
-            epochs: a.epochs,
+            epochs: a.training.epochs,
             train_seed: a.train_seed,
             position_weight: a.position_weight,
-            position_epochs: a.position_epochs,
+            position_epochs: a.training.position_epochs,
             clearance_weight,
-            clearance_margin: a.clearance_margin,
+            clearance_margin: a.training.clearance_margin,
             area: AreaOptions {
                 targets: a.area_targets,
                 ..AreaOptions::default()
@@ -155,8 +159,8 @@ pub fn run(a: &RunArgs) -> Result<Run> {
 pub fn train(a: &TrainArgs) -> Result<Option<Scenario>> {
     at_least_one("--hidden", a.hidden)?;
     at_least_one("--runs", a.runs)?;
-    at_least_one("--epochs", a.epochs)?;
-    at_least_one("--position-epochs", a.position_epochs)?;
+    at_least_one("--epochs", a.training.epochs)?;
+    at_least_one("--position-epochs", a.training.position_epochs)?;
     if a.validation && Method::from(a.method) == Method::Br {
         return bad(
             "--validation does not apply to br (Bayesian regularization trains on all rows and regularizes itself); use it with lm or scg",
@@ -171,7 +175,7 @@ pub fn train(a: &TrainArgs) -> Result<Option<Scenario>> {
         }
     }
     // A margin given is checked even where no weight uses it (and with --finetune).
-    check_clearance(0.0, a.clearance_margin, 0.0)?;
+    check_clearance(0.0, a.training.clearance_margin, 0.0)?;
     if let Some(w) = a.clearance_weight {
         if w > 0.0 && a.scenario.is_none() {
             return bad(format!(
@@ -179,12 +183,16 @@ pub fn train(a: &TrainArgs) -> Result<Option<Scenario>> {
             ));
         }
         if a.finetune.is_none() {
-            check_clearance(w, a.clearance_margin, a.position_weight.unwrap_or(0.0))?;
+            check_clearance(
+                w,
+                a.training.clearance_margin,
+                a.position_weight.unwrap_or(0.0),
+            )?;
         }
     }
     let scenario = a.scenario.as_deref().map(Scenario::resolve).transpose()?;
     if let Some(s) = &scenario {
-        check_margin(a.clearance_margin, s)?;
+        check_margin(a.training.clearance_margin, s)?;
     }
     Ok(scenario)
 }

@@ -48,7 +48,7 @@ fn position_term(
     weight: f64,
     clearance: (f64, Option<f64>),
 ) -> Option<PositionTerm> {
-    scenario.map(|s| PositionTerm::for_scenario(s, weight, a.position_epochs, clearance))
+    scenario.map(|s| PositionTerm::for_scenario(s, weight, a.training.position_epochs, clearance))
 }
 
 fn runs(a: &TrainArgs, data: &Dataset, s: Option<&Scenario>, progress: &Bars) -> Result<Exit> {
@@ -59,13 +59,16 @@ fn runs(a: &TrainArgs, data: &Dataset, s: Option<&Scenario>, progress: &Bars) ->
         runs: a.runs,
         hidden: a.hidden,
         seed: a.seed,
-        epochs: a.epochs,
+        epochs: a.training.epochs,
         validation: a.validation,
         position: position_term(
             a,
             s,
             a.position_weight.unwrap_or(0.0),
-            (a.clearance_weight.unwrap_or(0.0), a.clearance_margin),
+            (
+                a.clearance_weight.unwrap_or(0.0),
+                a.training.clearance_margin,
+            ),
         ),
     };
     plan.options(a.seed).check()?;
@@ -111,13 +114,13 @@ fn finetune(
     let method = Method::from(a.method);
     let plan = FinetunePlan {
         method,
-        epochs: a.epochs,
+        epochs: a.training.epochs,
         validation: a.validation,
         near_path: a.near_path,
         position_weight: a.position_weight,
-        position_epochs: a.position_epochs,
+        position_epochs: a.training.position_epochs,
         clearance_weight: a.clearance_weight,
-        clearance_margin: a.clearance_margin,
+        clearance_margin: a.training.clearance_margin,
     };
     let prepared = finetune::prepare(net_path, data, scenario, &plan)?;
     let output = replaced_output(&a.out)?;

@@ -16,6 +16,13 @@ pub mod safeguard;
 pub mod scg;
 
 pub use data::{DataError, Dataset};
+
+/// Hidden neurons by default: the paper's 19 (a 2-19-7 network, 197 parameters).
+pub const DEFAULT_HIDDEN: usize = 19;
+/// Independent trainings per method by default.
+pub const DEFAULT_RUNS: usize = 3;
+/// Maximum training epochs by default (Matlab's 1000).
+pub const DEFAULT_MAX_EPOCHS: usize = 1000;
 pub use history::History;
 pub use json::TrainingInfo;
 pub use mlp::{Batch, Forward, GaussNewton, Mlp, Scaling};
