@@ -92,8 +92,8 @@ fn damped_least_squares(links: &[f64], limits: &[f64], beta: &[f64], target: [f6
     arm::reach_within(links, &lo, limits, beta, target, DLS_LAMBDA, TOLERANCE, 500)
 }
 
-/// Largest change of any angle, degrees.
-fn max_change_deg(a: &[f64], b: &[f64]) -> f64 {
+/// Largest change of any angle between two poses, degrees.
+pub fn max_change_deg(a: &[f64], b: &[f64]) -> f64 {
     a.iter()
         .zip(b)
         .map(|(x, y)| (x - y).abs())

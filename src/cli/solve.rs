@@ -4,6 +4,7 @@ use super::args::SolveArgs;
 use super::exit::{BadInput, Exit, bad};
 use anyhow::{Context, Result};
 use preselect::nn::{Dataset, json};
+use preselect::readjust::max_change_deg;
 use preselect::scenario::Scenario;
 use preselect::solve::{SolveError, SolveOptions, Solver, Status, table};
 use std::io::{Read, Write};
@@ -172,12 +173,4 @@ pub fn solve(a: &SolveArgs) -> Result<Exit> {
         }
     }
     Ok(Exit::Done)
-}
-
-fn max_change_deg(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
-        .to_degrees()
 }

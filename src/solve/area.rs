@@ -196,7 +196,7 @@ fn continuity(solver: &Solver, o: &AreaOptions) -> Continuity {
                 .collect();
             let net = poses
                 .windows(2)
-                .map(|w| super::path::max_change_deg(&w[0], &w[1]))
+                .map(|w| crate::readjust::max_change_deg(&w[0], &w[1]))
                 .fold(0.0, f64::max);
             let path = solver
                 .solve_path(seg, o.step)

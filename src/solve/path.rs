@@ -4,6 +4,7 @@
 //! place is reported as a seam: the path never changes family silently.
 
 use super::{Solution, SolveError, Solver, Status};
+use crate::readjust::max_change_deg;
 
 /// Seams of one reason this few points apart are one stretch.
 const MERGE_GAP: usize = 2;
@@ -120,14 +121,6 @@ pub fn densify(polyline: &[[f64; 2]], step: f64) -> Vec<(usize, [f64; 2])> {
         }
     }
     out
-}
-
-pub(crate) fn max_change_deg(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
-        .to_degrees()
 }
 
 impl Solver {
