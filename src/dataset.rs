@@ -2,6 +2,7 @@
 //! temporary name and renamed, so an interrupted run never leaves a half-written file.
 
 use crate::generate::Generated;
+use crate::generate::summary::GenerationSummary;
 use crate::scenario::Scenario;
 use std::path::{Path, PathBuf};
 
@@ -81,37 +82,13 @@ fn seams_csv(g: &Generated) -> String {
 }
 
 fn summary_json(g: &Generated, s: &Scenario, write_seconds: f64) -> serde_json::Value {
-    let raw = g.raw_samples();
-    let short: Vec<serde_json::Value> = g
-        .short_tiles()
-        .iter()
-        .map(|t| {
-            serde_json::json!({"tile_col": t.col, "tile_row": t.row, "kept": t.kept,
-                "reason": t.shortfall.map(|s| s.as_str())})
-        })
-        .collect();
     let mut stages = serde_json::to_value(&g.stages).expect("plain numbers");
     stages["writing"] = write_seconds.into();
     let mut scenario = serde_json::to_value(s).expect("a scenario serialises");
     scenario["fitness"] = serde_json::to_value(s.fitness()).expect("plain numbers");
-    serde_json::json!({
-        "scenario_name": s.name,
-        "raw_samples": raw,
-        "generation_samples": g.generation_samples,
-        "refinement_samples": g.refinement_samples,
-        "sampling_seconds": g.sampling_seconds,
-        "repair_samples": g.repair_samples,
-        "raw_samples_per_second": g.samples_per_second(),
-        "feasible_fraction": g.feasible_fraction,
-        "survival_pct": g.survival_pct,
-        "final_survival_pct": g.final_survival_pct,
-        "rows": g.rows.len(),
-        "active_tiles": g.grid.active_count(),
+    let mut out = GenerationSummary::of(g, s).json_fields();
+    let rest = serde_json::json!({
         "budget_spent": g.budget_spent,
-        "short_tiles": short,
-        "coverage_pct": g.coverage_pct(),
-        "components": g.components(),
-        "seams": g.seams.len(),
         "path_crosses_seam": g.path_crosses_seam(),
         "path_crossings": crossings(g),
         "start": {
@@ -132,12 +109,14 @@ fn summary_json(g: &Generated, s: &Scenario, write_seconds: f64) -> serde_json::
             "question": g.start_question,
         },
         "stage_seconds": stages,
-        "seed": g.seed,
-        "backend": g.backend,
         "cpu_kernel": g.cpu_kernel,
         "adapter": g.adapter,
         "scenario": scenario,
-    })
+    });
+    if let serde_json::Value::Object(m) = rest {
+        out.extend(m);
+    }
+    serde_json::Value::Object(out)
 }
 
 /// The path's crossings with the tiles named by (col, row).

@@ -2,31 +2,16 @@
 
 use preselect::experiment::RunOutcome;
 use preselect::generate::Generated;
+use preselect::generate::summary::GenerationSummary;
 use preselect::scenario::Scenario;
 use std::path::Path;
 
 /// The generation in a few lines; the path's crossings as warnings on stderr.
 pub fn generation(g: &Generated, s: &Scenario) {
-    println!(
-        "scenario {}: {} active tiles, backend {}",
-        s.name,
-        g.grid.active_count(),
-        g.backend
-    );
-    println!(
-        "samples: {} generation + {} refinement + {} repair in {:.2} s sampling ({:.1} M/s); feasible {:.3} %",
-        g.generation_samples,
-        g.refinement_samples,
-        g.repair_samples,
-        g.sampling_seconds,
-        g.samples_per_second() / 1e6,
-        100.0 * g.feasible_fraction
-    );
-    println!(
-        "smoothing: {:.2} % of pooled samples survived the first pass, {:.2} % the last",
-        g.survival_pct, g.final_survival_pct
-    );
-    println!("rows: {} ({} per tile)", g.rows.len(), s.smoothing.keep);
+    let summary = GenerationSummary::of(g, s);
+    for line in summary.head_lines() {
+        println!("{line}");
+    }
     let (sc, sr) = g.grid.col_row(g.start);
     let how = match (&g.start_choice, &g.chain) {
         (_, Some(c)) => format!(
@@ -41,13 +26,7 @@ pub fn generation(g: &Generated, s: &Scenario) {
         (None, None) => "given by the scenario".into(),
     };
     println!("start tile: ({sc}, {sr}), {how}");
-    println!(
-        "coverage: {:.1} % of the reached tiles hold {} rows; {} component(s), {} seam(s)",
-        g.coverage_pct(),
-        s.smoothing.keep,
-        g.components(),
-        g.seams.len()
-    );
+    println!("{}", summary.coverage_line());
     for line in g
         .chain_lines(&s.path)
         .iter()
@@ -58,24 +37,8 @@ pub fn generation(g: &Generated, s: &Scenario) {
     if let Some(q) = &g.start_question {
         eprintln!("warning: {}", q.line());
     }
-    short_tiles(g, s);
-}
-
-fn short_tiles(g: &Generated, s: &Scenario) {
-    let short = g.short_tiles();
-    if short.is_empty() {
-        return;
-    }
-    println!("{} active tiles fell short:", short.len());
-    for t in short {
-        println!(
-            "  tile col {} row {}: {} of {} rows ({})",
-            t.col,
-            t.row,
-            t.kept,
-            s.smoothing.keep,
-            t.shortfall.map_or("", |r| r.as_str())
-        );
+    for line in summary.short_lines() {
+        println!("{line}");
     }
 }
 

@@ -4,6 +4,7 @@
 
 use super::{RunError, TrainedNet, io_error};
 use crate::nn::Dataset;
+use crate::progress::Progress;
 use crate::scenario::Scenario;
 use crate::solve::area::{AreaOptions, AreaReport, measure};
 use crate::solve::{SolveError, SolveOptions, Solver};
@@ -16,16 +17,22 @@ pub struct Area {
     pub report: AreaReport,
 }
 
-/// Measures the chosen network over the area, with the rows just written as seeds.
+/// Measures the chosen network over the area, with the rows just written as seeds, and
+/// adds the numbers to summary.json.
 pub(super) fn area(
     s: &Scenario,
     chosen: &TrainedNet,
     dir: &Path,
     o: &AreaOptions,
+    progress: &dyn Progress,
 ) -> Result<Option<Area>, RunError> {
     if o.targets == 0 {
         return Ok(None);
     }
+    progress.note(&format!(
+        "      solving {} random targets over the covered area",
+        o.targets
+    ));
     let rows = Dataset::read(&dir.join("dataset.csv")).map_err(crate::nn::NnError::from)?;
     let solver = Solver::new(
         chosen.net.clone(),
@@ -41,14 +48,16 @@ pub(super) fn area(
         .file
         .file_name()
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-    Ok(Some(Area {
+    let a = Area {
         network,
         report: measure(&solver, o),
-    }))
+    };
+    add_to_summary(dir, &a)?;
+    Ok(Some(a))
 }
 
 /// summary.json gains `area` (written whole again, atomically).
-pub(super) fn add_to_summary(dir: &Path, a: &Area) -> Result<(), RunError> {
+fn add_to_summary(dir: &Path, a: &Area) -> Result<(), RunError> {
     let path = dir.join("summary.json");
     let text = std::fs::read_to_string(&path).map_err(io_error(&path))?;
     let mut summary: serde_json::Value =

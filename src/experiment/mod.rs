@@ -156,16 +156,9 @@ pub fn run(
     let t = Instant::now();
     let readjusted = check::readjust_path(s, &nets[chosen]);
     timed(&mut stages, "readjustment", t);
-    if o.area.targets > 0 {
-        progress.note(&format!(
-            "      solving {} random targets over the covered area",
-            o.area.targets
-        ));
-    }
     let t = Instant::now();
-    let area = area::area(s, &nets[chosen], dir, &o.area)?;
-    if let Some(a) = &area {
-        area::add_to_summary(dir, a)?;
+    let area = area::area(s, &nets[chosen], dir, &o.area, progress)?;
+    if area.is_some() {
         timed(&mut stages, "area", t);
     }
     progress.stage(Stage::Figures, "drawing figures");

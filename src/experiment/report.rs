@@ -158,7 +158,7 @@ pub(super) fn report_md(s: &Scenario, o: &RunOutcome, opts: &RunOptions) -> Stri
     if !s.description.is_empty() {
         let _ = writeln!(r, "{}\n", markdown_text(&s.description));
     }
-    r += &generation_md(s, g);
+    r += &crate::generate::summary::GenerationSummary::of(g, s).markdown();
     r += &coverage_md(s, g);
     r += &stage_times_md(g, o);
     r += &training_md(s, o, opts);
@@ -169,61 +169,6 @@ pub(super) fn report_md(s: &Scenario, o: &RunOutcome, opts: &RunOptions) -> Stri
         r += &super::area::markdown(a);
     }
     r += &figures_md();
-    r
-}
-
-/// Samples, survival and rows, and the tiles short of rows.
-fn generation_md(s: &Scenario, g: &Generated) -> String {
-    let mut r = String::new();
-    let _ = writeln!(r, "## Generation\n");
-    let _ = writeln!(r, "| quantity | value |\n|---|---|");
-    let _ = writeln!(r, "| executor | {} |", g.backend);
-    let _ = writeln!(r, "| seed | {} |", g.seed);
-    let _ = writeln!(r, "| active tiles | {} |", g.grid.active_count());
-    let _ = writeln!(
-        r,
-        "| samples drawn | {} generation + {} refinement + {} repair |",
-        g.generation_samples, g.refinement_samples, g.repair_samples
-    );
-    let _ = writeln!(
-        r,
-        "| sampling rate | {:.1} M samples/s ({:.2} s in the sampler) |",
-        g.samples_per_second() / 1e6,
-        g.sampling_seconds
-    );
-    let _ = writeln!(
-        r,
-        "| feasible | {:.3} % of generation samples |",
-        100.0 * g.feasible_fraction
-    );
-    let _ = writeln!(
-        r,
-        "| survival of the first smoothing | {:.2} % of pooled samples (paper: 1 to 3 %) |",
-        g.survival_pct
-    );
-    let _ = writeln!(
-        r,
-        "| survival of the last smoothing | {:.2} % |",
-        g.final_survival_pct
-    );
-    let _ = writeln!(
-        r,
-        "| rows | {} ({} per tile) |",
-        g.rows.len(),
-        s.smoothing.keep
-    );
-    let short = g.short_tiles();
-    let _ = writeln!(r, "| tiles short of rows | {} |", short.len());
-    for t in short {
-        let _ = writeln!(
-            r,
-            "| &nbsp; tile ({}, {}) | {} rows: {} |",
-            t.col,
-            t.row,
-            t.kept,
-            t.shortfall.map_or("", |x| x.as_str())
-        );
-    }
     r
 }
 

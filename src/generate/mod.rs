@@ -6,6 +6,7 @@ mod refine;
 mod repair;
 mod select;
 mod start;
+pub mod summary;
 
 pub use fill::{ROUND, round_size};
 pub use select::{Row, Shortfall, TileReport, TileState};
