@@ -94,7 +94,7 @@ pub fn check_options(
     position_weight: f64,
 ) -> Result<(), super::NnError> {
     let fail = |m: String| Err(super::NnError::Options(m));
-    let max = super::position::MAX_WEIGHT;
+    let max = super::MAX_WEIGHT;
     if !(0.0..=max).contains(&weight) {
         return fail(format!(
             "--clearance-weight must be a number in [0, {max}], not {weight}"

@@ -23,6 +23,12 @@ pub const DEFAULT_HIDDEN: usize = 19;
 pub const DEFAULT_RUNS: usize = 3;
 /// Maximum training epochs by default (Matlab's 1000).
 pub const DEFAULT_MAX_EPOCHS: usize = 1000;
+
+/// The largest end-point or clearance weight accepted: 50 times `run`'s end-point default.
+/// Beyond it the angle residuals no longer count, and the fit loses the pose family the
+/// rows teach (a weight of 1e300 gave a network 20 times worse). Here, for both terms, so
+/// that neither term's file reaches into the other's.
+pub const MAX_WEIGHT: f64 = 1000.0;
 pub use history::History;
 pub use json::TrainingInfo;
 pub use mlp::{Batch, Forward, GaussNewton, Mlp, Scaling};

@@ -82,19 +82,15 @@ impl PositionTerm {
 
 /// A weight is a finite number >= 0.
 pub fn check_weight(w: f64) -> Result<(), super::NnError> {
-    if (0.0..=MAX_WEIGHT).contains(&w) {
+    if (0.0..=super::MAX_WEIGHT).contains(&w) {
         Ok(())
     } else {
         Err(super::NnError::Options(format!(
-            "--position-weight must be a number in [0, {MAX_WEIGHT}], not {w}"
+            "--position-weight must be a number in [0, {}], not {w}",
+            super::MAX_WEIGHT
         )))
     }
 }
-
-/// The largest end-point or clearance weight accepted: 50 times `run`'s end-point default.
-/// Beyond it the angle residuals no longer count, and the fit loses the pose family the
-/// rows teach (a weight of 1e300 gave a network 20 times worse).
-pub const MAX_WEIGHT: f64 = 1000.0;
 
 /// A batch's end points, beside its scaled rows.
 #[derive(Clone, Debug)]
