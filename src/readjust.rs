@@ -47,7 +47,8 @@ fn wrap(a: f64) -> f64 {
     if w <= -PI { w + 2.0 * PI } else { w }
 }
 
-fn distance(a: [f64; 2], b: [f64; 2]) -> f64 {
+/// Distance between two points (the end-point error of a pose).
+pub(crate) fn distance(a: [f64; 2], b: [f64; 2]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
 

@@ -1,9 +1,10 @@
 //! What the solver answers: a target's [`Solution`], its [`Status`] and the [`Step`] that
 //! gave it, and the search that keeps the best pose found while the steps run.
 
+use super::Solver;
 use super::push::{EXACT, Reached};
-use super::{Solver, distance};
 use crate::check::Rule;
+use crate::readjust::distance;
 
 /// What became of one target.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]

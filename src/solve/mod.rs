@@ -42,7 +42,7 @@ pub use push::EXACT;
 
 use crate::check::Checker;
 use crate::nn::{Dataset, Mlp, NnError};
-use crate::readjust;
+use crate::readjust::{self, distance};
 use crate::scenario::{Grid, Scenario};
 use penalty::Penalty;
 use push::{Reached, Readjuster};
@@ -419,10 +419,6 @@ impl Solver {
         search.offer(r, Step::WarmStart);
         search.finish()
     }
-}
-
-pub(crate) fn distance(a: [f64; 2], b: [f64; 2]) -> f64 {
-    (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
 fn joint_distance2(a: &[f64], b: &[f64]) -> f64 {
