@@ -27,7 +27,9 @@ impl Classified for crate::nn::NnError {
     fn is_bad_input(&self) -> bool {
         !matches!(
             self,
-            crate::nn::NnError::Diverged { .. } | crate::nn::NnError::NonFiniteOutput { .. }
+            crate::nn::NnError::Diverged { .. }
+                | crate::nn::NnError::NonFiniteOutput { .. }
+                | crate::nn::NnError::Cancelled
         )
     }
 }

@@ -56,6 +56,12 @@ pub trait Progress: Sync {
     fn advance(&self, _done: u64, _message: &str) {}
     fn finish(&self) {}
     fn note(&self, _line: &str) {}
+    /// Whether the caller asked the work to stop (the Python package's Ctrl-C; the binary
+    /// ends on a signal instead). Long loops look between rounds and epochs, within a
+    /// fraction of a second, and return their `Cancelled` error; nothing is written after.
+    fn cancelled(&self) -> bool {
+        false
+    }
 }
 
 /// Reports nothing.

@@ -69,6 +69,24 @@ pub struct RunOptions {
     pub area: crate::solve::area::AreaOptions,
 }
 
+impl Default for RunOptions {
+    /// `preselect run`'s defaults (the Python package's `run` too).
+    fn default() -> Self {
+        Self {
+            methods: vec![Method::Br, Method::Lm],
+            runs: crate::nn::DEFAULT_RUNS,
+            hidden: crate::nn::DEFAULT_HIDDEN,
+            epochs: crate::nn::DEFAULT_MAX_EPOCHS,
+            train_seed: 1,
+            position_weight: DEFAULT_POSITION_WEIGHT,
+            position_epochs: crate::nn::position::DEFAULT_EPOCHS,
+            clearance_weight: DEFAULT_CLEARANCE_WEIGHT,
+            clearance_margin: None,
+            area: crate::solve::area::AreaOptions::default(),
+        }
+    }
+}
+
 pub struct RunOutcome {
     pub generated: Generated,
     pub nets: Vec<TrainedNet>,
@@ -100,6 +118,18 @@ pub enum RunError {
         path: String,
         source: std::io::Error,
     },
+    #[error("run cancelled")]
+    Cancelled,
+}
+
+/// Err([`RunError::Cancelled`]) once the caller asked the run to stop: looked at between
+/// stages (generation and training look within theirs).
+fn go_on(progress: &dyn Progress) -> Result<(), RunError> {
+    if progress.cancelled() {
+        Err(RunError::Cancelled)
+    } else {
+        Ok(())
+    }
 }
 
 pub(crate) fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {
@@ -129,6 +159,7 @@ pub fn run(
     );
     let t = Instant::now();
     let g = generate::generate(s, backend, progress)?;
+    go_on(progress)?;
     let mut files = dataset::write_all(dir, &g, s).map_err(io_error(dir))?;
     timed(&mut stages, "generation", t);
     progress.note(&format!(
@@ -143,6 +174,7 @@ pub fn run(
     files.extend(trained.files);
     timed(&mut stages, "training", t);
     let (nets, best) = (trained.nets, trained.best);
+    go_on(progress)?;
     progress.stage(
         Stage::Check,
         &format!("checking poses every {DENSE_STEP} units along the path"),
@@ -156,11 +188,13 @@ pub fn run(
     let t = Instant::now();
     let readjusted = check::readjust_path(s, &nets[chosen]);
     timed(&mut stages, "readjustment", t);
+    go_on(progress)?;
     let t = Instant::now();
     let area = area::area(s, &nets[chosen], dir, &o.area, progress)?;
     if area.is_some() {
         timed(&mut stages, "area", t);
     }
+    go_on(progress)?;
     progress.stage(Stage::Figures, "drawing figures");
     let t = Instant::now();
     files.extend(figures::draw(s, &g, &nets, chosen, &dense, dir)?);

@@ -69,6 +69,12 @@ pub(super) fn fill(
     let mut next = 0u64;
     let mut round = 0;
     while drawn < budget && !pools.all_full() {
+        if let Err(e) = super::go_on(progress) {
+            for (ticket, _) in in_flight {
+                backend.discard(ticket);
+            }
+            return Err(e);
+        }
         while in_flight.len() < backend.rounds_ahead(ROUND) && next < budget {
             let count = round_size(round).min(budget - next);
             round += 1;

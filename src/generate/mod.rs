@@ -217,6 +217,17 @@ pub enum GenerateError {
         "no feasible sample landed in any active tile in {samples} samples; check the arm's reach and the obstacles, or raise sampling.budget"
     )]
     NothingFeasible { samples: u64 },
+    #[error("generation cancelled")]
+    Cancelled,
+}
+
+/// Err([`GenerateError::Cancelled`]) once the caller asked the work to stop.
+pub(crate) fn go_on(progress: &dyn Progress) -> Result<(), GenerateError> {
+    if progress.cancelled() {
+        Err(GenerateError::Cancelled)
+    } else {
+        Ok(())
+    }
 }
 
 /// The chain `auto` would lay along the path: generation's pools sampled, the best start's
@@ -241,7 +252,9 @@ pub fn generate(
     let t0 = Instant::now();
     let filled = fill::fill(s, &grid, backend, progress)?;
     let sampling = t0.elapsed().as_secs_f64();
+    go_on(progress)?;
     let refined = refine::smooth_and_refine(s, &grid, backend, &filled, progress)?;
+    go_on(progress)?;
     let t3 = Instant::now();
     let selected = select::select(s, &grid, &filled, &refined);
     let start_question = match s.smoothing.start {

@@ -49,6 +49,7 @@ pub(super) fn smooth_and_refine(
         passes(s, &rules, filled, pools, start, chain, repair, progress)
     };
     let mut out = pass(filled.sorted(), start, None, &mut repair)?;
+    super::go_on(progress)?;
     out.smoothing_seconds += t.elapsed().as_secs_f64() - out.wall_seconds;
     let mut chain = None;
     let seams = |sm: &Smoothed| path_seams(s, grid, sm);
@@ -137,6 +138,7 @@ fn passes(
     let (mut refinement_samples, mut refinement_sampling_seconds) = (0u64, 0.0);
     let mut merged_total = pooled_total;
     for round in 0..s.refinement.rounds {
+        super::go_on(progress)?;
         let t = Instant::now();
         let (merged, samples) = refinement_round(s, &smoothed, repair, round, progress)?;
         refinement_sampling_seconds += t.elapsed().as_secs_f64();

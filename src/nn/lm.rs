@@ -55,6 +55,7 @@ pub(crate) fn levenberg_marquardt(
     s: &LmSettings,
     bayes: bool,
     on_epoch: &mut dyn FnMut(&EpochRecord),
+    stop: &dyn Fn() -> bool,
 ) -> TrainingOutcome {
     debug_assert!(!(bayes && val.is_some()), "trainbr uses no validation set");
     let n_res = train.residuals() as f64;
@@ -73,6 +74,9 @@ pub(crate) fn levenberg_marquardt(
             gradient_norm,
             validation: watch.as_ref().map(|v| v.last),
         });
+        if stop() {
+            break StopReason::UserStop;
+        }
         let fails = watch.as_ref().map(|v| v.fails);
         if let Some(stop) = stop_reason(s, epoch, performance, gradient_norm, lm.mu, fails) {
             break stop;

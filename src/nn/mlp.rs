@@ -235,24 +235,42 @@ impl Mlp {
     /// a saved network reproduces bit for bit. ([`tansig`] is tanh to a few ulp, so another
     /// program using tanh agrees to about 1e-15.)
     pub fn predict(&self, p: [f64; 2]) -> Vec<f64> {
-        let hidden = self.hidden_layer(p);
-        (0..self.outputs())
-            .map(|k| {
-                let y =
-                    (0..self.hidden()).fold(self.b2[k], |acc, j| acc + self.w2[(k, j)] * hidden[j]);
-                self.output_scaling.unscale(k, y)
-            })
-            .collect()
+        let mut out = vec![0.0; self.outputs()];
+        self.predict_into(p, &mut out);
+        out
+    }
+
+    /// [`Mlp::predict`] into `out` (one per output), allocating nothing: for batches. Each
+    /// output sums its bias and then the hidden terms in order, so the two agree bit for bit.
+    pub fn predict_into(&self, p: [f64; 2], out: &mut [f64]) {
+        let u = self.scaled_input(p);
+        let n = self.outputs();
+        out[..n].copy_from_slice(&self.b2.as_slice()[..n]);
+        for j in 0..self.hidden() {
+            let h = tansig(self.w1[(j, 0)] * u[0] + self.w1[(j, 1)] * u[1] + self.b1[j]);
+            for k in 0..n {
+                out[k] += self.w2[(k, j)] * h;
+            }
+        }
+        for (k, y) in out[..n].iter_mut().enumerate() {
+            *y = self.output_scaling.unscale(k, *y);
+        }
+    }
+
+    /// [`Mlp::pose`] into `out`, allocating nothing.
+    pub fn pose_into(&self, p: [f64; 2], limits: &[f64], out: &mut [f64]) {
+        self.predict_into(p, out);
+        for (b, l) in out.iter_mut().zip(limits) {
+            *b = b.clamp(-l, *l);
+        }
     }
 
     /// The pose the arm takes for an end point: the network's angles held to the joint
     /// limits (radians, one per joint), as a controller must command them. Near the edge of
     /// the area a fit can overshoot a limit the data only touches.
     pub fn pose(&self, p: [f64; 2], limits: &[f64]) -> Vec<f64> {
-        let mut beta = self.predict(p);
-        for (b, l) in beta.iter_mut().zip(limits) {
-            *b = b.clamp(-l, *l);
-        }
+        let mut beta = vec![0.0; self.outputs()];
+        self.pose_into(p, limits, &mut beta);
         beta
     }
 

@@ -92,6 +92,9 @@ pub enum NnError {
         "no path point of scenario `{scenario}` lies in its tile grid, so no tile is near the path"
     )]
     PathOutsideGrid { scenario: String },
+    /// The caller stopped the training ([`crate::progress::Progress::cancelled`]).
+    #[error("training cancelled")]
+    Cancelled,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -128,6 +131,8 @@ pub enum StopReason {
     MinGradient,
     MaxMu,
     Validation,
+    /// The caller asked the training to stop (Matlab's Stop Training button).
+    UserStop,
 }
 
 impl std::fmt::Display for StopReason {
@@ -138,6 +143,7 @@ impl std::fmt::Display for StopReason {
             StopReason::MinGradient => "minimum gradient reached",
             StopReason::MaxMu => "maximum mu reached",
             StopReason::Validation => "validation stop",
+            StopReason::UserStop => "user stop",
         })
     }
 }
@@ -371,6 +377,17 @@ pub fn train(
     opts: &TrainOptions,
     on_epoch: &mut dyn FnMut(&EpochRecord),
 ) -> Result<TrainReport, NnError> {
+    train_until(net, data, opts, on_epoch, &|| false)
+}
+
+/// [`train`], ending with [`NnError::Cancelled`] at the first epoch where `stop` holds.
+pub fn train_until(
+    net: &mut Mlp,
+    data: &Dataset,
+    opts: &TrainOptions,
+    on_epoch: &mut dyn FnMut(&EpochRecord),
+    stop: &dyn Fn() -> bool,
+) -> Result<TrainReport, NnError> {
     check_inputs(net, data, opts)?;
     let start = Instant::now();
     let (train_rows, val_rows, test_rows) = if opts.validation {
@@ -380,7 +397,7 @@ pub fn train(
     };
     let rows = [train_rows, val_rows, test_rows];
     let plain = Batches::new(net, data, &rows, None);
-    let mut outcome = run_method(net, &plain, opts.method, opts.epochs, on_epoch);
+    let mut outcome = run_method(net, &plain, opts.method, opts.epochs, on_epoch, stop);
     let position = opts.active_position();
     let train_data = data.subset(&rows[0]);
     let (batches, verdict) = match position {
@@ -388,11 +405,14 @@ pub fn train(
         Some(p) => {
             let both = Batches::new(net, data, &rows, Some(p));
             let (verdict, second) =
-                end_point_stage(net, &both, &train_data, p, opts, outcome.epochs, on_epoch);
+                end_point_stage(net, &both, &train_data, p, opts, outcome.epochs, on_epoch, stop);
             outcome = outcome.then(second);
             (both, Some(verdict))
         }
     };
+    if outcome.stop == StopReason::UserStop {
+        return Err(NnError::Cancelled);
+    }
     let seconds = start.elapsed().as_secs_f64();
     let performance = angle_mse(net, &batches.train);
     if !performance.is_finite() || net.params().iter().any(|w| !w.is_finite()) {
@@ -460,6 +480,7 @@ fn end_point_stage(
     opts: &TrainOptions,
     offset: usize,
     on_epoch: &mut dyn FnMut(&EpochRecord),
+    stop: &dyn Fn() -> bool,
 ) -> (safeguard::StageVerdict, TrainingOutcome) {
     let fit = |net: &Mlp| safeguard::Fit {
         angle_mse: angle_mse(net, &both.train),
@@ -473,7 +494,7 @@ fn end_point_stage(
                 ..*r
             })
         }
-    });
+    }, stop);
     let v = safeguard::judge(before, fit(net));
     if !v.kept {
         net.set_params(&first);
@@ -513,20 +534,21 @@ fn run_method(
     method: Method,
     epochs: usize,
     on_epoch: &mut dyn FnMut(&EpochRecord),
+    stop: &dyn Fn() -> bool,
 ) -> TrainingOutcome {
     let val = b.val.as_ref();
     match method {
         Method::Lm => {
             let settings = lm::LmSettings::trainlm(epochs);
-            lm::levenberg_marquardt(net, &b.train, val, &settings, false, on_epoch)
+            lm::levenberg_marquardt(net, &b.train, val, &settings, false, on_epoch, stop)
         }
         Method::Br => {
             let settings = lm::LmSettings::trainbr(epochs);
-            lm::levenberg_marquardt(net, &b.train, None, &settings, true, on_epoch)
+            lm::levenberg_marquardt(net, &b.train, None, &settings, true, on_epoch, stop)
         }
         Method::Scg => {
             let settings = scg::ScgSettings::trainscg(epochs);
-            scg::scaled_conjugate_gradient(net, &b.train, val, &settings, on_epoch)
+            scg::scaled_conjugate_gradient(net, &b.train, val, &settings, on_epoch, stop)
         }
     }
 }

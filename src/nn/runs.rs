@@ -4,7 +4,7 @@
 use super::json::TrainingInfo;
 use super::{
     Dataset, EpochRecord, History, Method, Mlp, NnError, PositionTerm, TrainOptions, TrainReport,
-    new_network, train,
+    new_network, train_until,
 };
 use crate::progress::Progress;
 
@@ -78,9 +78,12 @@ pub fn train_runs(
         let mut net = new_network(data, plan.hidden, seed)?;
         let label = format!("{} run {run}/{}", plan.method, plan.runs);
         progress.start(&label, "epochs", plan.max_epochs() as u64);
-        let report = train(&mut net, data, &plan.options(seed), &mut |r| {
+        let on_epoch = &mut |r: &EpochRecord| {
             history.push(plan.method, run, r);
             progress.advance(r.epoch as u64, &epoch_message(r));
+        };
+        let report = train_until(&mut net, data, &plan.options(seed), on_epoch, &|| {
+            progress.cancelled()
         })?;
         progress.finish();
         let trained = TrainedRun {

@@ -45,6 +45,7 @@ pub(crate) fn scaled_conjugate_gradient(
     val: Option<&Batch>,
     s: &ScgSettings,
     on_epoch: &mut dyn FnMut(&EpochRecord),
+    stop: &dyn Fn() -> bool,
 ) -> TrainingOutcome {
     let mut scg = Iterate::new(net, train, s);
     let mut watch = val.map(|v| Watch::new(net, v));
@@ -59,6 +60,9 @@ pub(crate) fn scaled_conjugate_gradient(
             gradient_norm,
             validation: watch.as_ref().map(|v| v.last),
         });
+        if stop() {
+            break StopReason::UserStop;
+        }
         let fails = watch.as_ref().map(|v| v.fails);
         if let Some(stop) = stop_reason(s, epoch, scg.perf, gradient_norm, fails) {
             break stop;
