@@ -42,7 +42,13 @@ impl Dataset {
     /// Each row's tile as (column, row), (N, 2) int64.
     #[getter]
     fn tile<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<i64>>> {
-        let flat: Vec<i64> = self.rows.tiles.iter().flatten().map(|&v| v as i64).collect();
+        let flat: Vec<i64> = self
+            .rows
+            .tiles
+            .iter()
+            .flatten()
+            .map(|&v| v as i64)
+            .collect();
         let a = numpy::ndarray::Array2::from_shape_vec((self.rows.tiles.len(), 2), flat)
             .map_err(|e| bad(e.to_string()))?;
         Ok(PyArray2::from_owned_array(py, a))
@@ -70,10 +76,12 @@ impl Dataset {
         self.rows.outputs
     }
 
+    /// Rows.
     fn __len__(&self) -> usize {
         self.rows.rows()
     }
 
+    /// Rows, joints and tiles.
     fn __repr__(&self) -> String {
         format!(
             "Dataset({} rows, {} joints, {} tiles)",
@@ -119,9 +127,7 @@ pub fn backend_choice(name: &str) -> PyResult<BackendChoice> {
         "auto" => Ok(BackendChoice::Auto),
         "gpu" => Ok(BackendChoice::Gpu),
         "cpu" => Ok(BackendChoice::Cpu),
-        _ => Err(bad(format!(
-            "backend: `{name}` is none of auto, gpu, cpu"
-        ))),
+        _ => Err(bad(format!("backend: `{name}` is none of auto, gpu, cpu"))),
     }
 }
 

@@ -105,6 +105,7 @@ impl Network {
         py.import("json")?.call_method1("loads", (text,))
     }
 
+    /// Shape, method, run, epochs and fit.
     fn __repr__(&self) -> String {
         format!(
             "Network(2-{}-{}, {} run {}, {} epochs, mse {:.4e})",
@@ -136,8 +137,7 @@ fn position_term(
     epochs: usize,
 ) -> PyResult<Option<PositionTerm>> {
     let Some(s) = scenario else {
-        if position_weight.is_some_and(|w| w != 0.0) || clearance_weight.is_some_and(|w| w != 0.0)
-        {
+        if position_weight.is_some_and(|w| w != 0.0) || clearance_weight.is_some_and(|w| w != 0.0) {
             return Err(bad(
                 "position_weight and clearance_weight need scenario= (the end-point term needs the arm's links and obstacles)",
             ));

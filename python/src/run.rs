@@ -2,7 +2,8 @@
 //! only when everything is written (an interrupted run leaves the folder as it was).
 
 use crate::dataset::{backend_choice, seeded};
-use crate::errors::{classified, failure};
+use crate::errors::{bad, classified, failure};
+use crate::network::method;
 use crate::scenario::Scenario;
 use crate::work;
 use preselect::experiment::{self, RunOptions};
@@ -11,8 +12,8 @@ use preselect::sampling::Backend;
 use pyo3::prelude::*;
 use std::path::PathBuf;
 
-/// Generates the training set of `scenario`, trains `run`'s networks (3 runs each of br
-/// and lm), checks and readjusts the path, measures the solver over the area and draws
+/// Generates the training set of `scenario`, trains `run`'s networks (`runs` of each of
+/// `methods`: "br", "lm", "scg"), checks and readjusts the path, measures the solver over the area and draws
 /// the figures, as `preselect run --out OUT` does: the same files in `out`.
 ///
 /// `out` is replaced as a whole when all is done, and refused (ValueError) where it holds
@@ -21,6 +22,7 @@ use std::path::PathBuf;
 /// a fraction of a second and leaves `out` as it was.
 #[pyfunction]
 #[pyo3(signature = (scenario, out, backend = "auto", seed = None, threads = None,
+    methods = vec!["br".to_string(), "lm".to_string()], runs = preselect::nn::DEFAULT_RUNS,
     area_targets = 2000, progress = None))]
 pub fn run(
     py: Python<'_>,
@@ -29,12 +31,26 @@ pub fn run(
     backend: &str,
     seed: Option<u64>,
     threads: Option<usize>,
+    methods: Vec<String>,
+    runs: usize,
     area_targets: usize,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Py<PyAny>> {
     let choice = backend_choice(backend)?;
     let s = seeded(scenario, seed);
-    let mut options = RunOptions::default();
+    let mut options = RunOptions {
+        methods: methods.iter().map(|m| method(m)).collect::<PyResult<_>>()?,
+        runs,
+        ..RunOptions::default()
+    };
+    if options.methods.is_empty() || runs == 0 {
+        return Err(bad("methods and runs: at least one method and one run"));
+    }
+    for (i, m) in options.methods.iter().enumerate() {
+        if options.methods[..i].contains(m) {
+            return Err(bad(format!("methods: `{m}` is given twice")));
+        }
+    }
     options.area.targets = area_targets;
     let target = resolve_out(&out).map_err(classified)?;
     check_replaceable(&target).map_err(classified)?;

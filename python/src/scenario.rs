@@ -22,14 +22,12 @@ impl Scenario {
     /// A built-in scenario by name (`Scenario.builtin_names()` lists them).
     #[staticmethod]
     fn builtin(name: &str) -> PyResult<Self> {
-        builtin(name)
-            .map(|inner| Self { inner })
-            .ok_or_else(|| {
-                bad(format!(
-                    "`{name}` is not a built-in scenario ({})",
-                    BUILTIN_NAMES.join(", ")
-                ))
-            })
+        builtin(name).map(|inner| Self { inner }).ok_or_else(|| {
+            bad(format!(
+                "`{name}` is not a built-in scenario ({})",
+                BUILTIN_NAMES.join(", ")
+            ))
+        })
     }
 
     /// The names `Scenario.builtin` takes.
@@ -56,9 +54,9 @@ impl Scenario {
                 )))
             }
         } else {
-            let path: PathBuf = source.extract().map_err(|_| {
-                bad("source: expected a path (str or os.PathLike) or TOML text")
-            })?;
+            let path: PathBuf = source
+                .extract()
+                .map_err(|_| bad("source: expected a path (str or os.PathLike) or TOML text"))?;
             Inner::from_file(&path)
         };
         inner.map(|inner| Self { inner }).map_err(classified)
@@ -69,11 +67,13 @@ impl Scenario {
         self.inner.to_toml()
     }
 
+    /// The scenario's name.
     #[getter]
     fn name(&self) -> &str {
         &self.inner.name
     }
 
+    /// One line on what it is.
     #[getter]
     fn description(&self) -> &str {
         &self.inner.description
@@ -130,6 +130,7 @@ impl Scenario {
         self.inner.sampling.seed
     }
 
+    /// Name, arm, area, obstacles and path in one line.
     fn __repr__(&self) -> String {
         let s = &self.inner;
         format!(
@@ -149,7 +150,7 @@ impl Scenario {
 /// A polyline as a (k, 2) float64 array.
 pub fn points<'py>(py: Python<'py>, v: &[[f64; 2]]) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let flat: Vec<f64> = v.iter().flatten().copied().collect();
-    Ok(numpy::ndarray::Array2::from_shape_vec((v.len(), 2), flat)
+    numpy::ndarray::Array2::from_shape_vec((v.len(), 2), flat)
         .map_err(|e| bad(e.to_string()))
-        .map(|a| PyArray2::from_owned_array(py, a))?)
+        .map(|a| PyArray2::from_owned_array(py, a))
 }

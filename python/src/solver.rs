@@ -128,8 +128,8 @@ impl Solver {
             .map(|r| [r[0], r[1]])
             .collect();
         let inner = &self.inner;
-        let path = work::run(py, None, |_| inner.solve_path(&polyline, step))?
-            .map_err(classified)?;
+        let path =
+            work::run(py, None, |_| inner.solve_path(&polyline, step))?.map_err(classified)?;
         path_dict(py, &path, self.inner.scenario().n_links())
     }
 }
@@ -144,8 +144,14 @@ fn solutions<'py>(py: Python<'py>, s: &[&Solution], n: usize) -> PyResult<Bound<
     d.set_item("error", PyArray1::from_vec(py, error))?;
     let np = py.import("numpy")?;
     let strings = |v: Vec<&str>| np.call_method1("array", (v, "U"));
-    d.set_item("status", strings(s.iter().map(|x| x.status.as_str()).collect())?)?;
-    let method = s.iter().map(|x| x.method.map_or("", |m| m.as_str())).collect();
+    d.set_item(
+        "status",
+        strings(s.iter().map(|x| x.status.as_str()).collect())?,
+    )?;
+    let method = s
+        .iter()
+        .map(|x| x.method.map_or("", |m| m.as_str()))
+        .collect();
     d.set_item("method", strings(method)?)?;
     let iterations: Vec<i64> = s.iter().map(|x| x.iterations as i64).collect();
     d.set_item("iterations", PyArray1::from_vec(py, iterations))?;
@@ -184,4 +190,3 @@ fn path_dict<'py>(py: Python<'py>, p: &PathSolution, n: usize) -> PyResult<Bound
     d.set_item("seams", seams)?;
     Ok(d)
 }
-

@@ -8,7 +8,7 @@ use preselect::progress::Progress;
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender, channel};
+use std::sync::mpsc::{Receiver, Sender, channel};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -87,7 +87,9 @@ pub fn run<T: Send>(
     if let Some(e) = interrupted {
         return Err(e);
     }
-    result.map_err(|_| PyRuntimeError::new_err("preselect: the work panicked (a bug; please report it)"))
+    result.map_err(|_| {
+        PyRuntimeError::new_err("preselect: the work panicked (a bug; please report it)")
+    })
 }
 
 /// Until `done`, hands events to `sink` and looks for signals; the first error a signal
@@ -100,10 +102,8 @@ fn wait(
 ) -> Option<PyErr> {
     let mut interrupted = None;
     loop {
-        let first = match rx.recv_timeout(POLL) {
-            Ok(e) => Some(e),
-            Err(RecvTimeoutError::Timeout | RecvTimeoutError::Disconnected) => None,
-        };
+        // A timeout: nothing to hand on (a worker that panicked sends no Done; `done` says).
+        let first = rx.recv_timeout(POLL).ok();
         let mut events: Vec<Event> = first.into_iter().chain(rx.try_iter()).collect();
         let returned = events.iter().any(|e| matches!(e, Event::Done));
         events.retain(|e| !matches!(e, Event::Done));

@@ -404,8 +404,16 @@ pub fn train_until(
         None => (plain, None),
         Some(p) => {
             let both = Batches::new(net, data, &rows, Some(p));
-            let (verdict, second) =
-                end_point_stage(net, &both, &train_data, p, opts, outcome.epochs, on_epoch, stop);
+            let (verdict, second) = end_point_stage(
+                net,
+                &both,
+                &train_data,
+                p,
+                opts,
+                outcome.epochs,
+                on_epoch,
+                stop,
+            );
             outcome = outcome.then(second);
             (both, Some(verdict))
         }
@@ -487,14 +495,21 @@ fn end_point_stage(
         end_point_rms: end_point_rms(net, train_data, &p.links),
     };
     let (first, before) = (net.params(), fit(net));
-    let second = run_method(net, both, opts.method, p.epochs, &mut |r| {
-        if r.epoch > 0 {
-            on_epoch(&EpochRecord {
-                epoch: r.epoch + offset,
-                ..*r
-            })
-        }
-    }, stop);
+    let second = run_method(
+        net,
+        both,
+        opts.method,
+        p.epochs,
+        &mut |r| {
+            if r.epoch > 0 {
+                on_epoch(&EpochRecord {
+                    epoch: r.epoch + offset,
+                    ..*r
+                })
+            }
+        },
+        stop,
+    );
     let v = safeguard::judge(before, fit(net));
     if !v.kept {
         net.set_params(&first);
