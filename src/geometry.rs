@@ -161,3 +161,112 @@ impl AboveBox {
         }
     }
 }
+
+/// Signed distance from `q` to a convex counter-clockwise polygon and its gradient (unit).
+pub fn signed_distance(poly: &[[f64; 2]], q: [f64; 2]) -> (f64, [f64; 2]) {
+    let n = poly.len();
+    let (mut best_in, mut normal_in) = (f64::NEG_INFINITY, [0.0, 0.0]);
+    let (mut best_out, mut dir_out) = (f64::INFINITY, [0.0, 0.0]);
+    let mut inside = true;
+    for i in 0..n {
+        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+        let len = ex.hypot(ey);
+        let normal = [ey / len, -ex / len];
+        let o = normal[0] * (q[0] - a[0]) + normal[1] * (q[1] - a[1]);
+        if o > 0.0 {
+            inside = false;
+        }
+        if o > best_in {
+            (best_in, normal_in) = (o, normal);
+        }
+        let t = (((q[0] - a[0]) * ex + (q[1] - a[1]) * ey) / (len * len)).clamp(0.0, 1.0);
+        let (dx, dy) = (q[0] - a[0] - t * ex, q[1] - a[1] - t * ey);
+        let d = dx.hypot(dy);
+        if d < best_out {
+            best_out = d;
+            dir_out = if d > 0.0 { [dx / d, dy / d] } else { normal };
+        }
+    }
+    if inside {
+        (best_in, normal_in)
+    } else {
+        (best_out, dir_out)
+    }
+}
+
+/// Signed clearance of link ab from a convex polygon, the link's point that attains it and
+/// the unit direction in which moving that point gains clearance. Apart, the distance: the
+/// least of the ends' distances to the polygon and the vertices' to the link. Crossing,
+/// minus the depth, the shortest translation that separates them (separating axes: each
+/// edge's outward normal, and the link's normal either way). Both reach 0 at touching, so
+/// the residual is continuous.
+pub fn link_clearance(poly: &[[f64; 2]], a: [f64; 2], b: [f64; 2]) -> (f64, [f64; 2], [f64; 2]) {
+    let (da, ga) = signed_distance(poly, a);
+    let (db, gb) = signed_distance(poly, b);
+    let n = poly.len();
+    let crossing =
+        da <= 0.0 || db <= 0.0 || (0..n).any(|i| meets(a, b, poly[i], poly[(i + 1) % n]));
+    if crossing {
+        return depth(poly, a, b);
+    }
+    let mut best = if da <= db { (da, a, ga) } else { (db, b, gb) };
+    let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+    let len2 = ex * ex + ey * ey;
+    for v in poly {
+        let t = (((v[0] - a[0]) * ex + (v[1] - a[1]) * ey) / len2).clamp(0.0, 1.0);
+        let q = [a[0] + t * ex, a[1] + t * ey];
+        let (dx, dy) = (q[0] - v[0], q[1] - v[1]);
+        let d = dx.hypot(dy);
+        if d < best.0 {
+            best = (d, q, [dx / d, dy / d]);
+        }
+    }
+    best
+}
+
+/// The sampler's own test of a link meeting an edge (`geometry::segments_intersect`, exact
+/// on f32), so that crossing means what it means to F3.
+fn meets(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
+    let f = |p: [f64; 2]| [p[0] as f32, p[1] as f32];
+    segments_intersect(f(a), f(b), f(c), f(d), 0.0)
+}
+
+/// Minus the separating depth of a link that crosses the polygon (see [`link_clearance`]).
+fn depth(poly: &[[f64; 2]], a: [f64; 2], b: [f64; 2]) -> (f64, [f64; 2], [f64; 2]) {
+    let n = poly.len();
+    let dot = |u: [f64; 2], v: [f64; 2]| u[0] * v[0] + u[1] * v[1];
+    let mut best = (f64::INFINITY, a, [0.0, 0.0]);
+    for i in 0..n {
+        let (p, q) = (poly[i], poly[(i + 1) % n]);
+        let len = (q[0] - p[0]).hypot(q[1] - p[1]);
+        let normal = [(q[1] - p[1]) / len, -(q[0] - p[0]) / len];
+        // Move the link out along the normal until its lower end clears the edge's line.
+        let (low, end) = if dot(normal, a) <= dot(normal, b) {
+            (dot(normal, a), a)
+        } else {
+            (dot(normal, b), b)
+        };
+        let d = dot(normal, p) - low;
+        if d < best.0 {
+            best = (d, end, normal);
+        }
+    }
+    let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+    let len = ex.hypot(ey);
+    for m in [[-ey / len, ex / len], [ey / len, -ex / len]] {
+        // Move the link along m until every vertex lies behind its line; the point that
+        // moves is the foot of the last vertex to pass.
+        let v = poly
+            .iter()
+            .copied()
+            .max_by(|u, w| dot(m, *u).total_cmp(&dot(m, *w)))
+            .expect("a polygon has vertices");
+        let d = dot(m, v) - dot(m, a);
+        if d < best.0 {
+            let t = ((v[0] - a[0]) * ex + (v[1] - a[1]) * ey) / (len * len);
+            best = (d, [a[0] + t * ex, a[1] + t * ey], m);
+        }
+    }
+    (-best.0, best.1, best.2)
+}

@@ -1129,6 +1129,7 @@ fn shortfall(net: &Mlp, data: &Dataset, links: &[f64], rect: &[[f64; 2]], margin
         margin,
         obstacles: vec![rect.to_vec()],
         above: Vec::new(),
+        limits: Vec::new(),
     };
     let mut hinges = Vec::new();
     for (s, &x) in data.inputs.iter().enumerate() {
@@ -1171,6 +1172,7 @@ fn the_clearance_term_keeps_the_networks_poses_clear() {
                         margin: 1.0,
                         obstacles: vec![rect.clone()],
                         above: vec![above],
+                        limits: Vec::new(),
                     }),
                 }),
                 ..options(method, 150)
@@ -1291,5 +1293,80 @@ fn cli_trains_with_the_clearance_term_on_the_obstacles_of_a_scenario() {
         help.contains("--clearance-weight <W>")
             && help.contains(&format!("Default: {default} with the end-point term")),
         "{help}"
+    );
+}
+
+/// Rows up to each joint's limit, and a fit that overshoots the limits at many of them: the
+/// limit hinges of the clearance term bring the overshoot back (measured below) and keep
+/// the fit of the angles. Held to the limits, an overshooting pose misses its row's end
+/// point: on the built-ins this was the whole of the path error above 2 %.
+#[test]
+fn the_limit_hinges_keep_the_networks_angles_inside_the_limits() {
+    let links = vec![25.0; 7];
+    let data = noisy_seven_link(1500, &links, 0.3);
+    let n = links.len();
+    // Each joint's limit is the largest |angle| its rows hold: rows reach the limits.
+    let limits: Vec<f64> = (0..n)
+        .map(|k| {
+            (0..data.rows())
+                .map(|r| data.targets[r * n + k].abs())
+                .fold(0.0, f64::max)
+        })
+        .collect();
+    let over = |net: &Mlp| -> (usize, f64) {
+        let mut count = 0;
+        let mut worst = 0.0f64;
+        for &x in &data.inputs {
+            let beta = net.predict(x);
+            let o = beta
+                .iter()
+                .zip(&limits)
+                .map(|(b, l)| b.abs() - l)
+                .fold(f64::NEG_INFINITY, f64::max);
+            count += usize::from(o > 0.0);
+            worst = worst.max(o);
+        }
+        (count, worst)
+    };
+    // Measured: lm 19 -> 10 rows, worst 0.226 -> 0.075 rad; br 2 -> 0, 0.022 -> 0; the
+    // angle mse unchanged to 4 digits.
+    let mut overshooting = 0;
+    for method in [Method::Lm, Method::Br] {
+        let train_with = |limited: bool| {
+            let mut net = new_network(&data, 12, 1).unwrap();
+            let opts = TrainOptions {
+                position: Some(PositionTerm {
+                    weight: 10.0,
+                    links: links.clone(),
+                    epochs: 100,
+                    clearance: Some(ClearanceTerm {
+                        weight: 10.0,
+                        margin: 1.0,
+                        obstacles: Vec::new(),
+                        above: Vec::new(),
+                        limits: if limited { limits.clone() } else { Vec::new() },
+                    }),
+                }),
+                ..options(method, 150)
+            };
+            let r = train(&mut net, &data, &opts, &mut |_| {}).unwrap();
+            (over(&net), r.performance)
+        };
+        let ((without, worst_without), a) = train_with(false);
+        let ((with, worst_with), b) = train_with(true);
+        eprintln!(
+            "{method}: rows over a limit {without} -> {with}, worst {worst_without:.3} -> {worst_with:.3} rad, mse {a:.4} -> {b:.4}"
+        );
+        overshooting += without;
+        assert!(3 * with < 2 * without, "{method}: {without} -> {with} rows");
+        assert!(
+            worst_with < 0.5 * worst_without,
+            "{method}: worst overshoot"
+        );
+        assert!(b < 1.5 * a, "{method}: the angles still fit: {a} -> {b}");
+    }
+    assert!(
+        overshooting >= 10,
+        "the fits overshoot at {overshooting} rows"
     );
 }

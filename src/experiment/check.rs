@@ -21,20 +21,41 @@ pub struct DenseCheck {
     pub rows_with_violations: usize,
 }
 
-/// Of the best networks of each method, the one with the lowest path error.
-pub(super) fn choose(nets: &[TrainedNet], best: &[(Method, usize)]) -> usize {
-    best.iter()
-        .map(|&(_, i)| i)
-        .min_by(|&a, &b| {
-            nets[a]
-                .summary
-                .max_rel_pct
-                .total_cmp(&nets[b].summary.max_rel_pct)
+/// Of the best networks of each method, the one whose dense path has the fewest poses that
+/// break a rule, then the lowest path error: a pose through an obstacle is worse than a miss
+/// the readjustment closes. Returns its index, its dense check, and each candidate's count
+/// of dense poses that break a rule (for the report).
+pub(super) fn choose(
+    s: &Scenario,
+    nets: &[TrainedNet],
+    best: &[(Method, usize)],
+    rows: &[[f64; 2]],
+) -> (usize, DenseCheck, Vec<(usize, usize)>) {
+    let checked: Vec<(usize, DenseCheck)> = best
+        .iter()
+        .map(|&(_, i)| (i, dense(s, &nets[i].net, rows)))
+        .collect();
+    let counts = checked
+        .iter()
+        .map(|(i, d)| (*i, d.poses_with_violations))
+        .collect();
+    let (chosen, dense) = checked
+        .into_iter()
+        .min_by(|(a, da), (b, db)| {
+            da.poses_with_violations
+                .cmp(&db.poses_with_violations)
+                .then(
+                    nets[*a]
+                        .summary
+                        .max_rel_pct
+                        .total_cmp(&nets[*b].summary.max_rel_pct),
+                )
         })
-        .expect("a best network")
+        .expect("a best network");
+    (chosen, dense, counts)
 }
 
-pub(super) fn dense(s: &Scenario, net: &Mlp, rows: &[[f64; 2]]) -> DenseCheck {
+fn dense(s: &Scenario, net: &Mlp, rows: &[[f64; 2]]) -> DenseCheck {
     let checker = Checker::new(s);
     let points = dense_path(&s.path, DENSE_STEP);
     let limits = s.limits_rad();

@@ -95,6 +95,9 @@ pub struct RunOutcome {
     /// Index into `nets` of the network used for the dense check and readjustment.
     pub chosen: usize,
     pub dense: DenseCheck,
+    /// (index into `nets`, dense poses that break a rule) of each method's best: what the
+    /// choice compared first.
+    pub dense_of_best: Vec<(usize, usize)>,
     pub readjusted: Vec<(PathError, Readjusted)>,
     /// The chosen network as a solver over the covered area.
     pub area: Option<Area>,
@@ -180,9 +183,8 @@ pub fn run(
         &format!("checking poses every {DENSE_STEP} units along the path"),
     );
     let t = Instant::now();
-    let chosen = check::choose(&nets, &best);
     let ends: Vec<[f64; 2]> = g.rows.iter().map(|r| r.sample.end.map(f64::from)).collect();
-    let dense = check::dense(s, &nets[chosen].net, &ends);
+    let (chosen, dense, dense_of_best) = check::choose(s, &nets, &best, &ends);
     timed(&mut stages, "dense check", t);
     progress.stage(Stage::Readjustment, "readjusting the path points exactly");
     let t = Instant::now();
@@ -205,6 +207,7 @@ pub fn run(
         best,
         chosen,
         dense,
+        dense_of_best,
         readjusted,
         area,
         stage_seconds: stages,

@@ -250,7 +250,7 @@ fn training_md(s: &Scenario, o: &RunOutcome, opts: &RunOptions) -> String {
 }
 
 /// Which network the dense check and readjustment use, and why, where the methods' best
-/// networks disagree on the path by more than 3x.
+/// networks disagree on the path by more than 3x or on the dense poses that break a rule.
 fn choice_md(o: &RunOutcome) -> String {
     let errors: Vec<(crate::nn::Method, f64)> = o
         .best
@@ -260,10 +260,25 @@ fn choice_md(o: &RunOutcome) -> String {
     let (lo, hi) = errors.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), e| {
         (lo.min(e.1), hi.max(e.1))
     });
-    if errors.len() < 2 || hi <= 3.0 * lo {
+    let counts: Vec<usize> = o.dense_of_best.iter().map(|c| c.1).collect();
+    let by_rules = counts.iter().any(|&c| c != counts[0]);
+    if errors.len() < 2 || (hi <= 3.0 * lo && !by_rules) {
         return String::new();
     }
     let chosen = &o.nets[o.chosen];
+    if by_rules {
+        let list: Vec<String> = o
+            .dense_of_best
+            .iter()
+            .map(|&(i, c)| format!("{} {c}", o.nets[i].method.name().to_uppercase()))
+            .collect();
+        return format!(
+            "\nThe best networks of the methods differ in the dense path's poses that break a rule ({}): `run` chose {} run {} for the dense check and the readjustment, because its poses break the fewest (then: the lowest path error).\n",
+            list.join(", "),
+            chosen.method.name().to_uppercase(),
+            chosen.run
+        );
+    }
     let list: Vec<String> = errors
         .iter()
         .map(|(m, e)| format!("{} {e:.2} %", m.name().to_uppercase()))

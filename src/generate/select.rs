@@ -117,7 +117,7 @@ pub(super) fn select(s: &Scenario, grid: &Grid, f: &Filled, r: &Refined) -> Sele
     let mut tiles = Vec::with_capacity(grid.len());
     for t in 0..grid.len() {
         let (col, row) = grid.col_row(t);
-        let survivors = &sm.tiles[t];
+        let survivors = &clear_first(s, &sm.tiles[t], keep);
         let kept = survivors.len().min(keep);
         rows.extend(
             survivors[..kept]
@@ -179,5 +179,105 @@ fn state(t: &TileReport, keep: usize) -> TileState {
         TileState::Repaired
     } else {
         TileState::Kept
+    }
+}
+
+/// A kept row's links stay this far from every obstacle where the tile's survivors allow it
+/// (length units, as a fraction of the mean link: 2 units for links of 25).
+pub const ROW_CLEARANCE: f64 = 0.08;
+
+/// The survivors with those whose links pass within [`ROW_CLEARANCE`] of an obstacle moved
+/// behind the others, the best first whatever it is: it is the tile's reference, which the
+/// seams and its neighbours' smoothing were measured against. Every survivor is feasible and
+/// compatible with the neighbours, but a network fitted to rows that graze an obstacle cuts
+/// it between them.
+fn clear_first(s: &Scenario, survivors: &[Sample], keep: usize) -> Vec<Sample> {
+    let polygons = s.polygons();
+    let Some((best, rest)) = survivors.split_first() else {
+        return Vec::new();
+    };
+    if polygons.is_empty() {
+        return survivors.to_vec();
+    }
+    let keep = keep.saturating_sub(1);
+    let n = s.n_links();
+    let margin = ROW_CLEARANCE * s.reach() / n as f64;
+    let grazes = |x: &Sample| {
+        let beta: Vec<f64> = x.beta[..n].iter().map(|&b| f64::from(b)).collect();
+        let p = crate::arm::forward(&s.arm.links, &beta);
+        p.windows(2).any(|w| {
+            polygons
+                .iter()
+                .any(|poly| crate::geometry::link_clearance(poly, w[0], w[1]).0 < margin)
+        })
+    };
+    let (mut clear, mut grazing): (Vec<Sample>, Vec<Sample>) = (vec![*best], Vec::new());
+    let mut seen = 0;
+    for x in rest {
+        if clear.len() > keep {
+            break;
+        }
+        seen += 1;
+        if grazes(x) {
+            grazing.push(*x);
+        } else {
+            clear.push(*x);
+        }
+    }
+    clear.extend(grazing);
+    clear.extend_from_slice(&rest[seen..]);
+    clear
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::MAX_LINKS;
+
+    /// A sample of `beta` (7 joints); `index` tells samples apart.
+    fn sample(index: u64, beta: [f32; 7]) -> Sample {
+        let mut b = [0.0; MAX_LINKS];
+        b[..7].copy_from_slice(&beta);
+        Sample {
+            fitness: -(index as f32),
+            stream: 0,
+            index,
+            beta: b,
+            end: [0.0, 0.0],
+        }
+    }
+
+    /// obstacle-refined's rectangle is x 10..50, y 20..70: an arm straight up the y axis
+    /// keeps 10 units from it; one whose first link points at 60° enters it.
+    #[test]
+    fn grazing_rows_go_behind_the_clear_ones_but_the_best_stays_first() {
+        let s = crate::scenario::builtin("obstacle-refined").unwrap();
+        let up = std::f32::consts::FRAC_PI_2;
+        let into = std::f32::consts::FRAC_PI_3;
+        let clear = |i| sample(i, [up, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let grazing = |i| sample(i, [into, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let survivors = [
+            grazing(0),
+            grazing(1),
+            clear(2),
+            grazing(3),
+            clear(4),
+            clear(5),
+        ];
+        let order: Vec<u64> = clear_first(&s, &survivors, 3)
+            .iter()
+            .map(|x| x.index)
+            .collect();
+        // The best (0) first; two clear ones fill the keep; the grazing ones seen on the way
+        // (1, 3) next; the unexamined rest (5) last.
+        assert_eq!(order, [0, 2, 4, 1, 3, 5]);
+        // Without obstacles, the order is the survivors'.
+        let free = crate::scenario::builtin("free").unwrap();
+        let same: Vec<u64> = clear_first(&free, &survivors, 3)
+            .iter()
+            .map(|x| x.index)
+            .collect();
+        assert_eq!(same, [0, 1, 2, 3, 4, 5]);
+        assert!(clear_first(&s, &[], 3).is_empty());
     }
 }

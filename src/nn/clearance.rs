@@ -23,7 +23,8 @@
 //! and an N that followed the active set would move beta from epoch to epoch.
 
 use super::mlp::{Batch, Forward, Mlp};
-use crate::geometry::{AboveBox, segments_intersect};
+use crate::geometry::AboveBox;
+pub use crate::geometry::{link_clearance, signed_distance};
 use crate::scenario::Scenario;
 use nalgebra::DMatrix;
 
@@ -39,7 +40,16 @@ pub struct ClearanceTerm {
     pub obstacles: Vec<Vec<[f64; 2]>>,
     /// F4's regions, empty when approach from above is off.
     pub above: Vec<AboveBox>,
+    /// The joint limits in radians (empty: none): a pose is held to them before it is
+    /// commanded, and one past a limit misses its target, so outputs within
+    /// [`LIMIT_MARGIN`] of one are pushed back, weighted like an angle error of w radians
+    /// per radian.
+    pub limits: Vec<f64>,
 }
+
+/// How far inside a joint limit the limit hinge starts, radians (1°): the rows may lie on a
+/// limit, and a fit that stays a degree inside keeps their end points when it is held.
+pub const LIMIT_MARGIN: f64 = std::f64::consts::PI / 180.0;
 
 /// The default clearance margin as a fraction of the mean link length: 1 unit for the
 /// paper's arm (links of 25), a twentieth of a tile-wide miss.
@@ -77,6 +87,7 @@ impl ClearanceTerm {
             margin: margin.unwrap_or(DEFAULT_CLEARANCE_MARGIN * mean_link),
             obstacles: polygons,
             above,
+            limits: s.limits_rad(),
         })
     }
 }
@@ -132,115 +143,6 @@ pub struct Hinge {
     pub q: Vec<f64>,
 }
 
-/// Signed distance from `q` to a convex counter-clockwise polygon and its gradient (unit).
-pub fn signed_distance(poly: &[[f64; 2]], q: [f64; 2]) -> (f64, [f64; 2]) {
-    let n = poly.len();
-    let (mut best_in, mut normal_in) = (f64::NEG_INFINITY, [0.0, 0.0]);
-    let (mut best_out, mut dir_out) = (f64::INFINITY, [0.0, 0.0]);
-    let mut inside = true;
-    for i in 0..n {
-        let (a, b) = (poly[i], poly[(i + 1) % n]);
-        let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
-        let len = ex.hypot(ey);
-        let normal = [ey / len, -ex / len];
-        let o = normal[0] * (q[0] - a[0]) + normal[1] * (q[1] - a[1]);
-        if o > 0.0 {
-            inside = false;
-        }
-        if o > best_in {
-            (best_in, normal_in) = (o, normal);
-        }
-        let t = (((q[0] - a[0]) * ex + (q[1] - a[1]) * ey) / (len * len)).clamp(0.0, 1.0);
-        let (dx, dy) = (q[0] - a[0] - t * ex, q[1] - a[1] - t * ey);
-        let d = dx.hypot(dy);
-        if d < best_out {
-            best_out = d;
-            dir_out = if d > 0.0 { [dx / d, dy / d] } else { normal };
-        }
-    }
-    if inside {
-        (best_in, normal_in)
-    } else {
-        (best_out, dir_out)
-    }
-}
-
-/// Signed clearance of link ab from a convex polygon, the link's point that attains it and
-/// the unit direction in which moving that point gains clearance. Apart, the distance: the
-/// least of the ends' distances to the polygon and the vertices' to the link. Crossing,
-/// minus the depth, the shortest translation that separates them (separating axes: each
-/// edge's outward normal, and the link's normal either way). Both reach 0 at touching, so
-/// the residual is continuous.
-pub fn link_clearance(poly: &[[f64; 2]], a: [f64; 2], b: [f64; 2]) -> (f64, [f64; 2], [f64; 2]) {
-    let (da, ga) = signed_distance(poly, a);
-    let (db, gb) = signed_distance(poly, b);
-    let n = poly.len();
-    let crossing =
-        da <= 0.0 || db <= 0.0 || (0..n).any(|i| meets(a, b, poly[i], poly[(i + 1) % n]));
-    if crossing {
-        return depth(poly, a, b);
-    }
-    let mut best = if da <= db { (da, a, ga) } else { (db, b, gb) };
-    let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
-    let len2 = ex * ex + ey * ey;
-    for v in poly {
-        let t = (((v[0] - a[0]) * ex + (v[1] - a[1]) * ey) / len2).clamp(0.0, 1.0);
-        let q = [a[0] + t * ex, a[1] + t * ey];
-        let (dx, dy) = (q[0] - v[0], q[1] - v[1]);
-        let d = dx.hypot(dy);
-        if d < best.0 {
-            best = (d, q, [dx / d, dy / d]);
-        }
-    }
-    best
-}
-
-/// The sampler's own test of a link meeting an edge (`geometry::segments_intersect`, exact
-/// on f32), so that crossing means what it means to F3.
-fn meets(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
-    let f = |p: [f64; 2]| [p[0] as f32, p[1] as f32];
-    segments_intersect(f(a), f(b), f(c), f(d), 0.0)
-}
-
-/// Minus the separating depth of a link that crosses the polygon (see [`link_clearance`]).
-fn depth(poly: &[[f64; 2]], a: [f64; 2], b: [f64; 2]) -> (f64, [f64; 2], [f64; 2]) {
-    let n = poly.len();
-    let dot = |u: [f64; 2], v: [f64; 2]| u[0] * v[0] + u[1] * v[1];
-    let mut best = (f64::INFINITY, a, [0.0, 0.0]);
-    for i in 0..n {
-        let (p, q) = (poly[i], poly[(i + 1) % n]);
-        let len = (q[0] - p[0]).hypot(q[1] - p[1]);
-        let normal = [(q[1] - p[1]) / len, -(q[0] - p[0]) / len];
-        // Move the link out along the normal until its lower end clears the edge's line.
-        let (low, end) = if dot(normal, a) <= dot(normal, b) {
-            (dot(normal, a), a)
-        } else {
-            (dot(normal, b), b)
-        };
-        let d = dot(normal, p) - low;
-        if d < best.0 {
-            best = (d, end, normal);
-        }
-    }
-    let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
-    let len = ex.hypot(ey);
-    for m in [[-ey / len, ex / len], [ey / len, -ex / len]] {
-        // Move the link along m until every vertex lies behind its line; the point that
-        // moves is the foot of the last vertex to pass.
-        let v = poly
-            .iter()
-            .copied()
-            .max_by(|u, w| dot(m, *u).total_cmp(&dot(m, *w)))
-            .expect("a polygon has vertices");
-        let d = dot(m, v) - dot(m, a);
-        if d < best.0 {
-            let t = ((v[0] - a[0]) * ex + (v[1] - a[1]) * ey) / (len * len);
-            best = (d, [a[0] + t * ex, a[1] + t * ey], m);
-        }
-    }
-    (-best.0, best.1, best.2)
-}
-
 /// The link's and the polygon's bounding boxes are more than `margin` apart: most links,
 /// skipped before the exact test.
 fn apart(poly: &[[f64; 2]], a: [f64; 2], b: [f64; 2], margin: f64) -> bool {
@@ -292,6 +194,24 @@ impl ClearanceTerm {
             }
         }
         self.approach_hinge(c, row, x, &p, out);
+        self.limit_hinges(row, beta, out);
+    }
+
+    /// Joint k past its limit less [`LIMIT_MARGIN`]: r = w (|beta_k| - l_k + margin), so
+    /// dr/dbeta_k = w sign(beta_k).
+    fn limit_hinges(&self, row: usize, beta: &[f64], out: &mut Vec<Hinge>) {
+        for (k, (&b, &l)) in beta.iter().zip(&self.limits).enumerate() {
+            let over = b.abs() - (l - LIMIT_MARGIN);
+            if over > 0.0 {
+                let mut q = vec![0.0; beta.len()];
+                q[k] = -self.weight * b.signum();
+                out.push(Hinge {
+                    row,
+                    r: self.weight * over,
+                    q,
+                });
+            }
+        }
     }
 
     /// F4's residual of a row whose target lies over an obstacle: the drop is
@@ -449,6 +369,7 @@ mod tests {
                 x_hi: 4.0,
                 top: 2.5,
             }],
+            limits: Vec::new(),
         }
     }
 
@@ -458,7 +379,12 @@ mod tests {
     #[test]
     fn hinge_gradients_match_finite_differences() {
         let links = [3.0, 2.5, 2.0, 1.5];
-        let t = term();
+        // Limits the poses below cross (|beta| up to 1.4), so the limit hinges are checked too.
+        let t = ClearanceTerm {
+            limits: vec![1.2, 1.3, 1.1, 1.25],
+            ..term()
+        };
+        let mut limit_hinges = 0;
         let hinges = |beta: &[f64]| {
             let mut v = Vec::new();
             t.hinges(&links, 2.25, 0, [3.0, 3.0], beta, &mut v);
@@ -489,10 +415,44 @@ mod tests {
                     checked += 1;
                 }
                 kinds[usize::from(h.r > t.weight / 2.25 * t.margin)] += 1;
+                limit_hinges += usize::from(h.q.iter().filter(|q| **q != 0.0).count() == 1);
             }
         }
         assert!(checked >= 500, "only {checked} derivatives checked");
+        assert!(limit_hinges > 20, "only {limit_hinges} limit hinges");
         assert!(kinds[0] > 0 && kinds[1] > 0, "near and crossing: {kinds:?}");
+    }
+
+    /// A joint past its limit less the margin gives one residual, on that joint alone,
+    /// pushing it back; inside, none.
+    #[test]
+    fn a_joint_past_its_limit_is_pushed_back() {
+        let t = ClearanceTerm {
+            limits: vec![1.0, 1.0],
+            ..term()
+        };
+        let links = [1.0, 1.0];
+        let mut v = Vec::new();
+        // Far from the rectangle, along -x then bent: joint 2 at -1.3 (limit 1).
+        let beta = [std::f64::consts::PI - 0.2, -1.3];
+        let only_limits = ClearanceTerm {
+            obstacles: Vec::new(),
+            above: Vec::new(),
+            ..t.clone()
+        };
+        only_limits.hinges(&links, 1.0, 5, [-2.0, 0.0], &beta, &mut v);
+        // Joint 1 (pi - 0.2) and joint 2 (-1.3) are both past 1 - margin.
+        assert_eq!(v.len(), 2, "{v:?}");
+        let want = t.weight * (1.3 - (1.0 - LIMIT_MARGIN));
+        assert!((v[1].r - want).abs() < 1e-12 && v[1].row == 5);
+        assert_eq!(
+            v[1].q,
+            vec![0.0, t.weight],
+            "dr/dbeta_2 = -w: back towards 0"
+        );
+        v.clear();
+        only_limits.hinges(&links, 1.0, 5, [-2.0, 0.0], &[0.9, -0.9], &mut v);
+        assert!(v.is_empty(), "{v:?}");
     }
 
     /// A pose that keeps the margin everywhere has no residual; over the obstacle a last

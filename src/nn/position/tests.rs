@@ -138,6 +138,7 @@ fn clearance_products_match_the_dense_jacobian() {
             margin: 2.0,
             obstacles: vec![rect],
             above: vec![above],
+            limits: Vec::new(),
         }),
     };
     let batch = Batch::with_position(&net, &data.inputs, &data.targets, &term);
