@@ -31,7 +31,8 @@ print(scenario)
 # %% The training set: millions of random poses, the feasible and fittest kept per tile.
 t = time.perf_counter()
 data = preselect.generate(scenario, progress=True)
-print(f"{len(data)} rows in {time.perf_counter() - t:.1f} s, coverage {data.summary['coverage_pct']:.1f} %")
+summary = data.summary or {}  # a generated dataset always has one; one read from a file, None
+print(f"{len(data)} rows in {time.perf_counter() - t:.1f} s, coverage {summary['coverage_pct']:.1f} %")
 
 # %% A 2-19-n network, Bayesian regularization, with the end-point and clearance terms.
 t = time.perf_counter()
@@ -40,8 +41,9 @@ print(f"{net} in {time.perf_counter() - t:.1f} s")
 
 # %% The network alone on the path, then the solver: exact and feasible, point by point.
 angles = net.predict(scenario.path, scenario=scenario)
+links = np.asarray(scenario.links)
 phi = np.cumsum(angles, axis=1)
-reached = np.column_stack([(scenario.links * np.cos(phi)).sum(1), (scenario.links * np.sin(phi)).sum(1)])
+reached = np.column_stack([(links * np.cos(phi)).sum(1), (links * np.sin(phi)).sum(1)])
 miss = np.linalg.norm(reached - scenario.path, axis=1)
 print(f"network alone: largest miss {miss.max():.3f} ({100 * miss.max() / sum(scenario.links):.2f} % of the reach)")
 
@@ -70,8 +72,8 @@ if not args.no_plot:
             ax.fill(ob[:, 0], ob[:, 1], color="0.8")
         for pose in walk["angles"][::10]:
             p = np.cumsum(pose)
-            x = np.concatenate([[0], np.cumsum(scenario.links * np.cos(p))])
-            y = np.concatenate([[0], np.cumsum(scenario.links * np.sin(p))])
+            x = np.concatenate([[0], np.cumsum(links * np.cos(p))])
+            y = np.concatenate([[0], np.cumsum(links * np.sin(p))])
             ax.plot(x, y, color="tab:blue", lw=0.8, alpha=0.6)
         ax.plot(scenario.path[:, 0], scenario.path[:, 1], "k--", lw=1)
         ax.set_aspect("equal")

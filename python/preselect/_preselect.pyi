@@ -1,19 +1,21 @@
 """Type stubs of the extension module (preselect._preselect); preselect re-exports it."""
 
 from os import PathLike
-from typing import Any, Literal, Optional, Protocol, Sequence, TypedDict, Union
+from typing import Any, Literal, Optional, Protocol, Sequence, TypedDict, Union, final
 
 import numpy as np
 import numpy.typing as npt
 
+__all__ = ["Scenario", "Dataset", "Network", "Solver", "generate", "train", "run", "__version__"]
+
 __version__: str
 
-Backend = Literal["auto", "gpu", "cpu"]
-Method = Literal["br", "lm", "scg"]
-ArrayLike2 = Union[npt.NDArray[np.float64], Sequence[Sequence[float]]]
-StrPath = Union[str, "PathLike[str]"]
+_Backend = Literal["auto", "gpu", "cpu"]
+_Method = Literal["br", "lm", "scg"]
+_ArrayLike2 = Union[npt.NDArray[np.float64], Sequence[Sequence[float]]]
+_StrPath = Union[str, "PathLike[str]"]
 
-class Progress(Protocol):
+class _Progress(Protocol):
     """What ``progress=`` takes besides True/False: called on the calling thread."""
 
     def start(self, what: str, unit: str, total: int) -> None: ...
@@ -21,13 +23,14 @@ class Progress(Protocol):
     def finish(self) -> None: ...
     def note(self, line: str) -> None: ...
 
-ProgressArg = Union[bool, None, Progress]
+_ProgressArg = Union[bool, None, _Progress]
 
-class Area(TypedDict):
+class _Area(TypedDict):
     x: tuple[float, float]
     y: tuple[float, float]
     tile: float
 
+@final
 class Scenario:
     """A manipulator, its working area, obstacles and path, with the method's settings."""
 
@@ -55,7 +58,7 @@ class Scenario:
     def limits(self) -> npt.NDArray[np.float64]:
         """Joint limits in radians, one per joint."""
     @property
-    def area(self) -> Area: ...
+    def area(self) -> _Area: ...
     @property
     def obstacles(self) -> list[npt.NDArray[np.float64]]:
         """Each obstacle's vertices, counter-clockwise, (k, 2)."""
@@ -66,6 +69,7 @@ class Scenario:
     def seed(self) -> int:
         """The sampling seed."""
 
+@final
 class Dataset:
     """A preselected training set; ``to_csv`` writes the CLI's dataset.csv bytes."""
 
@@ -87,23 +91,24 @@ class Dataset:
     @property
     def n_links(self) -> int: ...
     def __len__(self) -> int: ...
-    def to_csv(self, path: StrPath) -> None:
+    def to_csv(self, path: _StrPath) -> None:
         """Writes dataset.csv, atomically."""
     @staticmethod
-    def from_csv(path: StrPath) -> Dataset:
+    def from_csv(path: _StrPath) -> Dataset:
         """Reads a dataset.csv the CLI or ``to_csv`` wrote."""
 
+@final
 class Network:
     """A trained 2-H-n MLP: end point in, one angle per joint (radians) out."""
 
     def predict(
-        self, xy: ArrayLike2, scenario: Optional[Scenario] = None
+        self, xy: _ArrayLike2, scenario: Optional[Scenario] = None
     ) -> npt.NDArray[np.float64]:
         """(N, 2) end points to (N, n) angles; with ``scenario``, held to its joint limits."""
-    def save(self, path: StrPath) -> None:
+    def save(self, path: _StrPath) -> None:
         """Writes the CLI's network JSON."""
     @staticmethod
-    def load(path: StrPath) -> Network:
+    def load(path: _StrPath) -> Network:
         """Reads a network JSON the CLI or ``save`` wrote."""
     @property
     def hidden(self) -> int: ...
@@ -113,7 +118,7 @@ class Network:
     def training(self) -> dict[str, Any]:
         """The JSON file's ``training`` record."""
 
-class Solution(TypedDict):
+class _Solution(TypedDict):
     angles: npt.NDArray[np.float64]
     network: npt.NDArray[np.float64]
     error: npt.NDArray[np.float64]
@@ -122,7 +127,7 @@ class Solution(TypedDict):
     iterations: npt.NDArray[np.int64]
     violations: list[list[str]]
 
-class Seam(TypedDict):
+class _Seam(TypedDict):
     segment: int
     point: int
     points: int
@@ -130,45 +135,46 @@ class Seam(TypedDict):
     step_deg: float
     reason: Literal["fast", "family change", "no previous pose"]
 
-class PathSolution(Solution):
+class _PathSolution(_Solution):
     xy: npt.NDArray[np.float64]
     segment: npt.NDArray[np.int64]
     step_deg: npt.NDArray[np.float64]
-    seams: list[Seam]
+    seams: list[_Seam]
 
+@final
 class Solver:
     """Inverse kinematics from a trained network: exact, feasible poses with a status."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         network: Network,
         scenario: Scenario,
         dataset: Optional[Dataset] = None,
         seed: int = 1,
         restarts: int = 20,
-    ) -> None: ...
+    ) -> Solver: ...
     @staticmethod
-    def from_run(dir: StrPath, seed: int = 1, restarts: int = 20) -> Solver:
+    def from_run(dir: _StrPath, seed: int = 1, restarts: int = 20) -> Solver:
         """The solver of a folder ``preselect run`` (or ``preselect.run``) wrote."""
     @property
     def scenario(self) -> Scenario: ...
-    def solve(self, xy: ArrayLike2) -> Solution:
+    def solve(self, xy: _ArrayLike2) -> _Solution:
         """Solves each target, in parallel."""
-    def solve_path(self, points: ArrayLike2, step: float = 0.5) -> PathSolution:
+    def solve_path(self, points: _ArrayLike2, step: float = 0.5) -> _PathSolution:
         """Walks the polyline in steps of at most ``step``, reporting every seam."""
 
 def generate(
     scenario: Scenario,
-    backend: Backend = "auto",
+    backend: _Backend = "auto",
     seed: Optional[int] = None,
     threads: Optional[int] = None,
-    progress: ProgressArg = None,
+    progress: _ProgressArg = None,
 ) -> Dataset:
     """The training set of ``scenario``, as ``preselect generate`` makes it."""
 
 def train(
     dataset: Dataset,
-    method: Method = "br",
+    method: _Method = "br",
     hidden: int = 19,
     seed: int = 1,
     position_weight: Optional[float] = None,
@@ -176,19 +182,20 @@ def train(
     epochs: int = 1000,
     clearance_weight: Optional[float] = None,
     validation: bool = False,
-    progress: ProgressArg = None,
+    progress: _ProgressArg = None,
 ) -> Network:
     """One training run, as ``preselect train`` does."""
 
 def run(
     scenario: Scenario,
-    out: StrPath,
-    backend: Backend = "auto",
+    out: _StrPath,
+    backend: _Backend = "auto",
     seed: Optional[int] = None,
     threads: Optional[int] = None,
-    methods: Sequence[Method] = ("br", "lm"),
+    methods: Optional[Sequence[_Method]] = None,
     runs: int = 3,
     area_targets: int = 2000,
-    progress: ProgressArg = None,
+    progress: _ProgressArg = None,
 ) -> dict[str, Any]:
-    """What ``preselect run --out OUT`` does; returns summary.json as a dict."""
+    """What ``preselect run --out OUT`` does (methods: default br and lm); returns
+    summary.json as a dict."""

@@ -167,8 +167,8 @@ fn position_term(
 /// it makes the network better; without it, the angles alone. Ctrl-C raises
 /// KeyboardInterrupt within a fraction of a second.
 #[pyfunction]
-#[pyo3(signature = (dataset, method = "br", hidden = preselect::nn::DEFAULT_HIDDEN, seed = 1,
-    position_weight = None, scenario = None, epochs = preselect::nn::DEFAULT_MAX_EPOCHS,
+#[pyo3(signature = (dataset, method = "br", hidden = 19, seed = 1,
+    position_weight = None, scenario = None, epochs = 1000,
     clearance_weight = None, validation = false, progress = None))]
 pub fn train(
     py: Python<'_>,
@@ -220,3 +220,7 @@ pub fn train(
         net: r.net,
     })
 }
+
+// The signature's literal defaults (Python shows literals, not paths) are the library's.
+const _: () =
+    assert!(preselect::nn::DEFAULT_HIDDEN == 19 && preselect::nn::DEFAULT_MAX_EPOCHS == 1000);

@@ -13,7 +13,7 @@ use pyo3::prelude::*;
 use std::path::PathBuf;
 
 /// Generates the training set of `scenario`, trains `run`'s networks (`runs` of each of
-/// `methods`: "br", "lm", "scg"), checks and readjusts the path, measures the solver over the area and draws
+/// `methods`: "br", "lm", "scg"; default br and lm), checks and readjusts the path, measures the solver over the area and draws
 /// the figures, as `preselect run --out OUT` does: the same files in `out`.
 ///
 /// `out` is replaced as a whole when all is done, and refused (ValueError) where it holds
@@ -22,7 +22,7 @@ use std::path::PathBuf;
 /// a fraction of a second and leaves `out` as it was.
 #[pyfunction]
 #[pyo3(signature = (scenario, out, backend = "auto", seed = None, threads = None,
-    methods = vec!["br".to_string(), "lm".to_string()], runs = preselect::nn::DEFAULT_RUNS,
+    methods = None, runs = 3,
     area_targets = 2000, progress = None))]
 pub fn run(
     py: Python<'_>,
@@ -31,7 +31,7 @@ pub fn run(
     backend: &str,
     seed: Option<u64>,
     threads: Option<usize>,
-    methods: Vec<String>,
+    methods: Option<Vec<String>>,
     runs: usize,
     area_targets: usize,
     progress: Option<&Bound<'_, PyAny>>,
@@ -39,7 +39,10 @@ pub fn run(
     let choice = backend_choice(backend)?;
     let s = seeded(scenario, seed);
     let mut options = RunOptions {
-        methods: methods.iter().map(|m| method(m)).collect::<PyResult<_>>()?,
+        methods: match methods {
+            Some(names) => names.iter().map(|m| method(m)).collect::<PyResult<_>>()?,
+            None => RunOptions::default().methods,
+        },
         runs,
         ..RunOptions::default()
     };
@@ -70,3 +73,6 @@ pub fn run(
         .map_err(|e| failure(format!("reading {}/summary.json: {e}", out.display())))?;
     Ok(py.import("json")?.call_method1("loads", (text,))?.unbind())
 }
+
+// The signature's literal defaults (Python shows literals, not paths) are the library's.
+const _: () = assert!(preselect::nn::DEFAULT_RUNS == 3);
