@@ -120,3 +120,27 @@ def test_progress_reports_to_an_object_and_as_lines(own, capfd):
         assert "sampling" in err
     preselect.generate(own, backend="cpu", progress=False)
     assert capfd.readouterr().err == ""
+
+
+def test_generate_releases_the_gil(own):
+    """A Python thread keeps running while generate works (it would stop dead if the GIL
+    were held): it counts at least a few thousand steps during the call."""
+    counts = {"during": 0}
+    running = threading.Event()
+    done = threading.Event()
+
+    def count():
+        running.set()
+        while not done.is_set():
+            counts["during"] += 1
+            time.sleep(0)
+
+    t = threading.Thread(target=count)
+    t.start()
+    running.wait()
+    before = counts["during"]
+    preselect.generate(own, backend="cpu")
+    during = counts["during"] - before
+    done.set()
+    t.join()
+    assert during > 1000, during
