@@ -45,6 +45,20 @@ fn type_name(value: &Bound<'_, PyAny>) -> String {
         .map_or_else(|_| "an object".into(), |n| format!("a {n}"))
 }
 
+/// `value` as (x, y) points, for the argument `name` (see [`rows`]).
+pub fn points_in<'py>(
+    py: Python<'py>,
+    name: &str,
+    value: &Bound<'py, PyAny>,
+) -> PyResult<Vec<[f64; 2]>> {
+    Ok(rows(py, name, value, 2)?
+        .as_array()
+        .rows()
+        .into_iter()
+        .map(|r| [r[0], r[1]])
+        .collect())
+}
+
 /// A (N, cols) float64 array of `values` (row after row).
 pub fn matrix<'py>(
     py: Python<'py>,

@@ -1,7 +1,7 @@
 //! `preselect.Solver`: the library's solver (the network's pose made exact and feasible),
 //! its answers as dicts of numpy arrays.
 
-use crate::arrays::{matrix, rows};
+use crate::arrays::{matrix, points_in};
 use crate::dataset::Dataset;
 use crate::errors::classified;
 use crate::network::Network;
@@ -86,12 +86,7 @@ impl Solver {
     /// the pose: network, feasible-readjust, tile-rows, restart; "" where none),
     /// `iterations` (N,) int64, and `violations`, a list of the rules each pose breaks.
     fn solve<'py>(&self, py: Python<'py>, xy: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
-        let targets: Vec<[f64; 2]> = rows(py, "xy", xy, 2)?
-            .as_array()
-            .rows()
-            .into_iter()
-            .map(|r| [r[0], r[1]])
-            .collect();
+        let targets = points_in(py, "xy", xy)?;
         let inner = &self.inner;
         let answers = work::run(py, None, |p| {
             let mut out = Vec::with_capacity(targets.len());
@@ -121,12 +116,7 @@ impl Solver {
         points: &Bound<'py, PyAny>,
         step: f64,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let polyline: Vec<[f64; 2]> = rows(py, "points", points, 2)?
-            .as_array()
-            .rows()
-            .into_iter()
-            .map(|r| [r[0], r[1]])
-            .collect();
+        let polyline = points_in(py, "points", points)?;
         let inner = &self.inner;
         let path =
             work::run(py, None, |_| inner.solve_path(&polyline, step))?.map_err(classified)?;
