@@ -64,6 +64,16 @@ pub trait Progress: Sync {
     }
 }
 
+/// Err(`cancelled`) once the caller asked the work to stop ([`Progress::cancelled`]): what
+/// each stage looks at between its rounds, epochs or steps, with its own error.
+pub fn go_on<E>(progress: &dyn Progress, cancelled: E) -> Result<(), E> {
+    if progress.cancelled() {
+        Err(cancelled)
+    } else {
+        Ok(())
+    }
+}
+
 /// Reports nothing.
 pub struct Silent;
 

@@ -128,11 +128,7 @@ pub enum RunError {
 /// Err([`RunError::Cancelled`]) once the caller asked the run to stop: looked at between
 /// stages (generation and training look within theirs).
 fn go_on(progress: &dyn Progress) -> Result<(), RunError> {
-    if progress.cancelled() {
-        Err(RunError::Cancelled)
-    } else {
-        Ok(())
-    }
+    crate::progress::go_on(progress, RunError::Cancelled)
 }
 
 pub(crate) fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> RunError + '_ {

@@ -260,9 +260,12 @@ fn choice_md(o: &RunOutcome) -> String {
     let (lo, hi) = errors.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), e| {
         (lo.min(e.1), hi.max(e.1))
     });
+    if errors.len() < 2 {
+        return String::new();
+    }
     let counts: Vec<usize> = o.dense_of_best.iter().map(|c| c.1).collect();
-    let by_rules = counts.iter().any(|&c| c != counts[0]);
-    if errors.len() < 2 || (hi <= 3.0 * lo && !by_rules) {
+    let by_rules = counts.windows(2).any(|w| w[0] != w[1]);
+    if hi <= 3.0 * lo && !by_rules {
         return String::new();
     }
     let chosen = &o.nets[o.chosen];

@@ -223,11 +223,7 @@ pub enum GenerateError {
 
 /// Err([`GenerateError::Cancelled`]) once the caller asked the work to stop.
 pub(crate) fn go_on(progress: &dyn Progress) -> Result<(), GenerateError> {
-    if progress.cancelled() {
-        Err(GenerateError::Cancelled)
-    } else {
-        Ok(())
-    }
+    crate::progress::go_on(progress, GenerateError::Cancelled)
 }
 
 /// The chain `auto` would lay along the path: generation's pools sampled, the best start's

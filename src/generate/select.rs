@@ -199,7 +199,8 @@ fn clear_first(s: &Scenario, survivors: &[Sample], keep: usize) -> Vec<Sample> {
     if polygons.is_empty() {
         return survivors.to_vec();
     }
-    let keep = keep.saturating_sub(1);
+    // Besides the best, the rows the tile keeps.
+    let others = keep.saturating_sub(1);
     let n = s.n_links();
     let margin = ROW_CLEARANCE * s.reach() / n as f64;
     let grazes = |x: &Sample| {
@@ -214,7 +215,7 @@ fn clear_first(s: &Scenario, survivors: &[Sample], keep: usize) -> Vec<Sample> {
     let (mut clear, mut grazing): (Vec<Sample>, Vec<Sample>) = (vec![*best], Vec::new());
     let mut seen = 0;
     for x in rest {
-        if clear.len() > keep {
+        if clear.len() > others {
             break;
         }
         seen += 1;

@@ -247,7 +247,7 @@ impl Mlp {
         let n = self.outputs();
         out[..n].copy_from_slice(&self.b2.as_slice()[..n]);
         for j in 0..self.hidden() {
-            let h = tansig(self.w1[(j, 0)] * u[0] + self.w1[(j, 1)] * u[1] + self.b1[j]);
+            let h = self.hidden_unit(u, j);
             for k in 0..n {
                 out[k] += self.w2[(k, j)] * h;
             }
@@ -284,9 +284,12 @@ impl Mlp {
 
     fn hidden_layer(&self, p: [f64; 2]) -> Vec<f64> {
         let u = self.scaled_input(p);
-        (0..self.hidden())
-            .map(|j| tansig(self.w1[(j, 0)] * u[0] + self.w1[(j, 1)] * u[1] + self.b1[j]))
-            .collect()
+        (0..self.hidden()).map(|j| self.hidden_unit(u, j)).collect()
+    }
+
+    /// Hidden neuron j's output for the scaled input `u`.
+    fn hidden_unit(&self, u: [f64; 3], j: usize) -> f64 {
+        tansig(self.w1[(j, 0)] * u[0] + self.w1[(j, 1)] * u[1] + self.b1[j])
     }
 
     /// d output_k / d parameter at end point `p` (n x P, original units), written out term
