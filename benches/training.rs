@@ -34,6 +34,7 @@ fn training(c: &mut Criterion) {
     };
     let both = TrainOptions {
         position: Some(PositionTerm {
+            path: Vec::new(),
             weight: DEFAULT_POSITION_WEIGHT,
             links: LINKS.to_vec(),
             epochs: position::DEFAULT_EPOCHS,

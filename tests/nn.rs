@@ -262,6 +262,7 @@ fn position_weight_zero_trains_exactly_as_without_the_term() {
         };
         let (legacy, plain) = run(None);
         let (zero, with_links) = run(Some(PositionTerm {
+            path: Vec::new(),
             weight: 0.0,
             links: TWO_LINKS.to_vec(),
             epochs: 30,
@@ -314,6 +315,7 @@ fn the_end_point_term_lowers_the_end_point_error() {
             let mut net = new_network(&data, 12, 1).unwrap();
             let opts = TrainOptions {
                 position: Some(PositionTerm {
+                    path: Vec::new(),
                     weight,
                     links: links.clone(),
                     epochs: 100,
@@ -368,6 +370,7 @@ fn the_safeguard_keeps_the_first_stage_when_the_end_point_stage_diverges() {
             (net, bits, r)
         };
         let (_, first, _) = train_with(PositionTerm {
+            path: Vec::new(),
             weight: 0.0,
             links: links.clone(),
             epochs: 60,
@@ -375,6 +378,7 @@ fn the_safeguard_keeps_the_first_stage_when_the_end_point_stage_diverges() {
         });
         // Links of 14 in all for targets 60 to 175 away: the stage stretches every pose.
         let (net, bits, r) = train_with(PositionTerm {
+            path: Vec::new(),
             weight: 50.0,
             links: vec![2.0; 7],
             epochs: 60,
@@ -405,6 +409,7 @@ fn the_safeguard_keeps_the_first_stage_when_the_end_point_stage_diverges() {
         assert_eq!(back["training"]["end_point_stage"]["kept"], false, "{text}");
         // With the data's own links the stage is kept.
         let (_, _, r) = train_with(PositionTerm {
+            path: Vec::new(),
             weight: 10.0,
             links: links.clone(),
             epochs: 60,
@@ -1164,6 +1169,7 @@ fn the_clearance_term_keeps_the_networks_poses_clear() {
             let above = preselect::geometry::AboveBox::of(&rect);
             let opts = TrainOptions {
                 position: Some(PositionTerm {
+                    path: Vec::new(),
                     weight: 10.0,
                     links: links.clone(),
                     epochs: 100,
@@ -1336,6 +1342,7 @@ fn the_limit_hinges_keep_the_networks_angles_inside_the_limits() {
             let mut net = new_network(&data, 12, 1).unwrap();
             let opts = TrainOptions {
                 position: Some(PositionTerm {
+                    path: Vec::new(),
                     weight: 10.0,
                     links: links.clone(),
                     epochs: 100,
@@ -1369,4 +1376,75 @@ fn the_limit_hinges_keep_the_networks_angles_inside_the_limits() {
         overshooting >= 10,
         "the fits overshoot at {overshooting} rows"
     );
+}
+
+/// Path points join the end-point stage (issue 20): the end-point and clearance residuals at
+/// points along a path beside and over a rectangle, no angle target there. Checked every 0.1
+/// units, mostly between the 0.5-unit training points: the largest miss on the path and the
+/// poses through the rectangle both fall by stated factors, and the rows' angles still fit.
+/// Measured: miss lm 28.2 -> 1.7, br 12.5 -> 0.69 units; poses through it 252 -> 28 and
+/// 154 -> 23 of 432; angle mse 0.0274 -> 0.0317 and 0.0265 -> 0.0266.
+#[test]
+fn path_points_keep_the_network_on_its_path() {
+    let links = vec![25.0; 7];
+    let rect = vec![[0.0, 30.0], [20.0, 30.0], [20.0, 50.0], [0.0, 50.0]];
+    let data = clear_of(&noisy_seven_link(1500, &links, 0.3), &links, &rect, 0.5);
+    let path = vec![[25.0, 20.0], [25.0, 45.0], [10.0, 55.0]];
+    let check = preselect::check::dense_path(&path, 0.1);
+    for method in [Method::Lm, Method::Br] {
+        let train_with = |step: Option<f64>| {
+            let mut net = new_network(&data, 12, 1).unwrap();
+            let opts = TrainOptions {
+                position: Some(PositionTerm {
+                    path: step.map_or_else(Vec::new, |s| preselect::check::dense_path(&path, s)),
+                    weight: 10.0,
+                    links: links.clone(),
+                    epochs: 100,
+                    clearance: Some(ClearanceTerm {
+                        weight: 10.0,
+                        margin: 1.0,
+                        obstacles: vec![rect.clone()],
+                        above: Vec::new(),
+                        limits: Vec::new(),
+                    }),
+                }),
+                ..options(method, 150)
+            };
+            let r = train(&mut net, &data, &opts, &mut |_| {}).unwrap();
+            let miss = check
+                .iter()
+                .map(|&x| {
+                    let e = preselect::arm::end_point(&links, &net.predict(x));
+                    (e[0] - x[0]).hypot(e[1] - x[1])
+                })
+                .fold(0.0, f64::max);
+            let crossing = check
+                .iter()
+                .filter(|&&x| {
+                    let p = preselect::arm::forward(&links, &net.predict(x));
+                    (1..=links.len()).any(|i| link_clearance(&rect, p[i - 1], p[i]).0 < 0.0)
+                })
+                .count();
+            (miss, crossing, r.performance)
+        };
+        let (miss_a, cross_a, mse_a) = train_with(None);
+        let (miss_b, cross_b, mse_b) = train_with(Some(0.5));
+        eprintln!(
+            "{method}: path miss {miss_a:.3} -> {miss_b:.3}, crossing {cross_a} -> {cross_b} of {}, mse {mse_a:.4} -> {mse_b:.4}",
+            check.len()
+        );
+        assert!(
+            cross_a >= 100,
+            "{method}: the fit cuts the rectangle at {cross_a} points"
+        );
+        assert!(
+            miss_b < miss_a / 4.0,
+            "{method}: path miss {miss_a} -> {miss_b}"
+        );
+        assert!(
+            4 * cross_b < cross_a,
+            "{method}: crossing {cross_a} -> {cross_b}"
+        );
+        assert!(mse_b < 1.3 * mse_a, "{method}: mse {mse_a} -> {mse_b}");
+    }
 }

@@ -163,8 +163,9 @@ fn position_term(
 /// method: "br" (Bayesian regularization, Matlab's trainbr), "lm" (Levenberg-Marquardt)
 /// or "scg". seed: the initial weights' seed (Nguyen-Widrow). scenario: with it, after
 /// the angles alone the training continues on the end points too (`position_weight`,
-/// default `run`'s 20, with the obstacle clearance term, default weight 10), kept only where
-/// it makes the network better; without it, the angles alone. Ctrl-C raises
+/// default `run`'s 20, with the obstacle clearance term, default weight 10, and at points
+/// every 0.5 units along the scenario's path), kept only where it makes the network
+/// better; without it, the angles alone. Ctrl-C raises
 /// KeyboardInterrupt within a fraction of a second.
 #[pyfunction]
 #[pyo3(signature = (dataset, method = "br", hidden = 19, seed = 1,

@@ -171,7 +171,9 @@ pub struct RunArgs {
     pub train_seed: u64,
     /// Weight w of the end-point term of the training objective: each row's residuals are its
     /// angle errors (rad) plus w (FK(net(x, y)) - (x, y)) / L, L the mean link length of the
-    /// scenario. 0 trains on the angles alone, as the paper.
+    /// scenario; the scenario's path, every 0.5 units, adds points with these (and the
+    /// clearance) residuals and no angle target, so the network is fitted to the path it
+    /// will follow. 0 trains on the angles alone, as the paper.
     #[arg(
         long,
         value_name = "W",
@@ -282,8 +284,9 @@ pub struct TrainArgs {
 
     /// The scenario (a built-in name or a TOML file) the dataset was generated for. Its links
     /// give the end-point term (--position-weight) and the end-point error reported after
-    /// each training; its area bounds the rows; with --finetune, its path and tile grid
-    /// select the rows.
+    /// each training, and its path the term's path points (every 0.5 units, end-point and
+    /// clearance residuals, no angle target); its area bounds the rows; with --finetune, its
+    /// path and tile grid select the rows.
     #[arg(long, value_name = "NAME|FILE")]
     pub scenario: Option<String>,
 

@@ -526,16 +526,22 @@ struct Batches {
 
 impl Batches {
     fn new(net: &Mlp, data: &Dataset, rows: &[Vec<usize>; 3], p: Option<&PositionTerm>) -> Self {
-        let batch_of = |rows: &[usize]| {
+        let batch_of = |rows: &[usize], p: Option<&PositionTerm>| {
             let d = data.subset(rows);
             match p {
                 Some(p) => Batch::with_position(net, &d.inputs, &d.targets, p),
                 None => Batch::new(net, &d.inputs, &d.targets),
             }
         };
-        let nonempty = |rows: &Vec<usize>| (!rows.is_empty()).then(|| batch_of(rows));
+        // The path's points join the training rows only: validation and test measure rows.
+        let rows_only = p.map(|p| PositionTerm {
+            path: Vec::new(),
+            ..p.clone()
+        });
+        let nonempty =
+            |rows: &Vec<usize>| (!rows.is_empty()).then(|| batch_of(rows, rows_only.as_ref()));
         Self {
-            train: batch_of(&rows[0]),
+            train: batch_of(&rows[0], p),
             val: nonempty(&rows[1]),
             test: nonempty(&rows[2]),
         }

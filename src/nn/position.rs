@@ -43,7 +43,21 @@ pub struct PositionTerm {
     pub epochs: usize,
     /// The clearance residuals of [`super::clearance`], added in the second stage.
     pub clearance: Option<ClearanceTerm>,
+    /// Points the network must follow, with no angle target: the second stage adds their
+    /// end-point and clearance residuals (empty: none). With a scenario, its path every
+    /// [`PATH_STEP`]: the rows are tile-sized samples of the area, and between them a fit
+    /// that keeps the rows can still miss the path or cut an obstacle on it.
+    pub path: Vec<[f64; 2]>,
 }
+
+/// Spacing of the path points of [`PositionTerm::path`], length units: a quarter of the
+/// dense check's step, whose points then mostly fall between them. Measured with `run` on
+/// every built-in: the best BR network's path error fell on eight of nine (obstacle 0.22 to
+/// 0.12 %, wrap 1.56 to 1.19 %; ten-link's rose 0.23 to 0.50 %), the best LM's on seven
+/// (ten-link 0.40 to 0.12 %; obstacle-fine's rose 0.20 to 0.23 %, obstacle's 0.22 to 0.24 %),
+/// and wrap's dense poses that break a rule 9 to 6, for 220 to 310 points beside 540 to 2030
+/// rows.
+pub const PATH_STEP: f64 = crate::check::DENSE_STEP / 4.0;
 
 /// `--position-epochs` of `train` and `run`. Measured on obstacle-refined at w = 20 (best BR
 /// of seeds 1-3): 50 epochs of the second stage leave up to 0.22 % path error, 80 and 100
@@ -54,7 +68,7 @@ pub const DEFAULT_EPOCHS: usize = 80;
 impl PositionTerm {
     /// The term on `s`'s arm: `weight` for `epochs`, with the clearance term of
     /// `clearance` (weight, margin) on its obstacles (none without obstacles or at weight
-    /// 0). The one construction `run` and `train` share.
+    /// 0), and `s`'s path as its path points. The one construction `run` and `train` share.
     pub fn for_scenario(
         s: &crate::scenario::Scenario,
         weight: f64,
@@ -66,6 +80,7 @@ impl PositionTerm {
             links: s.arm.links.clone(),
             epochs,
             clearance: ClearanceTerm::for_scenario(s, clearance.0, clearance.1),
+            path: crate::check::dense_path(&s.path, PATH_STEP),
         }
     }
 
@@ -107,6 +122,8 @@ pub(crate) struct EndPoints {
     links: Vec<f64>,
     length_scale: f64,
     clearance: Option<ClearanceTerm>,
+    /// The rows with angle targets come first; the rest are the term's path points.
+    pub(crate) labelled: usize,
 }
 
 impl EndPoints {
@@ -120,6 +137,7 @@ impl EndPoints {
             links: term.links.clone(),
             length_scale: term.length_scale(),
             clearance: term.clearance.clone().filter(|c| c.weight > 0.0),
+            labelled: inputs.len(),
         }
     }
 }
@@ -198,7 +216,12 @@ impl EndForward {
         for k in 0..n {
             let col = k * rows..(k + 1) * rows;
             for (s, v) in eff[col.clone()].iter_mut().enumerate() {
-                *v = e[k * rows + s] + px[k * rows + s] * rho[s] + py[k * rows + s] * rho[rows + s];
+                let e = if s < ep.labelled {
+                    e[k * rows + s]
+                } else {
+                    0.0
+                };
+                *v = e + px[k * rows + s] * rho[s] + py[k * rows + s] * rho[rows + s];
             }
         }
         self.angle_sse = angle_sse;

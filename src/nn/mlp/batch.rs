@@ -41,7 +41,14 @@ impl Mlp {
             f.e.column_mut(k).scale_mut(batch.gain[k]);
         }
         let e = f.e.as_slice();
-        f.sse = dot(e, e);
+        let labelled = batch.labelled;
+        f.sse = if labelled == rows {
+            dot(e, e)
+        } else {
+            e.chunks_exact(rows)
+                .map(|c| dot(&c[..labelled], &c[..labelled]))
+                .sum()
+        };
         if let (Some(ep), Some(end)) = (&batch.end, f.end.as_mut()) {
             f.sse += end.compute(ep, &f.e, f.sse);
         }
@@ -58,6 +65,9 @@ pub struct Batch {
     pub(crate) t: DMatrix<f64>,
     pub(crate) gain: Vec<f64>,
     pub(crate) end: Option<EndPoints>,
+    /// The first `labelled` rows have angle targets; the rest, an end-point term's path
+    /// points, only its residuals.
+    pub(crate) labelled: usize,
 }
 
 impl Batch {
@@ -81,11 +91,13 @@ impl Batch {
             t,
             gain,
             end: None,
+            labelled: inputs.len(),
         }
     }
 
     /// A batch whose objective adds the end-point residuals of `term` (weight > 0, one link
-    /// per output) to the angle residuals.
+    /// per output) to the angle residuals, and the term's path points as rows after the
+    /// labelled ones, with end-point (and clearance) residuals only.
     pub fn with_position(
         net: &Mlp,
         inputs: &[[f64; 2]],
@@ -93,9 +105,21 @@ impl Batch {
         term: &PositionTerm,
     ) -> Self {
         assert_eq!(term.links.len(), net.outputs(), "one link per output");
+        if term.path.is_empty() {
+            return Self {
+                end: Some(EndPoints::new(inputs, targets, term)),
+                ..Self::new(net, inputs, targets)
+            };
+        }
+        let all: Vec<[f64; 2]> = inputs.iter().chain(&term.path).copied().collect();
+        let mut t = targets.to_vec();
+        t.resize(all.len() * net.outputs(), 0.0);
+        let mut end = EndPoints::new(&all, &t, term);
+        end.labelled = inputs.len();
         Self {
-            end: Some(EndPoints::new(inputs, targets, term)),
-            ..Self::new(net, inputs, targets)
+            end: Some(end),
+            labelled: inputs.len(),
+            ..Self::new(net, &all, &t)
         }
     }
 
@@ -103,9 +127,10 @@ impl Batch {
         self.u.nrows()
     }
 
-    /// Number of residuals N: rows times outputs, plus two per row with end points.
+    /// Number of residuals N: labelled rows times outputs, plus two per row (path points
+    /// too) with end points.
     pub fn residuals(&self) -> usize {
-        self.t.len() + self.end.as_ref().map_or(0, |_| 2 * self.rows())
+        self.angle_residuals() + self.end.as_ref().map_or(0, |_| 2 * self.rows())
     }
 
     /// Whether the objective has the end-point residuals.
@@ -113,9 +138,9 @@ impl Batch {
         self.end.is_some()
     }
 
-    /// Number of angle residuals (rows times outputs).
+    /// Number of angle residuals (labelled rows times outputs).
     pub fn angle_residuals(&self) -> usize {
-        self.t.len()
+        self.labelled * self.t.ncols()
     }
 }
 

@@ -142,8 +142,9 @@ impl GaussNewton {
         let (x, y) = (&u[..rows], &u[rows..2 * rows]);
         let w = self.w.as_mut_slice();
         let ht = f.ht.as_slice();
+        let labelled = batch.labelled;
         for j in 0..h {
-            for s in 0..rows {
+            for s in 0..labelled {
                 let hv = ht[j * rows + s];
                 let d = 1.0 - hv * hv;
                 let (dx, dy) = (d * x[s], d * y[s]);
@@ -156,6 +157,13 @@ impl GaussNewton {
             }
         }
         w[6 * h * rows..].copy_from_slice(ht);
+        // A path point has no angle residuals: its rows of w are zero.
+        for c in w.chunks_exact_mut(rows).take(6 * h) {
+            c[labelled..].fill(0.0);
+        }
+        for c in w[6 * h * rows..].chunks_exact_mut(rows) {
+            c[labelled..].fill(0.0);
+        }
         // ga[j, b H + l] = Σ_s d_sj d_sl (ũũ)_b; gb[c H + j, m] = Σ_s d_sj ũ_sc h̃_sm, and
         // gb[3H + m', m] = (H̃ᵀH̃)_m'm.
         let ga = cross_columns(&self.w, 5 * h, h, 0, 6 * h);

@@ -14,27 +14,34 @@ fn dense(
     term: &PositionTerm,
 ) -> (DMatrix<f64>, DVector<f64>) {
     let (n, c) = (net.outputs(), term.factor());
-    let mut j = DMatrix::zeros(inputs.len() * (n + 2), net.n_params());
-    let mut r = DVector::zeros(inputs.len() * (n + 2));
-    for (s, &p) in inputs.iter().enumerate() {
-        let o = s * (n + 2);
-        j.rows_mut(o, n).copy_from(&net.jacobian(p));
-        j.rows_mut(o + n, 2)
-            .copy_from(&(net.end_point_jacobian(p, &term.links) * c));
+    // Labelled rows: n angle and 2 end-point residuals; path points: the 2 end-point ones.
+    let all: Vec<[f64; 2]> = inputs.iter().chain(&term.path).copied().collect();
+    let size = inputs.len() * (n + 2) + term.path.len() * 2;
+    let mut j = DMatrix::zeros(size, net.n_params());
+    let mut r = DVector::zeros(size);
+    let mut o = 0;
+    for (s, &p) in all.iter().enumerate() {
         let beta = net.predict(p);
-        for k in 0..n {
-            r[o + k] = targets[s * n + k] - beta[k];
+        if s < inputs.len() {
+            j.rows_mut(o, n).copy_from(&net.jacobian(p));
+            for k in 0..n {
+                r[o + k] = targets[s * n + k] - beta[k];
+            }
+            o += n;
         }
+        j.rows_mut(o, 2)
+            .copy_from(&(net.end_point_jacobian(p, &term.links) * c));
         let e = crate::arm::end_point(&term.links, &beta);
-        r[o + n] = c * (p[0] - e[0]);
-        r[o + n + 1] = c * (p[1] - e[1]);
+        r[o] = c * (p[0] - e[0]);
+        r[o + 1] = c * (p[1] - e[1]);
+        o += 2;
     }
     let Some(clear) = &term.clearance else {
         return (j, r);
     };
     // The clearance residuals: value r, Jacobian row q G_s (dr/dw = -q G_s).
     let mut hinges = Vec::new();
-    for (s, &p) in inputs.iter().enumerate() {
+    for (s, &p) in all.iter().enumerate() {
         clear.hinges(
             &term.links,
             term.length_scale(),
@@ -52,7 +59,7 @@ fn dense(
     for (i, h) in hinges.iter().enumerate() {
         let q = nalgebra::RowDVector::from_row_slice(&h.q);
         j.row_mut(rows + i)
-            .copy_from(&(q * net.jacobian(inputs[h.row])));
+            .copy_from(&(q * net.jacobian(all[h.row])));
         r[rows + i] = h.r;
     }
     (j, r)
@@ -96,6 +103,7 @@ fn check(net: &Mlp, inputs: &[[f64; 2]], targets: &[f64], term: &PositionTerm) {
 fn end_point_products_match_the_dense_jacobian() {
     let (net, inputs, targets) = crate::nn::mlp::tests::small();
     let term = PositionTerm {
+        path: Vec::new(),
         weight: 2.0,
         links: vec![3.0, 2.0, 1.5],
         epochs: 0,
@@ -112,6 +120,7 @@ fn end_point_products_match_the_dense_jacobian_2_16_7() {
     let data = crate::nn::data::synthetic(2 * CHUNK + 22, &links, 3);
     let net = crate::nn::new_network(&data, 16, 5).unwrap();
     let term = PositionTerm {
+        path: Vec::new(),
         weight: 3.0,
         links: links.to_vec(),
         epochs: 0,
@@ -130,6 +139,7 @@ fn clearance_products_match_the_dense_jacobian() {
     let rect = vec![[-30.0, 40.0], [30.0, 40.0], [30.0, 70.0], [-30.0, 70.0]];
     let above = crate::geometry::AboveBox::of(&rect);
     let term = PositionTerm {
+        path: Vec::new(),
         weight: 3.0,
         links: links.to_vec(),
         epochs: 0,
@@ -147,5 +157,41 @@ fn clearance_products_match_the_dense_jacobian() {
         active > 10 && active < 7 * data.rows(),
         "{active} active residuals"
     );
+    check(&net, &data.inputs, &data.targets, &term);
+}
+
+/// Path points (end-point and clearance residuals, no angle residuals) after the rows: the
+/// products still match a Jacobian built row by row, and the angle part counts the rows only.
+#[test]
+fn path_point_products_match_the_dense_jacobian() {
+    let links = [25.0, 20.0, 25.0, 30.0, 25.0, 20.0, 15.0];
+    let data = crate::nn::data::synthetic(CHUNK + 9, &links, 3);
+    let net = crate::nn::new_network(&data, 16, 5).unwrap();
+    let rect = vec![[-30.0, 40.0], [30.0, 40.0], [30.0, 70.0], [-30.0, 70.0]];
+    let path = crate::check::dense_path(&[[-60.0, 30.0], [0.0, 90.0], [60.0, 30.0]], 0.7);
+    let term = PositionTerm {
+        path: path.clone(),
+        weight: 3.0,
+        links: links.to_vec(),
+        epochs: 0,
+        clearance: Some(ClearanceTerm {
+            weight: 4.0,
+            margin: 2.0,
+            above: vec![crate::geometry::AboveBox::of(&rect)],
+            obstacles: vec![rect],
+            limits: Vec::new(),
+        }),
+    };
+    let batch = Batch::with_position(&net, &data.inputs, &data.targets, &term);
+    assert_eq!(batch.rows(), data.rows() + path.len());
+    assert_eq!(batch.angle_residuals(), data.rows() * links.len());
+    let f = net.forward(&batch);
+    let hinges = &f.end.as_ref().expect("end points").hinges;
+    let at_path = hinges.iter().filter(|h| h.row >= data.rows()).count();
+    assert!(at_path > 5, "{at_path} clearance residuals at path points");
+    // The angles' sum of squares is the rows' alone.
+    let rows_only = Batch::new(&net, &data.inputs, &data.targets);
+    let plain = net.forward(&rows_only).sse;
+    assert!((f.angle_sse() - plain).abs() <= 1e-12 * plain);
     check(&net, &data.inputs, &data.targets, &term);
 }
