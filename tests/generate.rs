@@ -725,7 +725,53 @@ fn paths_around_obstacles_cross_no_seam() {
             );
         }
         assert_eq!(summary["path_crosses_seam"], false);
+        if s.name == "wrap" {
+            let near = grazing_steps(&s, dir.path());
+            assert!(near.len() <= 2, "wrap: {near:?}");
+        }
     }
+}
+
+/// The path's steps from tile to tile (4-adjacent ones) whose best rows, from dataset.csv,
+/// move into each other (straight in joint space, 20 poses, f64) with a link within 1 unit of
+/// an obstacle: a network, which blends them, cuts it there. On wrap the pass prefers
+/// joinable rows near the path (`smoothing::motion`); measured 2 such steps (15 before,
+/// recomputed the same way).
+fn grazing_steps(s: &Scenario, dir: &std::path::Path) -> Vec<((usize, usize), (usize, usize))> {
+    let rows = read_dataset(&dir.join("dataset.csv"), s.n_links());
+    let mut best: HashMap<(usize, usize), &Vec<f64>> = HashMap::new();
+    for r in &rows {
+        best.entry((r.col, r.row)).or_insert(&r.beta);
+    }
+    let polygons = s.polygons();
+    let clearance = |beta: &[f64]| {
+        let p = fk(&s.arm.links, beta);
+        p.windows(2)
+            .flat_map(|w| {
+                polygons
+                    .iter()
+                    .map(move |poly| preselect::geometry::link_clearance(poly, w[0], w[1]).0)
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let walked = walked_tiles(s);
+    walked
+        .windows(2)
+        .filter(|w| w[0].0.abs_diff(w[1].0) + w[0].1.abs_diff(w[1].1) == 1)
+        .filter_map(|w| Some((w[0], w[1], best.get(&w[0])?, best.get(&w[1])?)))
+        .filter(|(_, _, a, b)| {
+            (0..=20).any(|k| {
+                let t = k as f64 / 20.0;
+                let beta: Vec<f64> = a
+                    .iter()
+                    .zip(b.iter())
+                    .map(|(x, y)| x + t * (y - x))
+                    .collect();
+                clearance(&beta) < 1.0
+            })
+        })
+        .map(|(a, b, _, _)| (a, b))
+        .collect()
 }
 
 /// The chain on its own, recomputed: unbroken; each pose's end point (f64 FK) lands in its

@@ -5,7 +5,7 @@ use crate::arm;
 use crate::sampling::kernel::{EMPTY_BOX, joint_boxes};
 use crate::sampling::{Backend, Draw, Params, SampleBatch, SamplingError, Tables, kernel};
 use crate::scenario::{Grid, MAX_LINKS, Scenario};
-use crate::smoothing::{Angles, Bounds, Repair, Rules, path_tiles};
+use crate::smoothing::{Angles, Bounds, Motion, Repair, Rules, path_tiles};
 use crate::tiles::{REPAIR_STREAM, Sample};
 use std::time::Instant;
 
@@ -144,6 +144,7 @@ impl Repair for BackendRepair<'_> {
         from: &[Angles],
         need: usize,
         budget: u32,
+        accept: &dyn Fn(&Sample) -> bool,
     ) -> Result<(Vec<Sample>, u64), SamplingError> {
         let t = Instant::now();
         let budget = budget.min(self.limit.saturating_sub(self.drawn).min(u32::MAX as u64) as u32);
@@ -153,7 +154,11 @@ impl Repair for BackendRepair<'_> {
         while found.len() < need && drawn < budget {
             let count = chunk.min(budget - drawn);
             let b = Self::stage_box(bounds, &aim, k);
-            found.extend(self.draw(tile, &b, count)?);
+            found.extend(
+                self.draw(tile, &b, count)?
+                    .into_iter()
+                    .filter(|s| accept(s)),
+            );
             drawn += count;
             if k >= REPAIR_HALF_WIDTHS.len() {
                 chunk = chunk.saturating_mul(2);
@@ -173,14 +178,19 @@ pub(super) struct RuleTables {
     limits: Vec<f32>,
     path: Vec<usize>,
     reachable: Vec<bool>,
+    motion: Option<Motion>,
+    near_path: Vec<bool>,
 }
 
 impl RuleTables {
     pub(super) fn new(s: &Scenario, grid: &Grid, params: &Params) -> Self {
+        let path = path_tiles(grid, &s.path);
         Self {
             limits: (0..s.n_links()).map(|i| params.limit(i)).collect(),
-            path: path_tiles(grid, &s.path),
+            near_path: crate::smoothing::motion::near_path(grid, &path),
+            path,
             reachable: grid.within_reach(s.reach()),
+            motion: Motion::for_scenario(s),
         }
     }
 
@@ -195,6 +205,8 @@ impl RuleTables {
             path: &self.path,
             repair: s.smoothing.repair,
             reachable: &self.reachable,
+            motion: self.motion.as_ref(),
+            near_path: &self.near_path,
         }
     }
 }
@@ -278,7 +290,9 @@ mod tests {
                 continue;
             }
             let need = 1 + k % 7;
-            let (found, drawn) = r.repair(tile, &bounds, &[from], need, 30_000).expect("cpu");
+            let (found, drawn) = r
+                .repair(tile, &bounds, &[from], need, 30_000, &|_| true)
+                .expect("cpu");
             assert!(drawn <= 30_000);
             if found.len() < need {
                 assert_eq!(drawn, 30_000, "gave up before the budget was spent");

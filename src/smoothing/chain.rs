@@ -342,7 +342,7 @@ fn repair_around<R: Repair>(
         let Some(bounds) = bounds_of(&[pose], rules.limits, delta) else {
             continue;
         };
-        let (new, d) = repair.repair(t, &bounds, &[pose], rules.keep, rules.repair)?;
+        let (new, d) = repair.repair(t, &bounds, &[pose], rules.keep, rules.repair, &|_| true)?;
         drawn += d;
         found += new.len();
         if !new.is_empty() {
@@ -440,6 +440,8 @@ mod tests {
             path: &[],
             repair: 0,
             reachable: &[],
+            motion: None,
+            near_path: &[],
         };
         choose(&rules, path, pools, &[], &mut NoRepair).expect("infallible")
     }

@@ -222,7 +222,9 @@ impl<R: Repair> Pass<'_, '_, R> {
     }
 
     /// Fills t from `parent` and its other filled neighbours of the same component; failing
-    /// that, from `parent` alone. True if t reached `keep` rows.
+    /// that, from `parent` alone. Near the path, both first with candidates clear of the
+    /// obstacles and joinable to those references, then with delta alone. True if t reached
+    /// `keep` rows.
     fn attempt(&mut self, t: usize, parent: usize, filled: &[bool]) -> Result<bool, R::Error> {
         let component = self.out.component[parent];
         let others: Vec<usize> = neighbours(self.rules.grid, t)
@@ -231,8 +233,15 @@ impl<R: Repair> Pass<'_, '_, R> {
         let mut refs = vec![self.best(parent)];
         refs.extend(others.iter().map(|&q| self.best(q)));
         let from = seeds(&self.out.tiles[parent], self.rules.keep);
-        let ok = self.fill(t, &refs, &from, false)?
+        let near = self.rules.motion.is_some() && self.rules.near_path.get(t) == Some(&true);
+        self.strict = near;
+        let mut ok = self.fill(t, &refs, &from, false)?
             || (refs.len() > 1 && self.fill(t, &refs[..1], &from, false)?);
+        self.strict = false;
+        if !ok && near {
+            ok = self.fill(t, &refs, &from, false)?
+                || (refs.len() > 1 && self.fill(t, &refs[..1], &from, false)?);
+        }
         if ok {
             self.out.parent[t] = Some(parent);
             self.out.component[t] = component;
@@ -330,6 +339,8 @@ mod tests {
                 path: &path,
                 repair: 0,
                 reachable: &[],
+                motion: None,
+                near_path: &[],
             };
             let keys = keys(&rules, start);
             let mut filled = vec![false; grid.len()];
@@ -367,6 +378,8 @@ mod tests {
             path: &path,
             repair: 0,
             reachable: &[],
+            motion: None,
+            near_path: &[],
         };
         let keys = keys(&rules, 0);
         let mut filled = vec![false; grid.len()];

@@ -11,6 +11,7 @@
 
 pub mod chain;
 mod graph;
+pub mod motion;
 mod paper;
 pub mod seams;
 pub mod start;
@@ -19,6 +20,7 @@ use crate::scenario::{Grid, MAX_LINKS, Order};
 use crate::tiles::Sample;
 
 pub use chain::Chain;
+pub use motion::Motion;
 pub use seams::{Crossing, Seam, path_crossings, path_tiles, seams};
 pub use start::{Score, StartChoice, choose_start};
 
@@ -56,6 +58,11 @@ pub struct Rules<'a> {
     pub repair: u32,
     /// Active tiles within the arm's reach: repair is not tried elsewhere.
     pub reachable: &'a [bool],
+    /// With obstacles: near the path, candidates clear of them and joinable to their
+    /// references are preferred ([`motion`]).
+    pub motion: Option<&'a Motion>,
+    /// The tiles near the path, where that preference holds (empty: none).
+    pub near_path: &'a [bool],
 }
 
 /// Samples more candidates for a short tile: feasible samples drawn inside `bounds` whose end
@@ -63,8 +70,8 @@ pub struct Rules<'a> {
 /// its tile). The pass calls it; the generation stage owns the sampler.
 pub trait Repair {
     type Error;
-    /// At most `budget` samples drawn, stopping once `need` have landed; returns the landed
-    /// feasible samples and how many were drawn.
+    /// At most `budget` samples drawn, stopping once `need` that `accept` takes have
+    /// landed; returns those and how many were drawn.
     fn repair(
         &mut self,
         tile: usize,
@@ -72,6 +79,7 @@ pub trait Repair {
         from: &[Angles],
         need: usize,
         budget: u32,
+        accept: &dyn Fn(&Sample) -> bool,
     ) -> Result<(Vec<Sample>, u64), Self::Error>;
 }
 
@@ -87,6 +95,7 @@ impl Repair for NoRepair {
         _: &[Angles],
         _: usize,
         _: u32,
+        _: &dyn Fn(&Sample) -> bool,
     ) -> Result<(Vec<Sample>, u64), Self::Error> {
         Ok((Vec::new(), 0))
     }
@@ -256,9 +265,16 @@ struct Pass<'a, 'r, R> {
     candidates: Vec<Vec<Sample>>,
     out: Smoothed,
     repair: &'r mut R,
+    /// Whether the filter asks for clear, joinable candidates now (a tile near the path,
+    /// before it falls back to delta alone).
+    strict: bool,
 }
 
 impl<'a, 'r, R: Repair> Pass<'a, 'r, R> {
+    fn motion_now(&self) -> Option<&'a Motion> {
+        self.rules.motion.filter(|_| self.strict)
+    }
+
     fn new(rules: &'a Rules<'a>, pools: Vec<Vec<Sample>>, start: usize, repair: &'r mut R) -> Self {
         let tiles = vec![Vec::new(); rules.grid.len()];
         Self {
@@ -266,6 +282,7 @@ impl<'a, 'r, R: Repair> Pass<'a, 'r, R> {
             rules,
             candidates: pools,
             repair,
+            strict: false,
         }
     }
 
@@ -280,12 +297,25 @@ impl<'a, 'r, R: Repair> Pass<'a, 'r, R> {
     ) -> Result<(Vec<Sample>, Option<Bounds>), R::Error> {
         let rules = self.rules;
         let (n, delta) = (rules.n, rules.delta);
-        let keep = |c: &[Sample]| -> Vec<Sample> {
-            c.iter()
-                .filter(|s| compatible_all(s, refs, n, delta))
-                .copied()
-                .collect()
+        let motion = self.motion_now();
+        // The references' clearances, once for every candidate.
+        let ref_clearance: Vec<Option<f32>> = motion
+            .map(|m| refs.iter().map(|r| m.clearance(&r[..n])).collect())
+            .unwrap_or_default();
+        let accept = |s: &Sample| {
+            compatible_all(s, refs, n, delta)
+                && motion.is_none_or(|m| {
+                    let b = &s.beta[..n];
+                    m.clearance(b).is_some_and(|c| {
+                        c >= m.margin()
+                            && refs.iter().zip(&ref_clearance).all(|(r, cr)| {
+                                cr.is_some_and(|cr| m.joinable_at(b, &r[..n], c.min(cr)))
+                            })
+                    })
+                })
         };
+        let keep =
+            |c: &[Sample]| -> Vec<Sample> { c.iter().filter(|s| accept(s)).copied().collect() };
         let bounds = bounds_of(refs, rules.limits, delta);
         let candidates = &mut self.candidates[t];
         let mut survivors = keep(candidates);
@@ -295,7 +325,9 @@ impl<'a, 'r, R: Repair> Pass<'a, 'r, R> {
             && let Some(b) = &bounds
         {
             let need = rules.keep - survivors.len();
-            let (new, d) = self.repair.repair(t, b, seeds, need, rules.repair)?;
+            let (new, d) = self
+                .repair
+                .repair(t, b, seeds, need, rules.repair, &accept)?;
             self.out.repair_drawn[t] += d;
             if !new.is_empty() {
                 candidates.extend(new);

@@ -1,0 +1,272 @@
+//! Near the path, compatible poses should also be joinable around the obstacles (issue 20).
+//! Every angle within delta is not enough where the arm threads a corridor: on `wrap` the
+//! best rows of two neighbouring tiles under the pentagon were within 0.47 of each other in
+//! every angle, but the straight joint-space motion from one to the other passed a unit into
+//! the pentagon. A network blends the poses of neighbouring tiles, so every network trained
+//! on them cut the pentagon there, whatever its size. So near the path the pass prefers
+//! candidates that keep [`MARGIN`] from every obstacle and whose motion to each reference
+//! keeps the lesser of the two poses' clearances ([`Motion::joinable`]); it falls back to
+//! delta alone where no such candidate fills the tile. (As a rule over the whole area, or on
+//! the path's chain, it forced a seam onto wrap's path: its last segment is reachable only
+//! by a family that grazes the pentagon.)
+
+use crate::geometry::{Edge, P2, distance_to_polygon, distance_to_segment, segments_intersect};
+use crate::scenario::{Grid, Scenario};
+
+/// The margin as a fraction of the mean link length: 1 unit for the paper's arm, the
+/// clearance term's default margin.
+pub const MARGIN: f64 = 0.04;
+
+/// The motion is checked at t = k / STEPS, k = 1..STEPS: two compatible poses' links move
+/// up to tens of units between them, and a check at quarters missed a crossing near one end.
+pub const STEPS: usize = 10;
+
+/// Tiles within this many (Chebyshev distance in columns and rows) of a tile the path
+/// passes through are "near the path": the network's poses there are what the path gets.
+/// Measured with `run` on every built-in: 1 left a non-joinable step beside wrap's path
+/// and mid-obstacle with a pose through its obstacle, 2 neither.
+pub const NEAR_PATH: usize = 2;
+
+/// One convex obstacle: its edges, vertices and bounding box.
+#[derive(Clone, Debug)]
+struct Obstacle {
+    edges: Vec<Edge>,
+    vertices: Vec<P2>,
+    lo: P2,
+    hi: P2,
+}
+
+/// The scenario's arm and obstacles, in the sampler's f32.
+#[derive(Clone, Debug)]
+pub struct Motion {
+    links: Vec<f32>,
+    obstacles: Vec<Obstacle>,
+    margin: f32,
+}
+
+impl Motion {
+    /// None without obstacles.
+    pub fn for_scenario(s: &Scenario) -> Option<Self> {
+        let polygons = s.polygons();
+        if polygons.is_empty() {
+            return None;
+        }
+        let obstacles = polygons.iter().map(|p| Obstacle::new(p)).collect();
+        Some(Self {
+            links: s.arm.links.iter().map(|&a| a as f32).collect(),
+            obstacles,
+            margin: (MARGIN * s.reach() / s.n_links() as f64) as f32,
+        })
+    }
+
+    /// The least distance of any link from any obstacle, capped at the margin (the part
+    /// that matters); None where two links cross.
+    pub fn clearance(&self, beta: &[f32]) -> Option<f32> {
+        let n = self.links.len();
+        let joints = self.joints(beta);
+        let p = &joints[..=n];
+        let crosses = (0..n)
+            .any(|i| (i + 2..n).any(|j| segments_intersect(p[i], p[i + 1], p[j], p[j + 1], 0.0)));
+        if crosses {
+            return None;
+        }
+        let mut c = self.margin;
+        for w in p.windows(2) {
+            for o in &self.obstacles {
+                c = c.min(o.link_clearance(w[0], w[1], c));
+            }
+        }
+        Some(c)
+    }
+
+    /// The margin, length units.
+    pub fn margin(&self) -> f32 {
+        self.margin
+    }
+
+    /// The margin from every obstacle, and no link crossing another.
+    pub fn clear(&self, beta: &[f32]) -> bool {
+        self.clearance(beta).is_some_and(|c| c >= self.margin)
+    }
+
+    /// The straight motion from `a` to `b` crosses no link, meets no obstacle and keeps the
+    /// lesser of the two poses' clearances: between clear poses it stays clear, and from a
+    /// pose that must graze it cuts nothing.
+    pub fn joinable(&self, a: &[f32], b: &[f32]) -> bool {
+        let (Some(ca), Some(cb)) = (self.clearance(a), self.clearance(b)) else {
+            return false;
+        };
+        self.joinable_at(a, b, ca.min(cb))
+    }
+
+    /// [`Motion::joinable`] for ends whose lesser clearance is `need` (known to the caller,
+    /// which checks many candidates against one reference).
+    pub fn joinable_at(&self, a: &[f32], b: &[f32], need: f32) -> bool {
+        let n = self.links.len();
+        let mut beta = [0.0f32; crate::scenario::MAX_LINKS];
+        (1..STEPS).all(|k| {
+            let t = k as f32 / STEPS as f32;
+            for i in 0..n {
+                beta[i] = (b[i] - a[i]).mul_add(t, a[i]);
+            }
+            self.clearance(&beta[..n])
+                .is_some_and(|c| c >= need && c > 0.0)
+        })
+    }
+
+    /// The joints' positions, base first (the first n + 1 of them).
+    fn joints(&self, beta: &[f32]) -> [P2; crate::scenario::MAX_LINKS + 1] {
+        let mut p = [[0.0f32; 2]; crate::scenario::MAX_LINKS + 1];
+        let (mut x, mut y, mut angle) = (0.0f32, 0.0f32, 0.0f32);
+        for (i, (a, b)) in self.links.iter().zip(beta).enumerate() {
+            angle += b;
+            let (s, c) = angle.sin_cos();
+            x = a.mul_add(c, x);
+            y = a.mul_add(s, y);
+            p[i + 1] = [x, y];
+        }
+        p
+    }
+}
+
+impl Obstacle {
+    fn new(polygon: &[[f64; 2]]) -> Self {
+        let vertices: Vec<P2> = polygon.iter().map(|v| [v[0] as f32, v[1] as f32]).collect();
+        let fold = |d: usize, f: fn(f32, f32) -> f32, start: f32| {
+            vertices.iter().map(|v| v[d]).fold(start, f)
+        };
+        let lo = [
+            fold(0, f32::min, f32::INFINITY),
+            fold(1, f32::min, f32::INFINITY),
+        ];
+        let hi = [
+            fold(0, f32::max, f32::NEG_INFINITY),
+            fold(1, f32::max, f32::NEG_INFINITY),
+        ];
+        Self {
+            edges: Edge::polygon(polygon),
+            vertices,
+            lo,
+            hi,
+        }
+    }
+
+    /// Distance of link ab from the obstacle, or `cap` where it is at least that far by
+    /// bounding boxes: 0 where they meet, else the least of its ends' distances to the
+    /// polygon and the vertices' to the link.
+    fn link_clearance(&self, a: P2, b: P2, cap: f32) -> f32 {
+        let apart =
+            (0..2).any(|d| a[d].max(b[d]) < self.lo[d] - cap || a[d].min(b[d]) > self.hi[d] + cap);
+        if apart {
+            return cap;
+        }
+        if crate::geometry::segment_meets_polygon(a, b, &self.edges) {
+            return 0.0;
+        }
+        let link = Edge::new([a[0] as f64, a[1] as f64], [b[0] as f64, b[1] as f64]);
+        let ends = distance_to_polygon(a, &self.edges).min(distance_to_polygon(b, &self.edges));
+        self.vertices
+            .iter()
+            .fold(ends, |m, &v| m.min(distance_to_segment(v, &link)))
+    }
+}
+
+/// Whether each tile of `grid` is within [`NEAR_PATH`] of one of `path_tiles`.
+pub fn near_path(grid: &Grid, path_tiles: &[usize]) -> Vec<bool> {
+    let on: Vec<(usize, usize)> = path_tiles.iter().map(|&t| grid.col_row(t)).collect();
+    (0..grid.len())
+        .map(|t| {
+            let (c, r) = grid.col_row(t);
+            on.iter()
+                .any(|&(pc, pr)| c.abs_diff(pc).max(r.abs_diff(pr)) <= NEAR_PATH)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::builtin;
+
+    /// obstacle-refined's rectangle, x 10..50, y 20..70, and an arm of `links` from the
+    /// origin, with a margin of 1. (A straight arm of more than two links would do as well
+    /// but for f32: its collinear links can test as crossing.)
+    fn motion(links: &[f32]) -> Motion {
+        let s = builtin("obstacle-refined").expect("built-in");
+        Motion {
+            links: links.to_vec(),
+            obstacles: s.polygons().iter().map(|p| Obstacle::new(p)).collect(),
+            margin: 1.0,
+        }
+    }
+
+    /// Two links of 90 along one line at `deg` degrees from the x axis.
+    fn straight(deg: f32) -> [f32; 2] {
+        [deg.to_radians(), 0.0]
+    }
+
+    /// Up, then two turns of -150°: the third link comes back across the first.
+    const FOLDED: [f32; 4] = [
+        std::f32::consts::FRAC_PI_2,
+        -150.0 * std::f32::consts::PI / 180.0,
+        -150.0 * std::f32::consts::PI / 180.0,
+        0.0,
+    ];
+
+    /// A straight arm at θ passes the rectangle's corner (10, 70) at |10 sin θ - 70 cos θ|:
+    /// 7.55 at 88°, 3.86 at 85°, 0.16 at 82° (within the 1-unit margin); at 80° it enters it.
+    #[test]
+    fn clearance_is_the_distance_from_the_obstacle_up_to_the_margin() {
+        let m = motion(&[90.0, 90.0]);
+        assert_eq!(m.clearance(&straight(90.0)), Some(1.0));
+        assert!(m.clear(&straight(88.0)) && m.clear(&straight(85.0)));
+        let c = m.clearance(&straight(82.0)).expect("no crossing");
+        assert!((c - 0.16).abs() < 0.01, "{c}");
+        assert!(!m.clear(&straight(82.0)));
+        assert_eq!(m.clearance(&straight(80.0)), Some(0.0));
+        assert!(Motion::for_scenario(&builtin("free").expect("built-in")).is_none());
+        let paper = Motion::for_scenario(&builtin("obstacle-refined").expect("built-in"));
+        assert_eq!(paper.map(|m| m.margin), Some(1.0), "0.04 of links of 25");
+    }
+
+    #[test]
+    fn a_pose_that_crosses_itself_has_no_clearance() {
+        let m = motion(&[25.0; 4]);
+        assert_eq!(m.clearance(&FOLDED), None);
+        assert!(!m.clear(&FOLDED));
+        let mut once = FOLDED;
+        once[2] = 0.3;
+        assert!(m.clear(&once), "one turn alone stays clear");
+    }
+
+    /// From 85° to 10° (both clear, the second under the rectangle) the arm sweeps through
+    /// it; from 85° to 95° it stays clear; from the grazing 82° to 88° the motion keeps
+    /// 82°'s 0.16, so it is joinable, but to 80° (inside) it is not.
+    #[test]
+    fn joinable_motions_keep_the_lesser_clearance_of_their_ends() {
+        let m = motion(&[90.0, 90.0]);
+        assert!(m.clear(&straight(10.0)));
+        assert!(!m.joinable(&straight(85.0), &straight(10.0)));
+        assert!(m.joinable(&straight(85.0), &straight(95.0)));
+        assert!(m.joinable(&straight(82.0), &straight(88.0)));
+        assert!(!m.joinable(&straight(82.0), &straight(80.0)));
+        let four = motion(&[25.0; 4]);
+        let mut once = FOLDED;
+        once[2] = 0.3;
+        assert!(!four.joinable(&once, &FOLDED), "its end crosses");
+        assert!(four.joinable(&once, &[FOLDED[0], FOLDED[1], 0.2, 0.0]));
+    }
+
+    #[test]
+    fn near_path_is_a_chebyshev_band_round_the_path_tiles() {
+        let s = builtin("obstacle-refined").expect("built-in");
+        let grid = Grid::new(&s);
+        let t = grid.index(10, 5);
+        let near = near_path(&grid, &[t]);
+        for tile in 0..grid.len() {
+            let (c, r) = grid.col_row(tile);
+            let want = c.abs_diff(10) <= NEAR_PATH && r.abs_diff(5) <= NEAR_PATH;
+            assert_eq!(near[tile], want, "tile ({c}, {r})");
+        }
+    }
+}
