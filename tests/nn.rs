@@ -1143,15 +1143,43 @@ fn shortfall(net: &Mlp, data: &Dataset, links: &[f64], rect: &[[f64; 2]], margin
     hinges.iter().map(|h| h.r * h.r).sum()
 }
 
-/// Rows at whose end points the network's pose has a link through `rect`.
-fn crossing_rows(net: &Mlp, data: &Dataset, links: &[f64], rect: &[[f64; 2]]) -> usize {
-    data.inputs
+/// End points (rows or path points) where the network's pose has a link through `rect`.
+fn crossing_at(net: &Mlp, points: &[[f64; 2]], links: &[f64], rect: &[[f64; 2]]) -> usize {
+    points
         .iter()
         .filter(|&&x| {
             let p = preselect::arm::forward(links, &net.predict(x));
             (1..=links.len()).any(|i| link_clearance(rect, p[i - 1], p[i]).0 < 0.0)
         })
         .count()
+}
+
+/// The end-point term of the rectangle tests: weight 10 for 100 epochs, the clearance term
+/// (`weight`, margin 1) round `rect` (F4 over it if `above`), and `path` as its path points.
+fn rect_term(
+    links: &[f64],
+    rect: &[[f64; 2]],
+    weight: f64,
+    above: bool,
+    path: Vec<[f64; 2]>,
+) -> PositionTerm {
+    PositionTerm {
+        path,
+        weight: 10.0,
+        links: links.to_vec(),
+        epochs: 100,
+        clearance: Some(ClearanceTerm {
+            weight,
+            margin: 1.0,
+            obstacles: vec![rect.to_vec()],
+            above: if above {
+                vec![preselect::geometry::AboveBox::of(rect)]
+            } else {
+                Vec::new()
+            },
+            limits: Vec::new(),
+        }),
+    }
 }
 
 /// Rows that all clear a rectangle, and a fit of them that cuts it at many rows: the
@@ -1166,26 +1194,13 @@ fn the_clearance_term_keeps_the_networks_poses_clear() {
     for method in [Method::Lm, Method::Br] {
         let train_with = |weight: f64| {
             let mut net = new_network(&data, 12, 1).unwrap();
-            let above = preselect::geometry::AboveBox::of(&rect);
             let opts = TrainOptions {
-                position: Some(PositionTerm {
-                    path: Vec::new(),
-                    weight: 10.0,
-                    links: links.clone(),
-                    epochs: 100,
-                    clearance: Some(ClearanceTerm {
-                        weight,
-                        margin: 1.0,
-                        obstacles: vec![rect.clone()],
-                        above: vec![above],
-                        limits: Vec::new(),
-                    }),
-                }),
+                position: Some(rect_term(&links, &rect, weight, true, Vec::new())),
                 ..options(method, 150)
             };
             let r = train(&mut net, &data, &opts, &mut |_| {}).unwrap();
             let short = shortfall(&net, &data, &links, &rect, 1.0);
-            (crossing_rows(&net, &data, &links, &rect), short, r)
+            (crossing_at(&net, &data.inputs, &links, &rect), short, r)
         };
         let (without, sa, a) = train_with(0.0);
         let (with, sb, b) = train_with(10.0);
@@ -1394,20 +1409,9 @@ fn path_points_keep_the_network_on_its_path() {
     for method in [Method::Lm, Method::Br] {
         let train_with = |step: Option<f64>| {
             let mut net = new_network(&data, 12, 1).unwrap();
+            let points = step.map_or_else(Vec::new, |s| preselect::check::dense_path(&path, s));
             let opts = TrainOptions {
-                position: Some(PositionTerm {
-                    path: step.map_or_else(Vec::new, |s| preselect::check::dense_path(&path, s)),
-                    weight: 10.0,
-                    links: links.clone(),
-                    epochs: 100,
-                    clearance: Some(ClearanceTerm {
-                        weight: 10.0,
-                        margin: 1.0,
-                        obstacles: vec![rect.clone()],
-                        above: Vec::new(),
-                        limits: Vec::new(),
-                    }),
-                }),
+                position: Some(rect_term(&links, &rect, 10.0, false, points)),
                 ..options(method, 150)
             };
             let r = train(&mut net, &data, &opts, &mut |_| {}).unwrap();
@@ -1418,13 +1422,7 @@ fn path_points_keep_the_network_on_its_path() {
                     (e[0] - x[0]).hypot(e[1] - x[1])
                 })
                 .fold(0.0, f64::max);
-            let crossing = check
-                .iter()
-                .filter(|&&x| {
-                    let p = preselect::arm::forward(&links, &net.predict(x));
-                    (1..=links.len()).any(|i| link_clearance(&rect, p[i - 1], p[i]).0 < 0.0)
-                })
-                .count();
+            let crossing = crossing_at(&net, &check, &links, &rect);
             (miss, crossing, r.performance)
         };
         let (miss_a, cross_a, mse_a) = train_with(None);

@@ -122,8 +122,6 @@ pub(crate) struct EndPoints {
     links: Vec<f64>,
     length_scale: f64,
     clearance: Option<ClearanceTerm>,
-    /// The rows with angle targets come first; the rest are the term's path points.
-    pub(crate) labelled: usize,
 }
 
 impl EndPoints {
@@ -137,7 +135,6 @@ impl EndPoints {
             links: term.links.clone(),
             length_scale: term.length_scale(),
             clearance: term.clearance.clone().filter(|c| c.weight > 0.0),
-            labelled: inputs.len(),
         }
     }
 }
@@ -171,8 +168,15 @@ impl EndForward {
     }
 
     /// Fills every field from the angle residuals `e` (target - output, original units)
-    /// whose sum of squares is `angle_sse`; returns Σ rho².
-    pub fn compute(&mut self, ep: &EndPoints, e: &DMatrix<f64>, angle_sse: f64) -> f64 {
+    /// whose sum of squares is `angle_sse`, of which the first `labelled` rows count (the
+    /// rest are path points: their outputs only place the end points); returns Σ rho².
+    pub fn compute(
+        &mut self,
+        ep: &EndPoints,
+        e: &DMatrix<f64>,
+        labelled: usize,
+        angle_sse: f64,
+    ) -> f64 {
         let (rows, n) = e.shape();
         let (px, py) = (self.px.as_mut_slice(), self.py.as_mut_slice());
         let (t, e) = (ep.angles.as_slice(), e.as_slice());
@@ -216,11 +220,7 @@ impl EndForward {
         for k in 0..n {
             let col = k * rows..(k + 1) * rows;
             for (s, v) in eff[col.clone()].iter_mut().enumerate() {
-                let e = if s < ep.labelled {
-                    e[k * rows + s]
-                } else {
-                    0.0
-                };
+                let e = if s < labelled { e[k * rows + s] } else { 0.0 };
                 *v = e + px[k * rows + s] * rho[s] + py[k * rows + s] * rho[rows + s];
             }
         }

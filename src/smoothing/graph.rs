@@ -6,7 +6,9 @@
 //! on; one that no neighbour can fill waits, and if none ever can it seeds a new component
 //! from its own best sample once the current component has grown as far as it can.
 
-use super::{Angles, Chain, Pass, Repair, Rules, Smoothed, StartPose, TilePass, neighbours, seeds};
+use super::{
+    Angles, Chain, Motion, Pass, Repair, Rules, Smoothed, StartPose, TilePass, neighbours, seeds,
+};
 use crate::scenario::{Grid, Order};
 use crate::tiles::Sample;
 use std::cmp::Reverse;
@@ -154,7 +156,7 @@ impl<R: Repair> Pass<'_, '_, R> {
     fn seed(&mut self, s: usize, pose: Angles, component: u32) -> Result<(), R::Error> {
         let mut from = vec![pose];
         from.extend(seeds(&self.candidates[s], self.rules.keep));
-        self.fill(s, &[pose], &from, true)?;
+        self.fill(s, &[pose], &from, true, None)?;
         self.out.parent[s] = Some(s);
         self.out.component[s] = Some(component);
         self.out.pass[s] = TilePass::Kept;
@@ -210,9 +212,9 @@ impl<R: Repair> Pass<'_, '_, R> {
     ) -> Result<(), R::Error> {
         let mut from = vec![sample.beta];
         from.extend(seeds(&self.candidates[t], self.rules.keep));
-        let (mut survivors, mut bounds) = self.filter(t, refs, &from)?;
+        let (mut survivors, mut bounds) = self.filter(t, refs, &from, None)?;
         if survivors.len() < self.rules.keep && refs.len() > required {
-            (survivors, bounds) = self.filter(t, &refs[..required], &from)?;
+            (survivors, bounds) = self.filter(t, &refs[..required], &from, None)?;
         }
         survivors.retain(|s| (s.stream, s.index) != (sample.stream, sample.index));
         survivors.insert(0, sample);
@@ -233,14 +235,20 @@ impl<R: Repair> Pass<'_, '_, R> {
         let mut refs = vec![self.best(parent)];
         refs.extend(others.iter().map(|&q| self.best(q)));
         let from = seeds(&self.out.tiles[parent], self.rules.keep);
-        let near = self.rules.motion.is_some() && self.rules.near_path.get(t) == Some(&true);
-        self.strict = near;
-        let mut ok = self.fill(t, &refs, &from, false)?
-            || (refs.len() > 1 && self.fill(t, &refs[..1], &from, false)?);
-        self.strict = false;
-        if !ok && near {
-            ok = self.fill(t, &refs, &from, false)?
-                || (refs.len() > 1 && self.fill(t, &refs[..1], &from, false)?);
+        let near = self.rules.near_path.get(t) == Some(&true);
+        let strict = self.rules.motion.filter(|_| near);
+        let modes: &[Option<&Motion>] = if strict.is_some() {
+            &[strict, None]
+        } else {
+            &[None]
+        };
+        let mut ok = false;
+        for &motion in modes {
+            ok = self.fill(t, &refs, &from, false, motion)?
+                || (refs.len() > 1 && self.fill(t, &refs[..1], &from, false, motion)?);
+            if ok {
+                break;
+            }
         }
         if ok {
             self.out.parent[t] = Some(parent);
@@ -250,16 +258,18 @@ impl<R: Repair> Pass<'_, '_, R> {
         Ok(ok)
     }
 
-    /// Filters (and repairs) t against `refs`; keeps the result if it reached `keep` rows or
-    /// if `always` (a seed keeps what its own best leaves it).
+    /// Filters (and repairs) t against `refs` (with `motion`, as [`Pass::filter`]); keeps the
+    /// result if it reached `keep` rows or if `always` (a seed keeps what its own best leaves
+    /// it).
     fn fill(
         &mut self,
         t: usize,
         refs: &[Angles],
         from: &[Angles],
         always: bool,
+        motion: Option<&Motion>,
     ) -> Result<bool, R::Error> {
-        let (survivors, bounds) = self.filter(t, refs, from)?;
+        let (survivors, bounds) = self.filter(t, refs, from, motion)?;
         let ok = survivors.len() >= self.rules.keep;
         if ok || always {
             self.out.bounds[t] = bounds;

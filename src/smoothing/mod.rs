@@ -265,16 +265,9 @@ struct Pass<'a, 'r, R> {
     candidates: Vec<Vec<Sample>>,
     out: Smoothed,
     repair: &'r mut R,
-    /// Whether the filter asks for clear, joinable candidates now (a tile near the path,
-    /// before it falls back to delta alone).
-    strict: bool,
 }
 
 impl<'a, 'r, R: Repair> Pass<'a, 'r, R> {
-    fn motion_now(&self) -> Option<&'a Motion> {
-        self.rules.motion.filter(|_| self.strict)
-    }
-
     fn new(rules: &'a Rules<'a>, pools: Vec<Vec<Sample>>, start: usize, repair: &'r mut R) -> Self {
         let tiles = vec![Vec::new(); rules.grid.len()];
         Self {
@@ -282,37 +275,28 @@ impl<'a, 'r, R: Repair> Pass<'a, 'r, R> {
             rules,
             candidates: pools,
             repair,
-            strict: false,
         }
     }
 
-    /// Keeps tile t's samples compatible with every reference, best first; tops a short tile
-    /// up by repair inside the references' common range, near `seeds`. Returns the survivors
-    /// and that range.
+    /// Keeps tile t's samples compatible with every reference (and, with `motion`, clear and
+    /// joinable to each), best first; tops a short tile up by repair inside the references'
+    /// common range, near `seeds`. Returns the survivors and that range.
     fn filter(
         &mut self,
         t: usize,
         refs: &[Angles],
         seeds: &[Angles],
+        motion: Option<&Motion>,
     ) -> Result<(Vec<Sample>, Option<Bounds>), R::Error> {
         let rules = self.rules;
         let (n, delta) = (rules.n, rules.delta);
-        let motion = self.motion_now();
-        // The references' clearances, once for every candidate.
-        let ref_clearance: Vec<Option<f32>> = motion
-            .map(|m| refs.iter().map(|r| m.clearance(&r[..n])).collect())
-            .unwrap_or_default();
+        let refs_n: Vec<&[f32]> = refs.iter().map(|r| &r[..n]).collect();
+        let joined = motion.map(|m| m.references(&refs_n));
         let accept = |s: &Sample| {
             compatible_all(s, refs, n, delta)
-                && motion.is_none_or(|m| {
-                    let b = &s.beta[..n];
-                    m.clearance(b).is_some_and(|c| {
-                        c >= m.margin()
-                            && refs.iter().zip(&ref_clearance).all(|(r, cr)| {
-                                cr.is_some_and(|cr| m.joinable_at(b, &r[..n], c.min(cr)))
-                            })
-                    })
-                })
+                && motion
+                    .zip(joined.as_ref())
+                    .is_none_or(|(m, j)| m.accepts(&s.beta[..n], j))
         };
         let keep =
             |c: &[Sample]| -> Vec<Sample> { c.iter().filter(|s| accept(s)).copied().collect() };

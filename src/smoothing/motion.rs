@@ -79,11 +79,6 @@ impl Motion {
         Some(c)
     }
 
-    /// The margin, length units.
-    pub fn margin(&self) -> f32 {
-        self.margin
-    }
-
     /// The margin from every obstacle, and no link crossing another.
     pub fn clear(&self, beta: &[f32]) -> bool {
         self.clearance(beta).is_some_and(|c| c >= self.margin)
@@ -99,9 +94,25 @@ impl Motion {
         self.joinable_at(a, b, ca.min(cb))
     }
 
-    /// [`Motion::joinable`] for ends whose lesser clearance is `need` (known to the caller,
-    /// which checks many candidates against one reference).
-    pub fn joinable_at(&self, a: &[f32], b: &[f32], need: f32) -> bool {
+    /// The references a tile's candidates are checked against, with their clearances
+    /// computed once for all candidates.
+    pub fn references<'r>(&self, refs: &[&'r [f32]]) -> Vec<(&'r [f32], Option<f32>)> {
+        refs.iter().map(|&r| (r, self.clearance(r))).collect()
+    }
+
+    /// A candidate near the path: [`Motion::clear`], and [`Motion::joinable`] to each of
+    /// `refs` (from [`Motion::references`]).
+    pub fn accepts(&self, beta: &[f32], refs: &[(&[f32], Option<f32>)]) -> bool {
+        self.clearance(beta).is_some_and(|c| {
+            c >= self.margin
+                && refs
+                    .iter()
+                    .all(|&(r, cr)| cr.is_some_and(|cr| self.joinable_at(beta, r, c.min(cr))))
+        })
+    }
+
+    /// [`Motion::joinable`] for ends whose lesser clearance is `need`.
+    fn joinable_at(&self, a: &[f32], b: &[f32], need: f32) -> bool {
         let n = self.links.len();
         let mut beta = [0.0f32; crate::scenario::MAX_LINKS];
         (1..STEPS).all(|k| {

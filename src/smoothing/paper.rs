@@ -56,7 +56,7 @@ impl<R: Repair> Pass<'_, '_, R> {
             rows if !rows.is_empty() => seeds(rows, self.rules.keep),
             _ => seeds(&self.candidates[r.1], self.rules.keep),
         };
-        let (survivors, bounds) = self.filter(t, &[r.0], &from)?;
+        let (survivors, bounds) = self.filter(t, &[r.0], &from, None)?;
         let o = &mut self.out;
         o.bounds[t] = bounds;
         o.parent[t] = Some(r.1);

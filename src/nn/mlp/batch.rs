@@ -50,7 +50,7 @@ impl Mlp {
                 .sum()
         };
         if let (Some(ep), Some(end)) = (&batch.end, f.end.as_mut()) {
-            f.sse += end.compute(ep, &f.e, f.sse);
+            f.sse += end.compute(ep, &f.e, labelled, f.sse);
         }
     }
 }
@@ -105,19 +105,13 @@ impl Batch {
         term: &PositionTerm,
     ) -> Self {
         assert_eq!(term.links.len(), net.outputs(), "one link per output");
-        if term.path.is_empty() {
-            return Self {
-                end: Some(EndPoints::new(inputs, targets, term)),
-                ..Self::new(net, inputs, targets)
-            };
-        }
         let all: Vec<[f64; 2]> = inputs.iter().chain(&term.path).copied().collect();
+        // A path point's angle targets are placeholders: its angle residuals do not count,
+        // and target - residual is still its output.
         let mut t = targets.to_vec();
         t.resize(all.len() * net.outputs(), 0.0);
-        let mut end = EndPoints::new(&all, &t, term);
-        end.labelled = inputs.len();
         Self {
-            end: Some(end),
+            end: Some(EndPoints::new(&all, &t, term)),
             labelled: inputs.len(),
             ..Self::new(net, &all, &t)
         }

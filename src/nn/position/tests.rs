@@ -129,6 +129,25 @@ fn end_point_products_match_the_dense_jacobian_2_16_7() {
     check(&net, &data.inputs, &data.targets, &term);
 }
 
+/// A 7-link arm's term with clearance residuals round a rectangle the untrained network's
+/// poses cross (and its region over it for F4), and `path` as its path points.
+fn rect_term(links: &[f64], path: Vec<[f64; 2]>) -> PositionTerm {
+    let rect = vec![[-30.0, 40.0], [30.0, 40.0], [30.0, 70.0], [-30.0, 70.0]];
+    PositionTerm {
+        path,
+        weight: 3.0,
+        links: links.to_vec(),
+        epochs: 0,
+        clearance: Some(ClearanceTerm {
+            weight: 4.0,
+            margin: 2.0,
+            above: vec![crate::geometry::AboveBox::of(&rect)],
+            obstacles: vec![rect],
+            limits: Vec::new(),
+        }),
+    }
+}
+
 /// With clearance residuals active at some rows (a rectangle the untrained network's
 /// poses cross, and its region over it for F4) the products still match.
 #[test]
@@ -136,21 +155,7 @@ fn clearance_products_match_the_dense_jacobian() {
     let links = [25.0, 20.0, 25.0, 30.0, 25.0, 20.0, 15.0];
     let data = crate::nn::data::synthetic(2 * CHUNK + 22, &links, 3);
     let net = crate::nn::new_network(&data, 16, 5).unwrap();
-    let rect = vec![[-30.0, 40.0], [30.0, 40.0], [30.0, 70.0], [-30.0, 70.0]];
-    let above = crate::geometry::AboveBox::of(&rect);
-    let term = PositionTerm {
-        path: Vec::new(),
-        weight: 3.0,
-        links: links.to_vec(),
-        epochs: 0,
-        clearance: Some(ClearanceTerm {
-            weight: 4.0,
-            margin: 2.0,
-            obstacles: vec![rect],
-            above: vec![above],
-            limits: Vec::new(),
-        }),
-    };
+    let term = rect_term(&links, Vec::new());
     let batch = Batch::with_position(&net, &data.inputs, &data.targets, &term);
     let active = net.forward(&batch).end.expect("end points").hinges.len();
     assert!(
@@ -167,21 +172,8 @@ fn path_point_products_match_the_dense_jacobian() {
     let links = [25.0, 20.0, 25.0, 30.0, 25.0, 20.0, 15.0];
     let data = crate::nn::data::synthetic(CHUNK + 9, &links, 3);
     let net = crate::nn::new_network(&data, 16, 5).unwrap();
-    let rect = vec![[-30.0, 40.0], [30.0, 40.0], [30.0, 70.0], [-30.0, 70.0]];
     let path = crate::check::dense_path(&[[-60.0, 30.0], [0.0, 90.0], [60.0, 30.0]], 0.7);
-    let term = PositionTerm {
-        path: path.clone(),
-        weight: 3.0,
-        links: links.to_vec(),
-        epochs: 0,
-        clearance: Some(ClearanceTerm {
-            weight: 4.0,
-            margin: 2.0,
-            above: vec![crate::geometry::AboveBox::of(&rect)],
-            obstacles: vec![rect],
-            limits: Vec::new(),
-        }),
-    };
+    let term = rect_term(&links, path.clone());
     let batch = Batch::with_position(&net, &data.inputs, &data.targets, &term);
     assert_eq!(batch.rows(), data.rows() + path.len());
     assert_eq!(batch.angle_residuals(), data.rows() * links.len());
