@@ -135,6 +135,9 @@ fn crossings(g: &Generated) -> Vec<serde_json::Value> {
             Crossing::Unfilled { segment, tile } => {
                 serde_json::json!({"kind": "unfilled", "segment": segment, "tile": at(tile)})
             }
+            Crossing::Obstructed { segment, a, b } => {
+                serde_json::json!({"kind": "obstructed", "segment": segment, "from": at(a), "to": at(b)})
+            }
         })
         .collect()
 }

@@ -726,18 +726,63 @@ fn paths_around_obstacles_cross_no_seam() {
         }
         assert_eq!(summary["path_crosses_seam"], false);
         if s.name == "wrap" {
-            let near = grazing_steps(&s, dir.path());
+            let near = grazing_steps(&s, dir.path(), 1.0);
             assert!(near.len() <= 2, "wrap: {near:?}");
         }
+        // The steps summary.json calls obstructed are the ones whose motion cuts an obstacle,
+        // recomputed in f64 (a hair either side of touching for f32 against f64).
+        let obstructed: Vec<((usize, usize), (usize, usize))> = summary["path_crossings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|c| c["kind"] == "obstructed")
+            .map(|c| {
+                let at = |k: &str| {
+                    let t = &c[k];
+                    let u = |f: &str| t[f].as_u64().unwrap() as usize;
+                    (u("tile_col"), u("tile_row"))
+                };
+                (at("from"), at("to"))
+            })
+            .collect();
+        let cutting = grazing_steps(&s, dir.path(), -0.05);
+        let touching = grazing_steps(&s, dir.path(), 0.05);
+        for step in &cutting {
+            assert!(
+                obstructed.contains(step),
+                "{}: {step:?} cuts, not reported in {obstructed:?}",
+                s.name
+            );
+        }
+        let adjacent =
+            |(a, b): &((usize, usize), (usize, usize))| a.0.abs_diff(b.0) + a.1.abs_diff(b.1) == 1;
+        for step in obstructed.iter().filter(|s| adjacent(s)) {
+            assert!(
+                touching.contains(step),
+                "{}: {step:?} reported, but clear: {touching:?}",
+                s.name
+            );
+        }
+        let warned = g.crossing_lines(&s.path);
+        let cuts = warned
+            .iter()
+            .filter(|l| l.contains("cuts an obstacle"))
+            .count();
+        assert_eq!(cuts, obstructed.len(), "{}: {warned:?}", s.name);
     }
 }
 
 /// The path's steps from tile to tile (4-adjacent ones) whose best rows, from dataset.csv,
-/// move into each other (straight in joint space, 20 poses, f64) with a link within 1 unit of
-/// an obstacle: a network, which blends them, cuts it there. On wrap the pass prefers
-/// joinable rows near the path (`smoothing::motion`); measured 2 such steps (15 before,
-/// recomputed the same way).
-fn grazing_steps(s: &Scenario, dir: &std::path::Path) -> Vec<((usize, usize), (usize, usize))> {
+/// move into each other (straight in joint space, 20 poses, f64) with a link within `within`
+/// of an obstacle (negative: into it by that much). Within 1 unit a network, which blends
+/// them, cuts the obstacle there. On wrap the pass prefers joinable rows near the path
+/// (`smoothing::motion`); measured 2 such steps (15 before, recomputed the same way), one of
+/// them cutting the pentagon.
+fn grazing_steps(
+    s: &Scenario,
+    dir: &std::path::Path,
+    within: f64,
+) -> Vec<((usize, usize), (usize, usize))> {
     let rows = read_dataset(&dir.join("dataset.csv"), s.n_links());
     let mut best: HashMap<(usize, usize), &Vec<f64>> = HashMap::new();
     for r in &rows {
@@ -767,7 +812,7 @@ fn grazing_steps(s: &Scenario, dir: &std::path::Path) -> Vec<((usize, usize), (u
                     .zip(b.iter())
                     .map(|(x, y)| x + t * (y - x))
                     .collect();
-                clearance(&beta) < 1.0
+                clearance(&beta) < within
             })
         })
         .map(|(a, b, _, _)| (a, b))

@@ -425,3 +425,86 @@ fn a_given_start_that_auto_beats_is_questioned() {
         );
     }
 }
+
+/// Wrap, as shipped: the path's steps whose rows cut the pentagon between them are named on
+/// stderr and in report.md, and the dense poses that break a rule near them (within two
+/// tiles) are counted, recomputed here from report.md's table and summary.json's tiles.
+#[test]
+fn wrap_names_the_steps_where_its_rows_cut_the_obstacle() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = bin()
+        .args(["run", "--scenario", "wrap", "--backend", "cpu"])
+        .args(["--area-targets", "0", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    assert!(out.status.success(), "{stderr}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    let tile = |t: &serde_json::Value| {
+        let u = |f: &str| t[f].as_u64().unwrap() as usize;
+        (u("tile_col"), u("tile_row"))
+    };
+    let steps: Vec<[(usize, usize); 2]> = summary["path_crossings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| c["kind"] == "obstructed")
+        .map(|c| [tile(&c["from"]), tile(&c["to"])])
+        .collect();
+    let report = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    for [a, b] in &steps {
+        let named = format!("tiles ({}, {}) and ({}, {})", a.0, a.1, b.0, b.1);
+        assert!(stderr.contains(&named), "{named} not warned: {stderr}");
+        assert!(report.contains(&named), "{named} not in report.md");
+    }
+    // The area's grid, from the scenario in summary.json: x from -90, y from 20, tiles of 5.
+    let area = &summary["scenario"]["area"];
+    let (x0, y0, w) = (
+        area["x"][0].as_f64().unwrap(),
+        area["y"][0].as_f64().unwrap(),
+        area["tile"].as_f64().unwrap(),
+    );
+    let dense = report.split("## Dense path check").nth(1).unwrap();
+    let dense = dense.split("\n## ").next().unwrap();
+    let mut near = std::collections::BTreeSet::new();
+    for row in dense.lines().filter(|l| l.starts_with("| (")) {
+        let xy: Vec<f64> = row[3..row.find(')').unwrap()]
+            .split(", ")
+            .map(|v| v.parse().unwrap())
+            .collect();
+        let (c, r) = (((xy[0] - x0) / w) as usize, ((xy[1] - y0) / w) as usize);
+        let close = steps
+            .iter()
+            .flatten()
+            .any(|&(sc, sr)| c.abs_diff(sc).max(r.abs_diff(sr)) <= 2);
+        if close {
+            near.insert(row[..row.find(')').unwrap()].to_string());
+        }
+    }
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("dense path: "))
+        .unwrap();
+    if near.is_empty() {
+        assert!(!line.contains("obstruct"), "{line}");
+    } else {
+        let said = format!(
+            ", {} of the poses at a step the path's rows obstruct",
+            near.len()
+        );
+        assert!(line.contains(&said), "{line}: want {said}");
+        assert!(
+            dense.contains(&format!(
+                "{} of the poses with a violation lie within two tiles",
+                near.len()
+            )),
+            "{dense}"
+        );
+    }
+}

@@ -64,11 +64,15 @@ pub fn run(o: &RunOutcome, out: &Path, seconds: f64) {
         );
     }
     println!(
-        "dense path: {} poses, {} with a violation ({} of {} at the dataset rows); readjusted {} points, largest remaining error {:.1e}",
+        "dense path: {} poses, {} with a violation ({} of {} at the dataset rows){}; readjusted {} points, largest remaining error {:.1e}",
         o.dense.points.len(),
         o.dense.poses_with_violations,
         o.dense.rows_with_violations,
         o.dense.rows_checked,
+        match o.dense.at_obstructed {
+            0 => String::new(),
+            k => format!(", {k} of the poses at a step the path's rows obstruct"),
+        },
         o.readjusted.len(),
         o.readjusted.iter().map(|r| r.1.error).fold(0.0, f64::max)
     );

@@ -4,9 +4,11 @@
 use super::{DENSE_STEP, TrainedNet};
 use crate::check::{Checker, Rule, dense_path};
 use crate::eval::PathError;
+use crate::generate::Generated;
 use crate::nn::{Method, Mlp};
 use crate::readjust::{self, Readjusted};
 use crate::scenario::Scenario;
+use crate::smoothing::motion::NEAR_PATH;
 
 pub struct DenseCheck {
     pub points: Vec<[f64; 2]>,
@@ -19,6 +21,31 @@ pub struct DenseCheck {
     /// break a rule. The rows are feasible; their fit, away from the path too, need not be.
     pub rows_checked: usize,
     pub rows_with_violations: usize,
+    /// Poses with a violation within two tiles of a path step whose rows cut an obstacle
+    /// between them ([`Generated::obstructed`]): where the data, not the fit, fails.
+    pub at_obstructed: usize,
+}
+
+/// Sets `d.at_obstructed`: the poses with a violation whose tile is within
+/// [`NEAR_PATH`] (Chebyshev distance in columns and rows) of either tile of an obstructed
+/// step: as far as the pass near the path looks, since a network blends that far.
+pub(super) fn attribute(d: &mut DenseCheck, g: &Generated) {
+    let steps: Vec<[(usize, usize); 2]> = g
+        .obstructed()
+        .map(|(_, a, b)| [g.grid.col_row(a), g.grid.col_row(b)])
+        .collect();
+    let near = |p: [f64; 2]| {
+        g.grid.tile_of(p[0], p[1]).is_some_and(|t| {
+            let (c, r) = g.grid.col_row(t);
+            steps
+                .iter()
+                .flatten()
+                .any(|&(sc, sr)| c.abs_diff(sc).max(r.abs_diff(sr)) <= NEAR_PATH)
+        })
+    };
+    let mut at: Vec<[f64; 2]> = d.violations.iter().map(|v| v.0).collect();
+    at.dedup();
+    d.at_obstructed = at.into_iter().filter(|&p| near(p)).count();
 }
 
 /// Of the best networks of each method, the one whose dense path has the fewest poses that
@@ -87,6 +114,7 @@ fn dense(s: &Scenario, net: &Mlp, rows: &[[f64; 2]]) -> DenseCheck {
         max_abs_error,
         rows_checked: rows.len(),
         rows_with_violations,
+        at_obstructed: 0,
     }
 }
 

@@ -180,7 +180,8 @@ pub fn run(
     );
     let t = Instant::now();
     let ends: Vec<[f64; 2]> = g.rows.iter().map(|r| r.sample.end.map(f64::from)).collect();
-    let (chosen, dense, dense_of_best) = check::choose(s, &nets, &best, &ends);
+    let (chosen, mut dense, dense_of_best) = check::choose(s, &nets, &best, &ends);
+    check::attribute(&mut dense, &g);
     timed(&mut stages, "dense check", t);
     progress.stage(Stage::Readjustment, "readjusting the path points exactly");
     let t = Instant::now();

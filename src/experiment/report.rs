@@ -359,6 +359,13 @@ fn dense_md(o: &RunOutcome) -> String {
         d.rows_checked,
         d.rows_with_violations
     );
+    if d.at_obstructed > 0 {
+        let _ = writeln!(
+            r,
+            "{} of the poses with a violation lie within two tiles of a path step whose rows cut an obstacle between them (the warning under Coverage): there the data, not the fit, is at fault.\n",
+            d.at_obstructed
+        );
+    }
     if !d.violations.is_empty() {
         let _ = writeln!(r, "| position | rule |\n|---|---|");
         for (p, rule) in &d.violations {

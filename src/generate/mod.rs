@@ -97,8 +97,18 @@ impl Generated {
         self.smoothed.components()
     }
 
+    /// A seam or an unfilled tile on the path (an obstructed step is not one).
     pub fn path_crosses_seam(&self) -> bool {
-        !self.crossings.is_empty()
+        self.crossings.iter().any(Crossing::breaks_family)
+    }
+
+    /// The path's steps whose rows are compatible but cannot move into each other clear of
+    /// the obstacles (SPEC 6c's motion check on the final rows).
+    pub fn obstructed(&self) -> impl Iterator<Item = (usize, usize, usize)> + '_ {
+        self.crossings.iter().filter_map(|c| match *c {
+            Crossing::Obstructed { segment, a, b } => Some((segment, a, b)),
+            _ => None,
+        })
     }
 
     /// One sentence per break of the path's chain, naming the segment, the tile and what
@@ -159,6 +169,14 @@ impl Generated {
                     tile(t),
                     segment(i),
                     self.tiles[t].state.as_str()
+                ),
+                Crossing::Obstructed { segment: i, a, b } => format!(
+                    "on {}, the best rows of tiles {} and {} are compatible, but the straight motion between them cuts an obstacle or crosses links (the tiles drew {} and {} repair samples), so a network that blends them cuts it there too: use `preselect solve --path` for exact, feasible poses",
+                    segment(i),
+                    tile(a),
+                    tile(b),
+                    self.tiles[a].repair_samples,
+                    self.tiles[b].repair_samples
                 ),
             })
             .collect()

@@ -162,7 +162,8 @@ fn passes(
 /// Seams the path crosses in a smoothing's result, counted as `select` will find them.
 fn path_seams(s: &Scenario, grid: &Grid, sm: &Smoothed) -> usize {
     let (best, full) = (sm.best_rows(), sm.full(grid, s.smoothing.keep));
-    smoothing::path_crossings(grid, &s.path, &best, &full, s.n_links(), s.smoothing.delta)
+    let rules = (s.n_links(), s.smoothing.delta);
+    smoothing::path_crossings(grid, &s.path, &best, &full, rules, None)
         .iter()
         .filter(|c| matches!(c, smoothing::Crossing::Seam { .. }))
         .count()

@@ -162,7 +162,14 @@ pub(super) fn select(s: &Scenario, grid: &Grid, f: &Filled, r: &Refined) -> Sele
     let (best, full) = (sm.best_rows(), sm.full(grid, keep));
     Selected {
         seams: smoothing::seams(grid, &best, n, s.smoothing.delta),
-        crossings: smoothing::path_crossings(grid, &s.path, &best, &full, n, s.smoothing.delta),
+        crossings: smoothing::path_crossings(
+            grid,
+            &s.path,
+            &best,
+            &full,
+            (n, s.smoothing.delta),
+            smoothing::Motion::for_scenario(s).as_ref(),
+        ),
         rows,
         tiles,
     }

@@ -94,6 +94,13 @@ impl Motion {
         self.joinable_at(a, b, ca.min(cb))
     }
 
+    /// The straight motion from `a` to `b` (at t = k / [`STEPS`]) meets no obstacle and
+    /// crosses no link: where two neighbouring tiles' rows fail this, a network that blends
+    /// them cuts the obstacle however well it fits them.
+    pub fn passes(&self, a: &[f32], b: &[f32]) -> bool {
+        self.joinable_at(a, b, 0.0)
+    }
+
     /// The references a tile's candidates are checked against, with their clearances
     /// computed once for all candidates.
     pub fn references<'r>(&self, refs: &[&'r [f32]]) -> Vec<(&'r [f32], Option<f32>)> {
@@ -266,6 +273,25 @@ mod tests {
         once[2] = 0.3;
         assert!(!four.joinable(&once, &FOLDED), "its end crosses");
         assert!(four.joinable(&once, &[FOLDED[0], FOLDED[1], 0.2, 0.0]));
+    }
+
+    /// Passing asks only that the motion cut nothing: from the grazing 82° to 10° the arm
+    /// sweeps through the rectangle; from 82° to 80°, whose end touches it (clearance 0), it
+    /// does not pass either; from 82° to 84°, under the margin all the way, it passes.
+    #[test]
+    fn a_motion_passes_where_it_cuts_no_obstacle_and_no_link() {
+        let m = motion(&[90.0, 90.0]);
+        assert!(!m.passes(&straight(82.0), &straight(10.0)));
+        assert!(!m.passes(&straight(82.0), &straight(79.0)));
+        assert!(m.passes(&straight(82.0), &straight(84.0)));
+        let four = motion(&[25.0; 4]);
+        let mut once = FOLDED;
+        once[2] = 0.3;
+        assert!(
+            !four.passes(&once, &[FOLDED[0], FOLDED[1], -2.9, 0.0]),
+            "it folds through itself"
+        );
+        assert!(four.passes(&once, &[FOLDED[0], FOLDED[1], 0.2, 0.0]));
     }
 
     #[test]

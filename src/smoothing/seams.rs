@@ -3,7 +3,7 @@
 //! family covers every tile; the data then holds a seam, the network is wrong near it, and
 //! the user is told where it is and whether the path crosses it.
 
-use super::{Angles, compatible};
+use super::{Angles, Motion, compatible};
 use crate::scenario::Grid;
 
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
@@ -88,30 +88,56 @@ pub enum Crossing {
     Seam { segment: usize, a: usize, b: usize },
     /// Through a tile holding fewer than `keep` rows (or an inactive one).
     Unfilled { segment: usize, tile: usize },
+    /// From tile a into tile b, whose best rows are compatible but whose straight motion
+    /// into each other cuts an obstacle or crosses links ([`Motion::passes`]): not a seam,
+    /// yet a network that blends them cuts the obstacle there.
+    Obstructed { segment: usize, a: usize, b: usize },
 }
 
 impl Crossing {
     pub fn segment(&self) -> usize {
         match *self {
-            Crossing::Seam { segment, .. } | Crossing::Unfilled { segment, .. } => segment,
+            Crossing::Seam { segment, .. }
+            | Crossing::Unfilled { segment, .. }
+            | Crossing::Obstructed { segment, .. } => segment,
         }
+    }
+
+    /// A seam or an unfilled tile: the data itself is not one family there.
+    pub fn breaks_family(&self) -> bool {
+        !matches!(self, Crossing::Obstructed { .. })
     }
 }
 
-/// Seams and unfilled tiles along the path, in path order. `best[t]`: the best row of tile t;
-/// `full[t]`: whether it holds `keep` rows. Where the walk steps diagonally (through a tile
-/// corner) it crosses a seam only if both ways round the corner do.
+/// Seams and unfilled tiles along the path, in path order, and with `motion` the steps it
+/// obstructs. `best[t]`: the best row of tile t; `full[t]`: whether it holds `keep` rows.
+/// Where the walk steps diagonally (through a tile corner) it crosses a seam (an
+/// obstruction) only if both ways round the corner do.
 pub fn path_crossings(
     grid: &Grid,
     path: &[[f64; 2]],
     best: &[Option<Angles>],
     full: &[bool],
-    n: usize,
-    delta: f64,
+    (n, delta): (usize, f64),
+    motion: Option<&Motion>,
 ) -> Vec<Crossing> {
     let apart = |a: usize, b: usize| match (best[a], best[b]) {
         (Some(x), Some(y)) => !compatible(&x[..n], &y[..n], delta),
         _ => false,
+    };
+    let blocked = |a: usize, b: usize| match (best[a], best[b], motion) {
+        (Some(x), Some(y), Some(m)) => apart(a, b) || !m.passes(&x[..n], &y[..n]),
+        _ => apart(a, b),
+    };
+    let around = |a: usize, b: usize, cut: &dyn Fn(usize, usize) -> bool| {
+        let ((c0, r0), (c1, r1)) = (grid.col_row(a), grid.col_row(b));
+        if c0 != c1 && r0 != r1 {
+            [grid.index(c0, r1), grid.index(c1, r0)]
+                .iter()
+                .all(|&m| cut(a, m) || cut(m, b))
+        } else {
+            cut(a, b)
+        }
     };
     let steps = walk(grid, path);
     let mut out = Vec::new();
@@ -125,16 +151,14 @@ pub fn path_crossings(
         let Some(&(_, prev)) = k.checked_sub(1).map(|j| &steps[j]) else {
             continue;
         };
-        let ((c0, r0), (c1, r1)) = (grid.col_row(prev), grid.col_row(t));
-        let crosses = if c0 != c1 && r0 != r1 {
-            [grid.index(c0, r1), grid.index(c1, r0)]
-                .iter()
-                .all(|&m| apart(prev, m) || apart(m, t))
-        } else {
-            apart(prev, t)
-        };
-        if crosses {
+        if around(prev, t, &apart) {
             out.push(Crossing::Seam {
+                segment,
+                a: prev,
+                b: t,
+            });
+        } else if motion.is_some() && around(prev, t, &blocked) {
+            out.push(Crossing::Obstructed {
                 segment,
                 a: prev,
                 b: t,
@@ -195,7 +219,7 @@ mod tests {
             pose(0.0),
         ];
         let path = [at(0.5, 0.5), at(1.5, 0.5), at(2.5, 0.5)];
-        let c = path_crossings(&g, &path, &best, &full, 7, 0.5);
+        let c = path_crossings(&g, &path, &best, &full, (7, 0.5), None);
         assert_eq!(
             c,
             vec![Crossing::Seam {
@@ -209,11 +233,11 @@ mod tests {
         let diag = [at(0.5, 0.5), at(1.5, 1.5)];
         let mut best = vec![pose(0.0); 9];
         best[1] = pose(1.0);
-        assert!(path_crossings(&g, &diag, &best, &full, 7, 0.5).is_empty());
+        assert!(path_crossings(&g, &diag, &best, &full, (7, 0.5), None).is_empty());
         best[3] = pose(1.0);
         best[4] = pose(1.0);
         assert_eq!(
-            path_crossings(&g, &diag, &best, &full, 7, 0.5),
+            path_crossings(&g, &diag, &best, &full, (7, 0.5), None),
             vec![Crossing::Seam {
                 segment: 0,
                 a: 0,
@@ -225,7 +249,7 @@ mod tests {
         full[1] = false;
         let best = vec![pose(0.0); 9];
         assert_eq!(
-            path_crossings(&g, &path, &best, &full, 7, 0.5),
+            path_crossings(&g, &path, &best, &full, (7, 0.5), None),
             vec![Crossing::Unfilled {
                 segment: 0,
                 tile: 1
