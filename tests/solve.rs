@@ -143,6 +143,62 @@ fn answers_do_not_depend_on_order_or_threads() {
     assert_eq!(forward, one);
 }
 
+/// Inside the obstacle a network has no rows to fit, and one may put every joint at its limit
+/// there (an LM network on obstacle-refined did: plain steps from it could not move, and
+/// 1232 of 2000 targets inside ended 110 units short). A network whose output biases push
+/// every joint to a limit, alternately, stands for it: each target inside is still reached
+/// exactly (recomputed here) and reported exact but infeasible, the obstacle broken.
+#[test]
+fn inside_the_obstacle_a_network_at_its_limits_still_gets_exact_poses() {
+    let paper = solver(paper_run());
+    let s = paper.scenario().clone();
+    let mut net = paper.network().clone();
+    let mut p = net.params();
+    let (h, n) = (net.hidden(), net.outputs());
+    for k in 0..n {
+        p[3 * h + k * (h + 1) + h] = if k % 2 == 0 { -1e3 } else { 1e3 };
+    }
+    net.set_params(&p);
+    let limits = s.limits_rad();
+    let data = preselect::nn::Dataset::read(&paper_run().join("dataset.csv")).unwrap();
+    let solver = Solver::new(net, s.clone(), Some(&data), SolveOptions::default()).unwrap();
+    let mut k = 0u64;
+    for i in 0..15 {
+        for j in 0..20 {
+            let target = [11.0 + 38.0 * i as f64 / 14.0, 21.0 + 48.0 * j as f64 / 19.0];
+            assert!(solver.inside_obstacle(target));
+            let pose = solver.network_pose(target);
+            assert!(
+                pose.iter()
+                    .zip(&limits)
+                    .all(|(b, l)| (b.abs() - l).abs() < 1e-12)
+            );
+            let a = solver.solve_one(target);
+            assert_eq!(a.status, Status::ExactButInfeasible, "{target:?}: {a:?}");
+            let e = end_point(&s.arm.links, &a.pose);
+            assert!(
+                (e[0] - target[0]).hypot(e[1] - target[1]) < 1e-9,
+                "{target:?}"
+            );
+            assert!(
+                a.pose
+                    .iter()
+                    .zip(&limits)
+                    .all(|(b, l)| b.abs() <= l + 1e-12)
+            );
+            assert!(
+                a.violations
+                    .iter()
+                    .any(|r| matches!(r, Rule::Obstacle { .. })),
+                "{target:?}: {:?}",
+                a.violations
+            );
+            k += (a.method == Some(Step::Restart)) as u64;
+        }
+    }
+    assert!(k > 0, "some targets need the restarts");
+}
+
 #[test]
 fn statuses_at_the_edges() {
     let solver = solver(paper_run());

@@ -51,11 +51,11 @@ def test_solve_is_exact_over_the_area(obstacle, obstacle_net, obstacle_data):
     covered = answer["status"] != "outside-covered-area"
     assert exact[reach & free & covered].mean() >= 0.99
     assert set(answer["status"][~reach]) == {"unreachable"}
-    # Inside the obstacle no pose is feasible: never "exact". (Most are exact but infeasible;
-    # a few end 1e-9 to 3e-8 short of exact there, which reads as no feasible pose found.)
+    # Inside the obstacle no pose is feasible, yet each is reached exactly (random restarts
+    # where the network's own pose stops short): exact but infeasible, every one.
     inside_obstacle = answer["status"][~free & reach & covered]
-    assert set(inside_obstacle) <= {"exact-but-infeasible", "no-feasible-pose-found"}
-    assert (inside_obstacle == "exact-but-infeasible").mean() >= 0.9
+    assert len(inside_obstacle) > 0
+    assert set(inside_obstacle) == {"exact-but-infeasible"}
 
 
 def test_the_same_answers_in_any_batch(obstacle, obstacle_net, obstacle_data):

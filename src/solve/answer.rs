@@ -158,6 +158,11 @@ impl<'a> Search<'a> {
         false
     }
 
+    /// Whether the best pose so far reaches the target exactly.
+    pub(super) fn exact(&self) -> bool {
+        self.best.as_ref().is_some_and(|b| b.1 < EXACT)
+    }
+
     /// The answer where no pose is sought: the network's pose as it is.
     pub(super) fn unsought(self, status: Status) -> Solution {
         let links = &self.solver.scenario.arm.links;

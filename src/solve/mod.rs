@@ -293,16 +293,22 @@ impl Solver {
             return search.unsought(Status::Unreachable);
         }
         if self.inside_obstacle(target) {
-            // No pose can be feasible (the end joint would lie in the obstacle): the exact
-            // pose the network's readjustment gives, with the rule it breaks.
+            // No pose can be feasible (the end joint would lie in the obstacle): an exact
+            // pose with the rule it breaks, from the network's readjustment or, where that
+            // stops short, from random restarts. The network has no rows there to fit: an
+            // LM network on obstacle-refined put every joint at its limit inside the
+            // rectangle, where plain steps cannot move (1232 of 2000 targets 110 units short).
             self.network_steps(&mut search, false);
+            if !search.exact() {
+                self.restart_steps(&mut search, false);
+            }
             return search.finish();
         }
         let Some(tile) = self.covered_tile(target) else {
             return search.unsought(Status::OutsideCoveredArea);
         };
         if !self.network_steps(&mut search, true) && !self.row_steps(&mut search, tile) {
-            self.restart_steps(&mut search);
+            self.restart_steps(&mut search, true);
         }
         search.finish()
     }
@@ -369,14 +375,15 @@ impl Solver {
         false
     }
 
-    /// Step 4: random poses within the limits, each readjusted with the push.
-    fn restart_steps(&self, search: &mut Search) -> bool {
+    /// Step 4: random poses within the limits, each readjusted (with the push where a
+    /// feasible pose is sought), until one succeeds, or without the push one is exact.
+    fn restart_steps(&self, search: &mut Search, push: bool) -> bool {
         for k in 0..self.options.restarts {
             let start = random_pose(&self.limits, self.options.seed, search.target, k as u64);
             let r = self
                 .readjuster()
-                .reach(&start, search.target, self.options.budget, true);
-            if search.offer(r, Step::Restart) {
+                .reach(&start, search.target, self.options.budget, push);
+            if search.offer(r, Step::Restart) || (!push && search.exact()) {
                 return true;
             }
         }
