@@ -294,6 +294,70 @@ mod tests {
         assert!(four.passes(&once, &[FOLDED[0], FOLDED[1], 0.2, 0.0]));
     }
 
+    /// The motion's worst pose, recomputed in f64 apart from the f32 predicates: the least,
+    /// over t = k / STEPS, of every link's signed clearance from the rectangle
+    /// ([`crate::geometry::link_clearance`]) and every pair of links two or more apart,
+    /// signed by whether they properly cross (orientation signs), sized by the nearest end.
+    fn worst_f64(links: &[f64], poly: &[[f64; 2]], a: &[f64], b: &[f64]) -> f64 {
+        let orient = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| {
+            (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+        };
+        let seg = |p: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            let t =
+                (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+            (p[0] - a[0] - t * dx).hypot(p[1] - a[1] - t * dy)
+        };
+        let mut worst = f64::INFINITY;
+        for k in 1..STEPS {
+            let t = k as f64 / STEPS as f64;
+            let mut p = vec![[0.0f64; 2]];
+            let mut angle = 0.0;
+            for (l, (x, y)) in links.iter().zip(a.iter().zip(b)) {
+                angle += x + t * (y - x);
+                let q = *p.last().unwrap();
+                p.push([q[0] + l * angle.cos(), q[1] + l * angle.sin()]);
+            }
+            for i in 0..links.len() {
+                worst = worst.min(crate::geometry::link_clearance(poly, p[i], p[i + 1]).0);
+                for j in i + 2..links.len() {
+                    let (u, v, w, z) = (p[i], p[i + 1], p[j], p[j + 1]);
+                    let near = seg(u, w, z)
+                        .min(seg(v, w, z))
+                        .min(seg(w, u, v))
+                        .min(seg(z, u, v));
+                    let cross = orient(u, v, w) * orient(u, v, z) < 0.0
+                        && orient(w, z, u) * orient(w, z, v) < 0.0;
+                    worst = worst.min(if cross { -near } else { near });
+                }
+            }
+        }
+        worst
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(3000))]
+
+        /// On a four-link arm of 25 beside obstacle-refined's rectangle, `passes` holds
+        /// exactly where the f64 recomputation finds every pose between clear, away from
+        /// touching (within 1e-3 either side f32 and f64 may part).
+        #[test]
+        fn passes_matches_an_f64_recomputation(
+            a in proptest::collection::vec(-2.0f32..2.0, 4),
+            b in proptest::collection::vec(-2.0f32..2.0, 4),
+        ) {
+            let m = motion(&[25.0; 4]);
+            let poly = builtin("obstacle-refined").expect("built-in").polygons()[0].clone();
+            let (a64, b64): (Vec<f64>, Vec<f64>) = (
+                a.iter().map(|&x| x as f64).collect(),
+                b.iter().map(|&x| x as f64).collect(),
+            );
+            let worst = worst_f64(&[25.0; 4], &poly, &a64, &b64);
+            proptest::prop_assume!(worst.abs() > 1e-3);
+            proptest::prop_assert_eq!(m.passes(&a, &b), worst > 0.0, "worst {}", worst);
+        }
+    }
+
     #[test]
     fn near_path_is_a_chebyshev_band_round_the_path_tiles() {
         let s = builtin("obstacle-refined").expect("built-in");
