@@ -162,3 +162,58 @@ fn reference_predict(net: &Mlp, p: [f64; 2]) -> Vec<f64> {
         })
         .collect()
 }
+
+/// Asks the work to stop 0.3 s after the first progress bar finishes (generation's
+/// sampling: by then the smoothing has begun), and counts the bars started after that.
+#[derive(Default)]
+struct StopInSmoothing {
+    stop: std::sync::Arc<AtomicBool>,
+    started_after: AtomicU64,
+    at: std::sync::Arc<Mutex<Option<std::time::Instant>>>,
+    timer: Mutex<Option<std::thread::JoinHandle<()>>>,
+}
+
+impl Progress for StopInSmoothing {
+    fn start(&self, _what: &str, _unit: &str, _len: u64) {
+        if self.stop.load(Ordering::Relaxed) {
+            self.started_after.fetch_add(1, Ordering::Relaxed);
+        }
+    }
+    fn finish(&self) {
+        let mut timer = self.timer.lock().unwrap();
+        if timer.is_none() {
+            let (stop, at) = (self.stop.clone(), self.at.clone());
+            *timer = Some(std::thread::spawn(move || {
+                std::thread::sleep(std::time::Duration::from_millis(300));
+                *at.lock().unwrap() = Some(std::time::Instant::now());
+                stop.store(true, Ordering::Relaxed);
+            }));
+        }
+    }
+    fn cancelled(&self) -> bool {
+        self.stop.load(Ordering::Relaxed)
+    }
+}
+
+/// Stopped inside the smoothing, generation ends with its Cancelled error, not with a
+/// half-smoothed result taken for a whole one, and starts no refinement round. The passes
+/// look at the stop once per tile: wrap's start choice, smoothing and chain take about 5 s
+/// here and draw no bar, and before they looked the Python package's Ctrl-C waited for them
+/// (1.6 s on obstacle; here 2.5 s after the stop). Now they end at once (18 ms measured;
+/// the bound is loose for a loaded machine).
+#[test]
+fn generation_stops_inside_the_smoothing() {
+    let s = builtin("wrap").unwrap();
+    let p = StopInSmoothing::default();
+    let r = generate::generate(&s, &mut cpu(), &p);
+    let returned = std::time::Instant::now();
+    if let Some(t) = p.timer.lock().unwrap().take() {
+        t.join().unwrap();
+    }
+    let at = p.at.lock().unwrap().expect("stopped before the end");
+    assert!(matches!(r, Err(GenerateError::Cancelled)), "{:?}", r.err());
+    assert_eq!(p.started_after.load(Ordering::Relaxed), 0);
+    let after = returned.saturating_duration_since(at);
+    eprintln!("returned {after:?} after the stop");
+    assert!(after.as_secs_f64() < 0.5, "{after:?} after the stop");
+}

@@ -254,7 +254,7 @@ pub fn path_chain(
 ) -> Result<Option<Chain>, GenerateError> {
     let grid = Grid::new(s);
     let filled = fill::fill(s, &grid, backend, progress)?;
-    Ok(start::auto_chain(s, &grid, backend, &filled)?.map(|(_, c)| c))
+    Ok(start::auto_chain(s, &grid, backend, &filled, progress)?.map(|(_, c)| c))
 }
 
 pub fn generate(
@@ -283,7 +283,7 @@ pub fn generate(
             if segments.is_empty() {
                 None
             } else {
-                start::question(s, &grid, backend, &filled, p, segments)?
+                start::question(s, &grid, backend, &filled, p, segments, progress)?
             }
         }
         _ => None,

@@ -41,10 +41,11 @@ pub(super) fn smooth_and_refine(
     let mut params = Params::new(s, grid, s.sampling.seed);
     params.flags |= kernel::FLAG_F6;
     let tables = RuleTables::new(s, grid, &params);
-    let rules = tables.rules(s, grid);
+    let rules = tables.rules(s, grid, progress);
     let mut repair = BackendRepair::new(backend, s, grid, params);
     let t = Instant::now();
     let (start, start_choice) = choose(s, &rules, &filled.sorted(), filled.drawn)?;
+    super::go_on(progress)?;
     let pass = |pools, start, chain: Option<&Chain>, repair: &mut BackendRepair| {
         passes(s, &rules, filled, pools, start, chain, repair, progress)
     };
@@ -62,13 +63,16 @@ pub(super) fn smooth_and_refine(
         let t = Instant::now();
         let mut pools = filled.sorted();
         let family = smoothing::start::family(&rules, &pools, c.chosen.tile);
+        super::go_on(progress)?;
         let ch = smoothing::chain::choose(&rules, &s.path, &mut pools, &family, &mut repair)?;
+        super::go_on(progress)?;
         if let Some((tile, sample)) = ch.first() {
             let start = StartPose {
                 tile,
                 pose: Some(sample.beta),
             };
             let mut second = pass(pools, start, Some(&ch), &mut repair)?;
+            super::go_on(progress)?;
             second.smoothing_seconds += t.elapsed().as_secs_f64() - second.wall_seconds;
             if seams(&second.smoothed) < seams(&out.smoothed) {
                 second.smoothing_seconds += out.smoothing_seconds;
@@ -124,7 +128,9 @@ fn passes(
 ) -> Result<Passes, GenerateError> {
     let t1 = Instant::now();
     let pooled_total: usize = filled.pooled().iter().sum();
-    let mut smoothed = smoothing::smooth(rules, pools, start, chain, repair)?.ok_or_else(|| {
+    let first = smoothing::smooth(rules, pools, start, chain, repair)?;
+    super::go_on(progress)?;
+    let mut smoothed = first.ok_or_else(|| {
         let (col, row) = rules.grid.col_row(start.tile);
         GenerateError::EmptyStart {
             col,
@@ -144,8 +150,9 @@ fn passes(
         refinement_sampling_seconds += t.elapsed().as_secs_f64();
         refinement_samples += samples;
         merged_total = merged.iter().map(Vec::len).sum();
-        smoothed = smoothing::smooth(rules, merged, start, chain, repair)?
-            .expect("the start tile kept its samples");
+        let again = smoothing::smooth(rules, merged, start, chain, repair)?;
+        super::go_on(progress)?;
+        smoothed = again.expect("the start tile kept its samples");
     }
     Ok(Passes {
         final_survival_pct: 100.0 * smoothed.pooled_survivors() as f64 / merged_total.max(1) as f64,

@@ -2,10 +2,11 @@
 //! executor, and the tables every pass of one generation borrows.
 
 use crate::arm;
+use crate::progress::Progress;
 use crate::sampling::kernel::{EMPTY_BOX, joint_boxes};
 use crate::sampling::{Backend, Draw, Params, SampleBatch, SamplingError, Tables, kernel};
 use crate::scenario::{Grid, MAX_LINKS, Scenario};
-use crate::smoothing::{Angles, Bounds, Motion, Repair, Rules, path_tiles};
+use crate::smoothing::{Angles, Bounds, Motion, Repair, Rules, Stop, path_tiles};
 use crate::tiles::{REPAIR_STREAM, Sample};
 use std::time::Instant;
 
@@ -194,7 +195,12 @@ impl RuleTables {
         }
     }
 
-    pub(super) fn rules<'a>(&'a self, s: &Scenario, grid: &'a Grid) -> Rules<'a> {
+    pub(super) fn rules<'a>(
+        &'a self,
+        s: &Scenario,
+        grid: &'a Grid,
+        progress: &'a dyn Progress,
+    ) -> Rules<'a> {
         Rules {
             grid,
             n: s.n_links(),
@@ -207,6 +213,7 @@ impl RuleTables {
             reachable: &self.reachable,
             motion: self.motion.as_ref(),
             near_path: &self.near_path,
+            stop: Stop(Some(progress)),
         }
     }
 }

@@ -5,6 +5,7 @@
 use super::fill::Filled;
 use super::repair::{BackendRepair, RuleTables};
 use super::{GenerateError, StartQuestion};
+use crate::progress::Progress;
 use crate::sampling::{Backend, Params, kernel};
 use crate::scenario::{Grid, Order, Scenario, Start};
 use crate::smoothing::{self, Chain, Rules, StartChoice, StartPose};
@@ -46,21 +47,26 @@ pub(super) fn auto_chain(
     grid: &Grid,
     backend: &mut Backend,
     filled: &Filled,
+    progress: &dyn Progress,
 ) -> Result<Option<(StartChoice, Chain)>, GenerateError> {
     let mut params = Params::new(s, grid, s.sampling.seed);
     params.flags |= kernel::FLAG_F6;
     let tables = RuleTables::new(s, grid, &params);
-    let rules = tables.rules(s, grid);
+    let rules = tables.rules(s, grid, progress);
     if rules.order == Order::Paper || rules.path.is_empty() {
         return Ok(None);
     }
     let mut pools = filled.sorted();
     let mut repair = BackendRepair::new(backend, s, grid, params);
-    let Some(c) = smoothing::choose_start(&rules, &pools) else {
+    let choice = smoothing::choose_start(&rules, &pools);
+    super::go_on(progress)?;
+    let Some(c) = choice else {
         return Ok(None);
     };
     let family = smoothing::start::family(&rules, &pools, c.chosen.tile);
+    super::go_on(progress)?;
     let chain = smoothing::chain::choose(&rules, &s.path, &mut pools, &family, &mut repair)?;
+    super::go_on(progress)?;
     Ok(Some((c, chain)))
 }
 
@@ -74,8 +80,9 @@ pub(super) fn question(
     filled: &Filled,
     given: [f64; 2],
     seam_segments: Vec<usize>,
+    progress: &dyn Progress,
 ) -> Result<Option<StartQuestion>, GenerateError> {
-    let Some((c, chain)) = auto_chain(s, grid, backend, filled)? else {
+    let Some((c, chain)) = auto_chain(s, grid, backend, filled, progress)? else {
         return Ok(None);
     };
     if chain.breaks.len() >= seam_segments.len() {

@@ -266,6 +266,9 @@ fn one_way<R: Repair>(
     let mut done: Vec<Step> = Vec::with_capacity(order.len());
     let mut piece_start = 0;
     for (k, &(segment, t)) in order.iter().enumerate() {
+        if rules.stop.now() {
+            break;
+        }
         let want = prefer.get(t).and_then(Option::as_ref);
         let step = match done.last().filter(|_| k > piece_start) {
             None => opening(candidates(&pools[t]), want, n, delta),
@@ -299,7 +302,7 @@ fn one_way<R: Repair>(
         }
         done.push(step);
     }
-    chain.links = backtrack(order, &done);
+    chain.links = backtrack(&order[..done.len()], &done);
     Ok(chain)
 }
 
@@ -442,6 +445,7 @@ mod tests {
             reachable: &[],
             motion: None,
             near_path: &[],
+            stop: crate::smoothing::Stop::default(),
         };
         choose(&rules, path, pools, &[], &mut NoRepair).expect("infallible")
     }

@@ -121,6 +121,9 @@ pub(super) fn smooth<R: Repair>(
         }
     };
     loop {
+        if rules.stop.now() {
+            break;
+        }
         for &s in &seeds {
             filled[s] = true;
             open.remove(&(keys[s], s));
@@ -228,6 +231,9 @@ impl<R: Repair> Pass<'_, '_, R> {
     /// obstacles and joinable to those references, then with delta alone. True if t reached
     /// `keep` rows.
     fn attempt(&mut self, t: usize, parent: usize, filled: &[bool]) -> Result<bool, R::Error> {
+        if self.rules.stop.now() {
+            return Ok(false);
+        }
         let component = self.out.component[parent];
         let others: Vec<usize> = neighbours(self.rules.grid, t)
             .filter(|&q| q != parent && filled[q] && self.out.component[q] == component)
@@ -351,6 +357,7 @@ mod tests {
                 reachable: &[],
                 motion: None,
                 near_path: &[],
+                stop: crate::smoothing::Stop::default(),
             };
             let keys = keys(&rules, start);
             let mut filled = vec![false; grid.len()];
@@ -390,6 +397,7 @@ mod tests {
             reachable: &[],
             motion: None,
             near_path: &[],
+            stop: crate::smoothing::Stop::default(),
         };
         let keys = keys(&rules, 0);
         let mut filled = vec![false; grid.len()];

@@ -16,6 +16,7 @@ mod paper;
 pub mod seams;
 pub mod start;
 
+use crate::progress::Progress;
 use crate::scenario::{Grid, MAX_LINKS, Order};
 use crate::tiles::Sample;
 
@@ -63,6 +64,31 @@ pub struct Rules<'a> {
     pub motion: Option<&'a Motion>,
     /// The tiles near the path, where that preference holds (empty: none).
     pub near_path: &'a [bool],
+    /// Asks a pass to end early.
+    pub stop: Stop<'a>,
+}
+
+/// The caller's wish to stop ([`Progress::cancelled`]), looked at once per tile: a pass that
+/// sees it ends early and returns what it has, which its caller, looking at the same
+/// progress after every pass, throws away. (A smoothing takes a second or more: Ctrl-C must
+/// not wait for it.)
+#[derive(Clone, Copy, Default)]
+pub struct Stop<'a>(pub Option<&'a dyn Progress>);
+
+impl Stop<'_> {
+    pub fn now(&self) -> bool {
+        self.0.is_some_and(|p| p.cancelled())
+    }
+}
+
+impl std::fmt::Debug for Stop<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(if self.0.is_some() {
+            "Stop(progress)"
+        } else {
+            "Stop(never)"
+        })
+    }
 }
 
 /// Samples more candidates for a short tile: feasible samples drawn inside `bounds` whose end
