@@ -788,17 +788,7 @@ fn grazing_steps(
     for r in &rows {
         best.entry((r.col, r.row)).or_insert(&r.beta);
     }
-    let polygons = s.polygons();
-    let clearance = |beta: &[f64]| {
-        let p = fk(&s.arm.links, beta);
-        p.windows(2)
-            .flat_map(|w| {
-                polygons
-                    .iter()
-                    .map(move |poly| preselect::geometry::link_clearance(poly, w[0], w[1]).0)
-            })
-            .fold(f64::INFINITY, f64::min)
-    };
+    let clearance = |beta: &[f64]| link_clearance_of(s, beta);
     let walked = walked_tiles(s);
     walked
         .windows(2)
@@ -819,8 +809,25 @@ fn grazing_steps(
         .collect()
 }
 
+/// The least signed clearance (f64) of a pose's links from the scenario's obstacles:
+/// negative where a link goes into one.
+fn link_clearance_of(s: &Scenario, beta: &[f64]) -> f64 {
+    let p = fk(&s.arm.links, beta);
+    s.polygons()
+        .iter()
+        .flat_map(|poly| {
+            p.windows(2)
+                .map(move |w| preselect::geometry::link_clearance(poly, w[0], w[1]).0)
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// The chain on its own, recomputed: unbroken; each pose's end point (f64 FK) lands in its
-/// tile; consecutive tiles 4-adjacent and their poses compatible.
+/// tile; consecutive tiles 4-adjacent and their poses compatible; the straight motion from
+/// each pose to the next (20 poses, f64) goes into no obstacle; and on wrap every pose keeps
+/// the margin (1 unit) from the pentagon. Without the motion rule the chain stepped through
+/// the pentagon between (18, 3) and (17, 3); without the lift its poses came 0.01 from it at
+/// the path's end.
 #[test]
 fn the_chain_is_unbroken_and_compatible_pairwise() {
     for s in [
@@ -860,6 +867,40 @@ fn the_chain_is_unbroken_and_compatible_pairwise() {
             assert!(
                 compatible_f64(&poses[k], &poses[k + 1], s.smoothing.delta),
                 "{}: step {k} incompatible",
+                s.name
+            );
+        }
+        for (k, w) in poses.windows(2).enumerate() {
+            let worst = (0..=20)
+                .map(|j| {
+                    let t = j as f64 / 20.0;
+                    let beta: Vec<f64> = w[0]
+                        .iter()
+                        .zip(&w[1])
+                        .map(|(a, b)| a + t * (b - a))
+                        .collect();
+                    link_clearance_of(&s, &beta)
+                })
+                .fold(f64::INFINITY, f64::min);
+            // A hair for f32 poses checked at 9 points against f64 at 21.
+            assert!(
+                worst > -0.05,
+                "{}: step {k} goes {worst} into an obstacle",
+                s.name
+            );
+        }
+        let least = poses
+            .iter()
+            .map(|b| link_clearance_of(&s, b))
+            .fold(f64::INFINITY, f64::min);
+        // Wrap's chain is lifted off the pentagon (`smoothing::lift`); on three-sides no walk
+        // gets past the corner over the rectangle, where F4 turns the last link down, and the
+        // joint pass's chain, 0.00 from the rectangle, stays (growth alone crosses no seam
+        // there, so `run` lays no chain).
+        if s.name == "wrap" {
+            assert!(
+                least >= 0.99,
+                "{}: a chain pose {least} from an obstacle",
                 s.name
             );
         }

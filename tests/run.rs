@@ -428,7 +428,10 @@ fn a_given_start_that_auto_beats_is_questioned() {
 
 /// Wrap, as shipped: the path's steps whose rows cut the pentagon between them are named on
 /// stderr and in report.md, and the dense poses that break a rule near them (within two
-/// tiles) are counted, recomputed here from report.md's table and summary.json's tiles.
+/// tiles) are counted, recomputed here from report.md's table and summary.json's tiles. And
+/// the target: no such step, and no dense pose of the chosen network breaks a rule
+/// (3 of 81 did, all at the step (18, 3) -> (17, 3), before the chain kept to one family
+/// and was lifted off the pentagon).
 #[test]
 fn wrap_names_the_steps_where_its_rows_cut_the_obstacle() {
     let dir = tempfile::tempdir().unwrap();
@@ -491,6 +494,11 @@ fn wrap_names_the_steps_where_its_rows_cut_the_obstacle() {
         .lines()
         .find(|l| l.starts_with("dense path: "))
         .unwrap();
+    assert!(steps.is_empty(), "obstructed steps: {steps:?}");
+    assert!(
+        line.contains(" poses, 0 with a violation"),
+        "wrap's chosen network: {line}"
+    );
     if near.is_empty() {
         assert!(!line.contains("obstruct"), "{line}");
     } else {

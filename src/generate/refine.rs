@@ -9,7 +9,7 @@ use super::start::choose;
 use crate::progress::Progress;
 use crate::sampling::{Backend, Draw, Params, SampleBatch, Tables, kernel};
 use crate::scenario::{Grid, Order, Scenario};
-use crate::smoothing::{self, Chain, Rules, Smoothed, StartChoice, StartPose};
+use crate::smoothing::{self, Chain, Motion, Rules, Smoothed, StartChoice, StartPose};
 use crate::tiles::{Pools, Sample};
 use std::time::Instant;
 
@@ -53,13 +53,13 @@ pub(super) fn smooth_and_refine(
     super::go_on(progress)?;
     out.smoothing_seconds += t.elapsed().as_secs_f64() - out.wall_seconds;
     let mut chain = None;
-    let seams = |sm: &Smoothed| path_seams(s, grid, sm);
+    let seams = |sm: &Smoothed| path_seams(s, grid, sm, rules.motion);
     if let Some(c) = &start_choice
         && rules.order != Order::Paper
         && seams(&out.smoothed) > 0
     {
-        // Growth one tile at a time left a seam on the path: choose the path's poses jointly
-        // and grow from them instead, if that crosses fewer.
+        // Growth one tile at a time left a seam or an obstructed step on the path: choose the
+        // path's poses jointly and grow from them instead, if that leaves fewer.
         let t = Instant::now();
         let mut pools = filled.sorted();
         let family = smoothing::start::family(&rules, &pools, c.chosen.tile);
@@ -166,13 +166,15 @@ fn passes(
     })
 }
 
-/// Seams the path crosses in a smoothing's result, counted as `select` will find them.
-fn path_seams(s: &Scenario, grid: &Grid, sm: &Smoothed) -> usize {
+/// Seams the path crosses in a smoothing's result, and steps whose rows cannot move into
+/// each other clear of the obstacles (with `motion`), counted as `select` will find them:
+/// a network cuts the obstacle at either.
+fn path_seams(s: &Scenario, grid: &Grid, sm: &Smoothed, motion: Option<&Motion>) -> usize {
     let (best, full) = (sm.best_rows(), sm.full(grid, s.smoothing.keep));
     let rules = (s.n_links(), s.smoothing.delta);
-    smoothing::path_crossings(grid, &s.path, &best, &full, rules, None)
+    smoothing::path_crossings(grid, &s.path, &best, &full, rules, motion)
         .iter()
-        .filter(|c| matches!(c, smoothing::Crossing::Seam { .. }))
+        .filter(|c| !matches!(c, smoothing::Crossing::Unfilled { .. }))
         .count()
 }
 

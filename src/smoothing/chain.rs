@@ -1,20 +1,27 @@
 //! The path's poses chosen jointly (issue 20, SPEC 6c): one candidate per tile the path
-//! passes through, consecutive candidates compatible (every angle within delta), keeping to
-//! the automatic start's family where it can, then summed fitness highest. Growth one tile at a time never looks back, so a family that cannot continue
-//! ends in a seam on the path; a Viterbi pass over the tiles' best candidates keeps every
-//! family alive until one of them reaches the end. Where none continues, the tile is
-//! repaired around the best surviving poses before the chain is cut; a cut (a break) is
-//! reported with the segment and what was drawn there.
+//! passes through, consecutive candidates compatible (every angle within delta) and, with
+//! obstacles, the straight motion between them clear ([`Motion::passes`]), keeping to the
+//! automatic start's family where it can, then summed fitness highest. Growth one tile at a
+//! time never looks back, so a family that cannot continue ends in a seam on the path; a
+//! Viterbi pass over the tiles' best candidates keeps every family alive until one of them
+//! reaches the end. Where none continues, the tile is repaired around the best surviving
+//! poses before the chain is cut; a cut (a break) is reported with the segment and what was
+//! drawn there. The motion rule matters where the path wraps an obstacle: on `wrap` the
+//! family that reaches the path's end and the one that reaches its start differ by a turn
+//! round the pentagon, so any step from one to the other, however close in angles, cuts it;
+//! with the rule the chain keeps to the one family that follows the whole path, which
+//! [`super::lift`] then lifts off the pentagon.
 
-use super::{Angles, Repair, Rules, bounds_of, compatible, seams::walk};
+use super::{Angles, Motion, Repair, Rules, bounds_of, compatible, seams::walk};
 use crate::scenario::Grid;
 use crate::tiles::Sample;
 use rayon::prelude::*;
 
 /// Candidates per tile the pass compares at most, best first. The whole pool is needed: with
 /// the best 512 of 5000 by fitness, one family filled them all and the chain broke on wrap
-/// and two-obstacles, where the whole pool carries it through.
-const CHAIN_WIDTH: usize = 8192;
+/// and two-obstacles, where the whole pool carries it through; and so are what repair and
+/// the lift's walks add to it.
+const CHAIN_WIDTH: usize = 16384;
 
 /// Surviving poses a dead step is repaired around, before the chain is cut: the best, then
 /// each next best that is not compatible with one already tried (another family).
@@ -142,7 +149,7 @@ impl Step {
 
 /// What a candidate adds to a chain: 1 if it is compatible with the tile's preferred pose,
 /// and its fitness.
-fn worth(s: &Sample, prefer: Option<&Angles>, n: usize, delta: f64) -> Score {
+fn worth(s: &Sample, prefer: Option<&Angles>, (n, delta): (usize, f64)) -> Score {
     Score {
         family: prefer.is_some_and(|p| compatible(&s.beta[..n], &p[..n], delta)) as u32,
         fitness: s.fitness as f64,
@@ -155,26 +162,26 @@ fn candidates(pool: &[Sample]) -> Vec<Sample> {
 }
 
 /// A first step of a piece: every candidate starts a chain with its own worth.
-fn opening(samples: Vec<Sample>, prefer: Option<&Angles>, n: usize, delta: f64) -> Step {
+fn opening(samples: Vec<Sample>, prefer: Option<&Angles>, rule: (usize, f64)) -> Step {
     Step {
         score: samples
             .iter()
-            .map(|s| Some(worth(s, prefer, n, delta)))
+            .map(|s| Some(worth(s, prefer, rule)))
             .collect(),
         back: vec![None; samples.len()],
         samples,
     }
 }
 
-/// Each candidate's best living predecessor it is compatible with (ties: the lower index).
-/// The predecessors are sorted by their first angle, so each candidate looks only at those
-/// within delta of its own.
+/// Each candidate's best living predecessor it is compatible with and, with `motion`, whose
+/// straight motion to it passes (ties: the lower index). The predecessors are sorted by
+/// their first angle, so each candidate looks only at those within delta of its own.
 fn advance(
     prev: &Step,
     samples: Vec<Sample>,
     prefer: Option<&Angles>,
-    n: usize,
-    delta: f64,
+    (n, delta): (usize, f64),
+    motion: Option<&Motion>,
 ) -> Step {
     let mut by_first: Vec<(f64, usize)> = (0..prev.samples.len())
         .filter(|&i| prev.score[i].is_some())
@@ -189,24 +196,29 @@ fn advance(
             let x = s.beta[0] as f64;
             let lo = by_first.partition_point(|k| k.0 < x - reach);
             let hi = by_first.partition_point(|k| k.0 <= x + reach);
-            let mut best: Option<(Score, usize)> = None;
-            for &(_, i) in &by_first[lo..hi] {
-                let score = prev.score[i].expect("living");
-                let better = best.is_none_or(|(b, bi)| {
-                    score.cmp(&b).then(bi.cmp(&i)) == std::cmp::Ordering::Greater
-                });
-                if better && compatible(&s.beta[..n], &prev.samples[i].beta[..n], delta) {
-                    best = Some((score, i));
-                }
+            let mut within: Vec<(Score, usize)> = by_first[lo..hi]
+                .iter()
+                .filter(|&&(_, i)| compatible(&s.beta[..n], &prev.samples[i].beta[..n], delta))
+                .map(|&(_, i)| (prev.score[i].expect("living"), i))
+                .collect();
+            let passes = |i: usize| {
+                motion.is_none_or(|m| m.passes(&s.beta[..n], &prev.samples[i].beta[..n]))
+            };
+            let better = |a: &(Score, usize), b: &(Score, usize)| b.0.cmp(&a.0).then(a.1.cmp(&b.1));
+            // The motion check costs nine poses: the best alone, nearly always; in order else.
+            let first = within.iter().copied().min_by(better)?;
+            if passes(first.1) {
+                return Some(first);
             }
-            best
+            within.sort_by(better);
+            within.into_iter().skip(1).find(|&(_, i)| passes(i))
         })
         .collect();
     Step {
         score: best
             .iter()
             .zip(&samples)
-            .map(|(b, s)| b.map(|(score, _)| score.plus(worth(s, prefer, n, delta))))
+            .map(|(b, s)| b.map(|(score, _)| score.plus(worth(s, prefer, (n, delta)))))
             .collect(),
         back: best.iter().map(|b| b.map(|(_, i)| i)).collect(),
         samples,
@@ -231,7 +243,25 @@ pub fn choose<R: Repair>(
     repair: &mut R,
 ) -> Result<Chain, R::Error> {
     let order = steps(rules.grid, path);
-    let forward = one_way(rules, &order, pools, prefer, repair)?;
+    let mut chain = jointly(rules, &order, pools, prefer, repair)?;
+    let (lifted, drawn) = super::lift::lift(rules, &order, &chain.links, pools, repair)?;
+    chain.drawn += drawn;
+    if let Some(links) = lifted {
+        chain.links = links;
+        chain.breaks.clear();
+    }
+    Ok(chain)
+}
+
+/// The Viterbi pass forward along `order` and, where that breaks, backward.
+fn jointly<R: Repair>(
+    rules: &Rules,
+    order: &[(usize, usize)],
+    pools: &mut [Vec<Sample>],
+    prefer: &[Option<Angles>],
+    repair: &mut R,
+) -> Result<Chain, R::Error> {
+    let forward = one_way(rules, order, pools, prefer, repair)?;
     if forward.breaks.is_empty() {
         return Ok(forward);
     }
@@ -271,15 +301,15 @@ fn one_way<R: Repair>(
         }
         let want = prefer.get(t).and_then(Option::as_ref);
         let step = match done.last().filter(|_| k > piece_start) {
-            None => opening(candidates(&pools[t]), want, n, delta),
+            None => opening(candidates(&pools[t]), want, (n, delta)),
             Some(prev) => {
-                let mut step = advance(prev, candidates(&pools[t]), want, n, delta);
+                let mut step = advance(prev, candidates(&pools[t]), want, (n, delta), rules.motion);
                 let best = top(prev);
                 if !step.alive() || step.back.iter().flatten().all(|&i| i != best) {
                     let (drawn, found) = repair_around(rules, prev, t, pools, repair)?;
                     chain.drawn += drawn;
                     if found > 0 {
-                        step = advance(prev, candidates(&pools[t]), want, n, delta);
+                        step = advance(prev, candidates(&pools[t]), want, (n, delta), rules.motion);
                     }
                     if !step.alive() {
                         chain.breaks.push(Break {
@@ -290,7 +320,7 @@ fn one_way<R: Repair>(
                             found,
                         });
                         piece_start = k;
-                        step = opening(candidates(&pools[t]), want, n, delta);
+                        step = opening(candidates(&pools[t]), want, (n, delta));
                     }
                 }
                 step
@@ -348,15 +378,20 @@ fn repair_around<R: Repair>(
         let (new, d) = repair.repair(t, &bounds, &[pose], rules.keep, rules.repair, &|_| true)?;
         drawn += d;
         found += new.len();
-        if !new.is_empty() {
-            // Ahead of the pool's best, so the pass's top candidates include them.
-            let mut merged = new;
-            merged.sort_unstable_by(Sample::rank);
-            merged.append(&mut pools[t]);
-            pools[t] = merged;
-        }
+        put_ahead(&mut pools[t], new);
     }
     Ok((drawn, found))
+}
+
+/// Repair samples put ahead of the pool's best, best first, so the pass's top candidates
+/// include them.
+pub(super) fn put_ahead(pool: &mut Vec<Sample>, mut new: Vec<Sample>) {
+    if new.is_empty() {
+        return;
+    }
+    new.sort_unstable_by(Sample::rank);
+    new.append(pool);
+    *pool = new;
 }
 
 /// Follows the back pointers from each piece's best last state.

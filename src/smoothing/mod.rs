@@ -11,6 +11,7 @@
 
 pub mod chain;
 mod graph;
+pub mod lift;
 pub mod motion;
 mod paper;
 pub mod seams;

@@ -7,8 +7,8 @@
 //! candidates that keep [`MARGIN`] from every obstacle and whose motion to each reference
 //! keeps the lesser of the two poses' clearances ([`Motion::joinable`]); it falls back to
 //! delta alone where no such candidate fills the tile. (As a rule over the whole area, or on
-//! the path's chain, it forced a seam onto wrap's path: its last segment is reachable only
-//! by a family that grazes the pentagon.)
+//! the path's chain, it forced a seam onto wrap's path, whose pooled poses at its end all
+//! graze the pentagon; the chain asks only that the motion [`Motion::passes`].)
 
 use crate::geometry::{Edge, P2, distance_to_polygon, distance_to_segment, segments_intersect};
 use crate::scenario::{Grid, Scenario};
@@ -62,6 +62,11 @@ impl Motion {
     /// The least distance of any link from any obstacle, capped at the margin (the part
     /// that matters); None where two links cross.
     pub fn clearance(&self, beta: &[f32]) -> Option<f32> {
+        self.clearance_up_to(beta, self.margin)
+    }
+
+    /// [`Motion::clearance`] capped at `cap` instead of the margin.
+    pub fn clearance_up_to(&self, beta: &[f32], cap: f32) -> Option<f32> {
         let n = self.links.len();
         let joints = self.joints(beta);
         let p = &joints[..=n];
@@ -70,13 +75,18 @@ impl Motion {
         if crosses {
             return None;
         }
-        let mut c = self.margin;
+        let mut c = cap;
         for w in p.windows(2) {
             for o in &self.obstacles {
                 c = c.min(o.link_clearance(w[0], w[1], c));
             }
         }
         Some(c)
+    }
+
+    /// The margin, in length units.
+    pub fn margin(&self) -> f32 {
+        self.margin
     }
 
     /// The margin from every obstacle, and no link crossing another.
@@ -242,6 +252,11 @@ mod tests {
         assert!((c - 0.16).abs() < 0.01, "{c}");
         assert!(!m.clear(&straight(82.0)));
         assert_eq!(m.clearance(&straight(80.0)), Some(0.0));
+        let far = m
+            .clearance_up_to(&straight(85.0), 10.0)
+            .expect("no crossing");
+        assert!((far - 3.86).abs() < 0.01, "{far}");
+        assert_eq!(m.clearance_up_to(&straight(88.0), 5.0), Some(5.0));
         assert!(Motion::for_scenario(&builtin("free").expect("built-in")).is_none());
         let paper = Motion::for_scenario(&builtin("obstacle-refined").expect("built-in"));
         assert_eq!(paper.map(|m| m.margin), Some(1.0), "0.04 of links of 25");
