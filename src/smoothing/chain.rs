@@ -149,7 +149,7 @@ impl Step {
 
 /// What a candidate adds to a chain: 1 if it is compatible with the tile's preferred pose,
 /// and its fitness.
-fn worth(s: &Sample, prefer: Option<&Angles>, (n, delta): (usize, f64)) -> Score {
+fn worth(s: &Sample, prefer: Option<&Angles>, n: usize, delta: f64) -> Score {
     Score {
         family: prefer.is_some_and(|p| compatible(&s.beta[..n], &p[..n], delta)) as u32,
         fitness: s.fitness as f64,
@@ -162,11 +162,11 @@ fn candidates(pool: &[Sample]) -> Vec<Sample> {
 }
 
 /// A first step of a piece: every candidate starts a chain with its own worth.
-fn opening(samples: Vec<Sample>, prefer: Option<&Angles>, rule: (usize, f64)) -> Step {
+fn opening(samples: Vec<Sample>, prefer: Option<&Angles>, n: usize, delta: f64) -> Step {
     Step {
         score: samples
             .iter()
-            .map(|s| Some(worth(s, prefer, rule)))
+            .map(|s| Some(worth(s, prefer, n, delta)))
             .collect(),
         back: vec![None; samples.len()],
         samples,
@@ -180,7 +180,8 @@ fn advance(
     prev: &Step,
     samples: Vec<Sample>,
     prefer: Option<&Angles>,
-    (n, delta): (usize, f64),
+    n: usize,
+    delta: f64,
     motion: Option<&Motion>,
 ) -> Step {
     let mut by_first: Vec<(f64, usize)> = (0..prev.samples.len())
@@ -218,7 +219,7 @@ fn advance(
         score: best
             .iter()
             .zip(&samples)
-            .map(|(b, s)| b.map(|(score, _)| score.plus(worth(s, prefer, (n, delta)))))
+            .map(|(b, s)| b.map(|(score, _)| score.plus(worth(s, prefer, n, delta))))
             .collect(),
         back: best.iter().map(|b| b.map(|(_, i)| i)).collect(),
         samples,
@@ -301,15 +302,15 @@ fn one_way<R: Repair>(
         }
         let want = prefer.get(t).and_then(Option::as_ref);
         let step = match done.last().filter(|_| k > piece_start) {
-            None => opening(candidates(&pools[t]), want, (n, delta)),
+            None => opening(candidates(&pools[t]), want, n, delta),
             Some(prev) => {
-                let mut step = advance(prev, candidates(&pools[t]), want, (n, delta), rules.motion);
+                let mut step = advance(prev, candidates(&pools[t]), want, n, delta, rules.motion);
                 let best = top(prev);
                 if !step.alive() || step.back.iter().flatten().all(|&i| i != best) {
                     let (drawn, found) = repair_around(rules, prev, t, pools, repair)?;
                     chain.drawn += drawn;
                     if found > 0 {
-                        step = advance(prev, candidates(&pools[t]), want, (n, delta), rules.motion);
+                        step = advance(prev, candidates(&pools[t]), want, n, delta, rules.motion);
                     }
                     if !step.alive() {
                         chain.breaks.push(Break {
@@ -320,7 +321,7 @@ fn one_way<R: Repair>(
                             found,
                         });
                         piece_start = k;
-                        step = opening(candidates(&pools[t]), want, (n, delta));
+                        step = opening(candidates(&pools[t]), want, n, delta);
                     }
                 }
                 step

@@ -27,14 +27,18 @@ const SEEDS: usize = 4;
 /// Accepted repair draws per step, looked at with the tile's candidates.
 const NEED: usize = 8;
 
-/// A chain's least clearance, capped at `goal`: 0 where a pose crosses itself or a tile
-/// has none.
-pub fn least_clearance(m: &Motion, n: usize, goal: f32, links: &[Link]) -> f32 {
-    links
-        .iter()
-        .map(|l| {
-            l.sample
-                .and_then(|s| m.clearance_up_to(&s.beta[..n], goal))
+/// The least clearance of a chain's poses, capped at `goal`: 0 where a pose crosses itself
+/// or a tile has none.
+fn least_clearance(
+    m: &Motion,
+    n: usize,
+    goal: f32,
+    poses: impl IntoIterator<Item = Option<Sample>>,
+) -> f32 {
+    poses
+        .into_iter()
+        .map(|p| {
+            p.and_then(|s| m.clearance_up_to(&s.beta[..n], goal))
                 .unwrap_or(0.0)
         })
         .fold(goal, f32::min)
@@ -54,7 +58,8 @@ pub fn lift<R: Repair>(
     };
     let goal = m.margin() * GOAL;
     let unbroken = links.iter().all(|l| l.piece == 0 && l.sample.is_some());
-    let mut best = unbroken.then(|| least_clearance(m, rules.n, goal, links));
+    let mut best =
+        unbroken.then(|| least_clearance(m, rules.n, goal, links.iter().map(|l| l.sample)));
     if rules.repair == 0 || order.is_empty() || best.is_some_and(|c| c >= goal) {
         return Ok((None, 0));
     }
@@ -69,10 +74,7 @@ pub fn lift<R: Repair>(
             let (walked, d) = walk(rules, m, goal, way, seed, pools, repair)?;
             drawn += d;
             let Some(mut poses) = walked else { continue };
-            let c = poses
-                .iter()
-                .map(|s| m.clearance_up_to(&s.beta[..rules.n], goal).unwrap_or(0.0))
-                .fold(goal, f32::min);
+            let c = least_clearance(m, rules.n, goal, poses.iter().copied().map(Some));
             if best.is_none_or(|b| c > b) {
                 if !forward {
                     poses.reverse();
@@ -163,12 +165,15 @@ fn step<R: Repair>(
     repair: &mut R,
 ) -> Result<(Option<Sample>, u64), R::Error> {
     let n = rules.n;
-    let accept = |s: &Sample| {
-        compatible(&s.beta[..n], &prev[..n], rules.delta)
-            && m.clearance_up_to(&s.beta[..n], goal)
-                .is_some_and(|c| c >= m.margin())
-            && m.passes(&prev[..n], &s.beta[..n])
+    // A continuation's clearance (up to `goal`), or None where it is not one.
+    let clearance = |s: &Sample| {
+        if !compatible(&s.beta[..n], &prev[..n], rules.delta) {
+            return None;
+        }
+        m.clearance_up_to(&s.beta[..n], goal)
+            .filter(|&c| c >= m.margin() && m.passes(&prev[..n], &s.beta[..n]))
     };
+    let accept = |s: &Sample| clearance(s).is_some();
     let mut drawn = 0;
     if rules.reachable.get(t).copied().unwrap_or(false)
         && let Some(bounds) = bounds_of(&[*prev], rules.limits, rules.delta)
@@ -177,17 +182,14 @@ fn step<R: Repair>(
         drawn = d;
         super::chain::put_ahead(&mut pools[t], new);
     }
-    let key = |s: &Sample| {
-        let c = m.clearance_up_to(&s.beta[..n], goal).unwrap_or(0.0);
-        let far = (0..n)
+    let far = |s: &Sample| {
+        (0..n)
             .map(|i| (s.beta[i] - prev[i]).abs())
-            .fold(0.0f32, f32::max);
-        (c, -far)
+            .fold(0.0f32, f32::max)
     };
     let best = pools[t]
         .iter()
-        .filter(|s| accept(s))
-        .map(|s| (key(s), *s))
+        .filter_map(|s| clearance(s).map(|c| ((c, -far(s)), *s)))
         .max_by(|(a, sa), (b, sb)| {
             a.0.total_cmp(&b.0)
                 .then(a.1.total_cmp(&b.1))
@@ -267,15 +269,9 @@ mod tests {
                 clear(p)
             );
         }
-        let links: Vec<Link> = out
-            .iter()
-            .map(|&s| Link {
-                segment: 0,
-                tile: 0,
-                sample: Some(s),
-                piece: 0,
-            })
-            .collect();
-        assert_eq!(least_clearance(&m, 7, goal, &links), last);
+        assert_eq!(
+            least_clearance(&m, 7, goal, out.iter().copied().map(Some)),
+            last
+        );
     }
 }
