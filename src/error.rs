@@ -41,6 +41,13 @@ impl Classified for crate::io::StagingError {
     }
 }
 
+impl Classified for crate::io::BadFile {
+    /// An output file that may not or cannot be written, found before any work.
+    fn is_bad_input(&self) -> bool {
+        true
+    }
+}
+
 impl Classified for crate::viewer::ViewerError {
     /// Everything but a failed write is a problem of the run folder given.
     fn is_bad_input(&self) -> bool {

@@ -54,6 +54,8 @@ pub enum ViewerError {
     Write { file: String, reason: String },
     #[error("--out {file}: {reason}")]
     BadOut { file: String, reason: String },
+    #[error("cannot write the page {file}: {reason}")]
+    BadPage { file: String, reason: String },
     #[error("{0}")]
     Net(String),
     #[error("{0}")]
@@ -220,24 +222,66 @@ pub fn html(data: &ViewerData) -> String {
         .replace(SCRIPT_TAG, &format!("<script>\n{SCRIPT}</script>"))
 }
 
-/// Loads `dir` and writes its page to `out` (default `dir/viewer.html`); returns the path.
-pub fn write(dir: &Path, out: Option<&Path>) -> Result<PathBuf, ViewerError> {
+/// A page built and checked, not yet written.
+pub struct Page {
+    /// Where it goes: `--out`, or the run folder's `viewer.html`.
+    pub file: PathBuf,
+    pub html: String,
+    /// The run folder, where the page lands in it (its manifest then lists the page).
+    pub run_dir: Option<PathBuf>,
+}
+
+impl Page {
+    /// Lists the page in its run folder's manifest, so that the folder stays one preselect
+    /// may replace.
+    pub fn record(&self) -> Result<(), ViewerError> {
+        match &self.run_dir {
+            Some(dir) => {
+                crate::io::record_in_manifest(dir, &[FILE_NAME]).map_err(|e| ViewerError::Write {
+                    file: dir.join(crate::io::MANIFEST).display().to_string(),
+                    reason: e.to_string(),
+                })
+            }
+            None => Ok(()),
+        }
+    }
+}
+
+/// Checks where the page of `dir` goes (`out`, default `dir/viewer.html`), then loads the
+/// folder and builds the page: every refusal comes before anything is written.
+pub fn page(dir: &Path, out: Option<&Path>) -> Result<Page, ViewerError> {
+    let file = out.map_or_else(|| dir.join(FILE_NAME), Path::to_path_buf);
     let in_run = match out {
         Some(out) => check_out(dir, out)?,
         None => true,
     };
-    let page = html(&load(dir)?);
-    let file = out.map_or_else(|| dir.join(FILE_NAME), Path::to_path_buf);
-    let write_error = |e: std::io::Error| ViewerError::Write {
-        file: file.display().to_string(),
+    let own = in_run.then_some(dir);
+    crate::io::check_file_out(&file, own).map_err(|e| match out {
+        Some(_) => ViewerError::BadOut {
+            file: e.file,
+            reason: e.reason,
+        },
+        None => ViewerError::BadPage {
+            file: e.file,
+            reason: e.reason,
+        },
+    })?;
+    Ok(Page {
+        html: html(&load(dir)?),
+        file,
+        run_dir: own.map(Path::to_path_buf),
+    })
+}
+
+/// Loads `dir` and writes its page to `out` (default `dir/viewer.html`); returns the path.
+pub fn write(dir: &Path, out: Option<&Path>) -> Result<PathBuf, ViewerError> {
+    let page = page(dir, out)?;
+    crate::io::write_atomic(&page.file, page.html.as_bytes()).map_err(|e| ViewerError::Write {
+        file: page.file.display().to_string(),
         reason: e.to_string(),
-    };
-    crate::io::write_atomic(&file, page.as_bytes()).map_err(write_error)?;
-    if in_run {
-        // The run folder stays one preselect may replace.
-        crate::io::record_in_manifest(dir).map_err(write_error)?;
-    }
-    Ok(file)
+    })?;
+    page.record()?;
+    Ok(page.file)
 }
 
 /// A page file that can be written, found before any work: a file in an existing, writable
@@ -279,15 +323,6 @@ fn check_out(dir: &Path, out: &Path) -> Result<bool, ViewerError> {
             dir.display()
         )));
     }
-    tempfile::Builder::new()
-        .prefix(".preselect-write-test.")
-        .tempfile_in(&parent)
-        .map_err(|e| {
-            bad(format!(
-                "its folder {} is not writable: {e}",
-                parent.display()
-            ))
-        })?;
     Ok(run.is_some_and(|r| r == parent))
 }
 

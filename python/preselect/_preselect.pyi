@@ -92,7 +92,7 @@ class Dataset:
     def n_links(self) -> int: ...
     def __len__(self) -> int: ...
     def to_csv(self, path: _StrPath) -> None:
-        """Writes dataset.csv, atomically."""
+        """Writes dataset.csv whole (a FIFO or a device in place); ValueError for a folder."""
     @staticmethod
     def from_csv(path: _StrPath) -> Dataset:
         """Reads a dataset.csv the CLI or ``to_csv`` wrote."""

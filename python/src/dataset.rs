@@ -96,10 +96,16 @@ impl Dataset {
         )
     }
 
-    /// Writes `dataset.csv`: the same bytes as the CLI's, written atomically.
+    /// Writes `dataset.csv`: the same bytes as the CLI's, whole or not at all (a FIFO or
+    /// a device in place); a folder, a socket or a dangling link raises `ValueError`.
     fn to_csv(&self, path: PathBuf) -> PyResult<()> {
-        preselect::io::write_atomic(&path, &self.csv)
-            .map_err(|e| failure(format!("writing {}: {e}", path.display())))
+        preselect::io::write_atomic(&path, &self.csv).map_err(|e| {
+            let message = format!("writing {}: {e}", path.display());
+            match e.kind() {
+                std::io::ErrorKind::InvalidInput => bad(message),
+                _ => failure(message),
+            }
+        })
     }
 
     /// Reads a `dataset.csv` the CLI (or `to_csv`) wrote.

@@ -84,8 +84,21 @@ pub fn bench(a: &BenchArgs) -> Result<Exit> {
 }
 
 pub fn view(a: &ViewArgs) -> Result<Exit> {
-    let file = preselect::viewer::write(&a.run_dir, a.out.as_deref())?;
-    println!("wrote {}", file.display());
+    let page = preselect::viewer::page(&a.run_dir, a.out.as_deref())?;
+    let in_place = io::file::is_in_place(&page.file);
+    super::interrupt::write_file(&page.file, page.html.as_bytes()).map_err(|e| {
+        preselect::viewer::ViewerError::Write {
+            file: page.file.display().to_string(),
+            reason: e.to_string(),
+        }
+    })?;
+    page.record()?;
+    // A page sent to stdout or a pipe is not followed by this line there.
+    if in_place {
+        eprintln!("wrote {}", page.file.display());
+    } else {
+        println!("wrote {}", page.file.display());
+    }
     Ok(Exit::Done)
 }
 

@@ -1,12 +1,14 @@
 //! Signals that end a run (SIGINT, SIGTERM, SIGHUP of a closed terminal, SIGQUIT, SIGUSR1):
-//! a command writes into a staging folder that is swapped in only at the end, so on a
-//! signal the handler removes the staging folders still open, says so in one line and exits
-//! 128 + the signal's number: the output folder stays as it was. A swap in progress finishes
-//! first (it holds the same lock); a signal that arrives once the output is complete says
-//! so and exits 0, since the folder then holds the new output.
+//! a command writes into a staging folder that is swapped in only at the end, or into one
+//! file's temporary that is renamed into place only at the end, so on a signal the handler
+//! removes the staging folders and temporaries still open, holds back every rename still to
+//! come, says so in one line and exits 128 + the signal's number: the output folder stays as
+//! it was, or nothing was written. A swap in progress finishes first (it holds the same
+//! locks); a signal that arrives once the output is complete says so and exits 0, since the
+//! output then is the new one.
 
 use super::exit::Exit;
-use preselect::io::{Staging, StagingError};
+use preselect::io::{OutFile, Staging, StagingError};
 use signal_hook::consts::{SIGHUP, SIGINT, SIGQUIT, SIGTERM, SIGUSR1};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -24,7 +26,16 @@ const SIGNALS: [(i32, &str, Exit); 5] = [
     (SIGUSR1, "SIGUSR1", Exit::Usr1),
 ];
 
-pub fn install() {
+/// What a command's output is, for the handler's last line.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum Writes {
+    /// An output folder, swapped in as a whole (`run`, `generate`, `train`).
+    Folder,
+    /// Single files (`solve`, `view`, `eval`), or nothing.
+    Files,
+}
+
+pub fn install(writes: Writes) {
     let Ok(mut signals) = signal_hook::iterator::Signals::new(SIGNALS.map(|s| s.0)) else {
         return;
     };
@@ -38,25 +49,43 @@ pub fn install() {
                     }
                 }
             }
+            // Held until the exit: no temporary is renamed into place after this.
+            let files = preselect::io::abandon_temporaries();
             let (_, name, code) =
                 SIGNALS
                     .into_iter()
                     .find(|s| s.0 == sig)
                     .unwrap_or((sig, "a signal", Exit::Term));
             let done = DONE_FOLDERS.lock().unwrap_or_else(|p| p.into_inner());
-            if open.is_empty()
-                && let Some(dir) = done.last()
-            {
+            let complete = match writes {
+                Writes::Folder => done.last().filter(|_| open.is_empty()),
+                // The command's file comes first; a manifest that lists it may follow.
+                Writes::Files => files.written().first(),
+            };
+            if let Some(out) = complete {
                 eprintln!(
                     "preselect: interrupted ({name}) after the output was complete: {} holds the new output",
-                    dir.display()
+                    out.display()
                 );
                 std::process::exit(Exit::Done.code() as i32);
             }
-            eprintln!("preselect: interrupted ({name}); the output folder is as it was");
+            let state = match writes {
+                Writes::Folder => "the output folder is as it was",
+                Writes::Files => "nothing was written",
+            };
+            eprintln!("preselect: interrupted ({name}); {state}");
             std::process::exit(code.code() as i32);
         }
     });
+}
+
+/// Writes one output file whole, through a temporary the handler knows about (or in place,
+/// for a device or a FIFO).
+pub fn write_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let mut f = OutFile::create(path)?;
+    f.write_all(bytes)?;
+    pause_at("write");
+    f.finish()
 }
 
 /// A staging folder the signal handler knows about; dropped uncommitted, it is removed.

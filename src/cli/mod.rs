@@ -18,7 +18,10 @@ use std::process::ExitCode;
 
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    interrupt::install();
+    interrupt::install(match &cli.command {
+        Command::Run(_) | Command::Generate(_) | Command::Train(_) => interrupt::Writes::Folder,
+        _ => interrupt::Writes::Files,
+    });
     let result = match &cli.command {
         Command::Run(a) => commands::run(a),
         Command::Generate(a) => commands::generate(a),

@@ -48,13 +48,10 @@ fn read_targets(file: &Path) -> Result<Vec<[f64; 2]>> {
 }
 
 /// Refuses, before any work, an --out that cannot be written or that lies in the run
-/// folder (whose files it would replace).
+/// folder or any folder preselect wrote (whose files it would replace).
 fn check_out(out: &Path, run: Option<&Path>) -> Result<()> {
     if out == Path::new("-") {
         return Ok(());
-    }
-    if out.is_dir() {
-        return bad(format!("--out {}: a folder; name a file", out.display()));
     }
     let parent = match out.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
@@ -70,15 +67,7 @@ fn check_out(out: &Path, run: Option<&Path>) -> Result<()> {
             run.display()
         ));
     }
-    tempfile::Builder::new()
-        .prefix(".preselect-write-test.")
-        .tempfile_in(parent)
-        .map_err(|e| {
-            BadInput(format!(
-                "--out {}: its folder cannot be written: {e}",
-                out.display()
-            ))
-        })?;
+    preselect::io::check_file_out(out, None).map_err(|e| BadInput(format!("--out {e}")))?;
     Ok(())
 }
 
@@ -88,7 +77,7 @@ fn write_out(out: &Path, text: &str) -> Result<()> {
         o.write_all(text.as_bytes()).and_then(|_| o.flush())?;
         return Ok(());
     }
-    preselect::io::write_atomic(out, text.as_bytes())
+    super::interrupt::write_file(out, text.as_bytes())
         .with_context(|| format!("writing {}", out.display()))
 }
 

@@ -4,7 +4,8 @@
 use super::args::{EvalArgs, TrainArgs};
 use super::commands::{replaced_output, writable};
 use super::config;
-use super::exit::{Exit, bad};
+use super::exit::{BadInput, Exit, bad};
+use super::interrupt::write_file;
 use super::progress::Bars;
 use anyhow::{Context, Result};
 use preselect::eval;
@@ -153,6 +154,9 @@ fn finetune(
     Ok(Exit::Done)
 }
 
+/// What `eval --out DIR` writes there.
+const EVAL_FILE: &str = "eval.csv";
+
 pub fn eval(a: &EvalArgs) -> Result<Exit> {
     let c = config::eval(a)?;
     let (net, info) = json::load(&a.net)?;
@@ -166,14 +170,16 @@ pub fn eval(a: &EvalArgs) -> Result<Exit> {
     }
     if let Some(dir) = &a.out {
         writable(dir)?;
+        preselect::io::check_file_out(&dir.join(EVAL_FILE), Some(dir))
+            .map_err(|e| BadInput(format!("--out {e}")))?;
     }
     let rows = eval::path_errors(&net, &c.scenario)?;
     if let Some(dir) = &a.out {
-        let path = dir.join("eval.csv");
-        nn::write_atomic(&path, &eval::csv_bytes(&rows))
+        let path = dir.join(EVAL_FILE);
+        write_file(&path, &eval::csv_bytes(&rows))
             .with_context(|| format!("cannot write {}", path.display()))?;
-        // A run folder stays one preselect may replace.
-        preselect::io::record_in_manifest(dir)
+        // A run folder stays one preselect may replace, with this file listed.
+        preselect::io::record_in_manifest(dir, &[EVAL_FILE])
             .with_context(|| format!("cannot write {}", dir.display()))?;
     }
     let mut out = std::io::stdout().lock();

@@ -5,13 +5,15 @@
 //! one, and files the new run does not write do not survive. Dropped uncommitted, the
 //! staging folder is removed.
 
+use super::manifest::{self, MANIFEST, ManifestError};
 use std::fs::{File, OpenOptions};
 use std::io::{Read, Seek, Write};
 use std::path::{Path, PathBuf};
 
-/// The file by which preselect knows its own output folders: who wrote the folder and the
-/// names of every file it wrote there. A folder is replaced only if it holds nothing else.
-pub const MANIFEST: &str = ".preselect-manifest.json";
+/// The longest name a command writes inside its staging folder: the manifest's own, which
+/// no temporary's ([`super::file::LONGEST_TEMPORARY`]) or output's name exceeds.
+pub const LONGEST_ENTRY: usize = MANIFEST.len();
+const _: () = assert!(super::file::LONGEST_TEMPORARY <= LONGEST_ENTRY);
 
 #[derive(Debug, thiserror::Error)]
 pub enum StagingError {
@@ -35,55 +37,6 @@ pub enum StagingError {
     BadTarget { dir: String, reason: String },
 }
 
-/// What [`MANIFEST`] holds.
-#[derive(serde::Serialize, serde::Deserialize)]
-struct Manifest {
-    written_by: String,
-    files: Vec<String>,
-}
-
-const WRITER: &str = "preselect";
-
-/// The files the manifest of `dir` lists, if `dir` holds preselect's manifest.
-fn manifest_files(dir: &Path) -> Option<Vec<String>> {
-    let path = dir.join(MANIFEST);
-    // Never through a planted link.
-    if !std::fs::symlink_metadata(&path).ok()?.is_file() {
-        return None;
-    }
-    let m: Manifest = serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()?;
-    (m.written_by == WRITER).then_some(m.files)
-}
-
-/// Writes the manifest of `dir`: every entry now there.
-fn write_manifest(dir: &Path) -> std::io::Result<()> {
-    let mut files: Vec<String> = std::fs::read_dir(dir)?
-        .map(|e| e.map(|e| e.file_name().to_string_lossy().into_owned()))
-        .collect::<Result<_, _>>()?;
-    files.retain(|f| f != MANIFEST);
-    files.sort();
-    let m = Manifest {
-        written_by: WRITER.into(),
-        files,
-    };
-    let text = serde_json::to_string_pretty(&m).expect("names serialise") + "\n";
-    super::write_atomic(&dir.join(MANIFEST), text.as_bytes())
-}
-
-/// Whether `dir` is a folder preselect wrote whose manifest lists `name`.
-pub fn manifest_lists(dir: &Path, name: &str) -> bool {
-    manifest_files(dir).is_some_and(|f| f.iter().any(|n| n == name))
-}
-
-/// Lists every entry of `dir` in its manifest again, where `dir` is a folder preselect wrote
-/// (`view` and `eval --out` adding their files to it).
-pub fn record_in_manifest(dir: &Path) -> std::io::Result<()> {
-    match manifest_files(dir) {
-        Some(_) => write_manifest(dir),
-        None => Ok(()),
-    }
-}
-
 /// A folder a command may replace as a whole: missing, empty, or written by preselect and
 /// holding only what preselect wrote (its manifest lists every entry), so that a mistyped
 /// `--out` never takes a user's files with it.
@@ -96,31 +49,31 @@ pub fn check_replaceable(target: &Path) -> Result<(), StagingError> {
         .map(|e| e.file_name().to_string_lossy().into_owned())
         .filter(|n| n != MANIFEST)
         .collect();
-    let manifest = manifest_files(target);
-    if names.is_empty() && (manifest.is_some() || !target.join(MANIFEST).exists()) {
+    let files = match manifest::read(target) {
+        Ok(files) => files,
+        Err(ManifestError::Missing) if names.is_empty() => return Ok(()),
+        Err(e) => {
+            return Err(StagingError::NotOurs {
+                dir: target.display().to_string(),
+                why: e.to_string(),
+            });
+        }
+    };
+    let mut foreign: Vec<&String> = names.iter().filter(|n| !files.contains(n)).collect();
+    if foreign.is_empty() {
         return Ok(());
     }
-    let why = match manifest {
-        None => format!("no preselect manifest {MANIFEST}"),
-        Some(files) => {
-            let mut foreign: Vec<&String> = names.iter().filter(|n| !files.contains(n)).collect();
-            if foreign.is_empty() {
-                return Ok(());
-            }
-            foreign.sort();
-            let shown: Vec<&str> = foreign.iter().take(3).map(|s| s.as_str()).collect();
-            let more = foreign.len().saturating_sub(3);
-            let tail = if more > 0 {
-                format!(" and {more} more")
-            } else {
-                String::new()
-            };
-            format!("{}{tail}", shown.join(", "))
-        }
+    foreign.sort();
+    let shown: Vec<&str> = foreign.iter().take(3).map(|s| s.as_str()).collect();
+    let more = foreign.len().saturating_sub(3);
+    let tail = if more > 0 {
+        format!(" and {more} more")
+    } else {
+        String::new()
     };
     Err(StagingError::NotOurs {
         dir: target.display().to_string(),
-        why,
+        why: format!("{}{tail}", shown.join(", ")),
     })
 }
 
@@ -164,10 +117,15 @@ pub fn resolve_out(out: &Path) -> Result<PathBuf, StagingError> {
     Ok(target)
 }
 
-/// Whether `dir` lies on another device than its parent (a mount point).
+/// Whether `dir` is a mount point: the kernel's word where it has one (`statx`'s
+/// `STATX_ATTR_MOUNT_ROOT`, which sees a bind mount of the same file system too), else
+/// whether it lies on another device than its parent.
 #[cfg(unix)]
 fn is_mount_point(dir: &Path, m: &std::fs::Metadata) -> bool {
     use std::os::unix::fs::MetadataExt;
+    if mount_root(dir) == Some(true) {
+        return true;
+    }
     let parent = std::fs::canonicalize(dir)
         .ok()
         .and_then(|c| c.parent().map(Path::to_path_buf));
@@ -175,6 +133,22 @@ fn is_mount_point(dir: &Path, m: &std::fs::Metadata) -> bool {
         Some(pm) => pm.dev() != m.dev(),
         None => true,
     }
+}
+
+/// `statx`'s mount-root attribute of `dir`, where the kernel reports it (Linux 5.8 on).
+#[cfg(target_os = "linux")]
+fn mount_root(dir: &Path) -> Option<bool> {
+    use rustix::fs::{AtFlags, CWD, StatxAttributes, StatxFlags};
+    let flags = AtFlags::NO_AUTOMOUNT | AtFlags::SYMLINK_NOFOLLOW;
+    let r = rustix::fs::statx(CWD, dir, flags, StatxFlags::empty()).ok()?;
+    r.stx_attributes_mask
+        .contains(StatxAttributes::MOUNT_ROOT)
+        .then(|| r.stx_attributes.contains(StatxAttributes::MOUNT_ROOT))
+}
+
+#[cfg(all(unix, not(target_os = "linux")))]
+fn mount_root(_dir: &Path) -> Option<bool> {
+    None
 }
 
 #[cfg(not(unix))]
@@ -231,13 +205,46 @@ impl Staging {
         clear_stale(target);
         let dir = sibling(target, "staging", Some(std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir(&dir).map_err(not_writable)?;
-        Ok(Self {
+        let longest = dir.as_os_str().len() + 1 + LONGEST_ENTRY;
+        let too_long = |e: std::io::Error| StagingError::BadTarget {
+            dir: target.display().to_string(),
+            reason: format!(
+                "too long for the file system: the files written beside and inside it would have paths of up to {longest} bytes ({e}); choose a shorter path"
+            ),
+        };
+        std::fs::create_dir(&dir).map_err(|e| {
+            if super::file::too_long(&e) {
+                too_long(e)
+            } else {
+                not_writable(e)
+            }
+        })?;
+        let staging = Self {
             target: target.to_path_buf(),
             dir,
             _lock: lock,
             committed: false,
-        })
+        };
+        staging.probe_longest().map_err(|e| {
+            if super::file::too_long(&e) {
+                too_long(e)
+            } else {
+                not_writable(e)
+            }
+        })?;
+        Ok(staging)
+    }
+
+    /// Creates and removes a file of the longest name the command writes here, so that a
+    /// path too long for the file system is refused before the work, not after it.
+    fn probe_longest(&self) -> std::io::Result<()> {
+        let name = format!("{:-<LONGEST_ENTRY$}", ".preselect-probe");
+        let probe = self.dir.join(name);
+        OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&probe)?;
+        std::fs::remove_file(probe)
     }
 
     /// Where the command writes its files.
@@ -252,7 +259,7 @@ impl Staging {
     /// Swaps the staging folder in for the target: the old folder moves aside, the new one
     /// takes its name, the old one is removed. On an error the old folder is put back.
     pub fn commit(mut self) -> std::io::Result<()> {
-        write_manifest(&self.dir)?;
+        manifest::write(&self.dir, manifest::entries(&self.dir)?)?;
         let old = sibling(&self.target, "old", Some(std::process::id()));
         let had_old = self.target.exists();
         if had_old {
@@ -278,17 +285,22 @@ impl Staging {
     /// other files (`train`'s). Each move is a rename, the whole done after all the work.
     pub fn commit_merge(mut self, stale: &dyn Fn(&str) -> bool) -> std::io::Result<()> {
         std::fs::create_dir_all(&self.target)?;
+        // What the folder's manifest listed (checked replaceable before the work), less what
+        // goes now, and what this command moves in: never a file it found there.
+        let mut files = manifest::read(&self.target).unwrap_or_default();
         for e in std::fs::read_dir(&self.target)?.flatten() {
             let name = e.file_name().to_string_lossy().into_owned();
             if e.path().is_file() && stale(&name) {
                 std::fs::remove_file(e.path())?;
+                files.retain(|f| *f != name);
             }
         }
         for e in std::fs::read_dir(&self.dir)?.flatten() {
             std::fs::rename(e.path(), self.target.join(e.file_name()))?;
+            files.push(e.file_name().to_string_lossy().into_owned());
         }
         self.committed = true;
-        write_manifest(&self.target)?;
+        manifest::write(&self.target, files)?;
         std::fs::remove_dir_all(&self.dir)
     }
 }
@@ -328,6 +340,7 @@ fn lock(target: &Path) -> Result<File, StagingError> {
     if !f.metadata().is_ok_and(|m| m.is_file()) {
         return Err(bad_lock("not a regular file; remove it".into()));
     }
+    check_lock_owner(&f).map_err(bad_lock)?;
     if f.try_lock().is_err() {
         let mut pid = String::new();
         let _ = f.read_to_string(&mut pid);
@@ -341,6 +354,33 @@ fn lock(target: &Path) -> Result<File, StagingError> {
     let _ = write!(f, "{}", std::process::id());
     let _ = f.flush();
     Ok(f)
+}
+
+/// A lock file this process may write its pid into: its only name (`O_NOFOLLOW` stops
+/// symbolic links, not a hard link planted to another file) and this user's.
+#[cfg(unix)]
+fn check_lock_owner(f: &File) -> Result<(), String> {
+    use std::os::unix::fs::MetadataExt;
+    let m = f.metadata().map_err(|e| e.to_string())?;
+    if m.nlink() > 1 {
+        return Err(format!(
+            "it has {} hard links, so writing it would change another file; remove it",
+            m.nlink()
+        ));
+    }
+    let me = rustix::process::geteuid().as_raw();
+    if m.uid() != me {
+        return Err(format!(
+            "it belongs to another user (uid {}, this process runs as uid {me}); remove it",
+            m.uid()
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(not(unix))]
+fn check_lock_owner(_f: &File) -> Result<(), String> {
+    Ok(())
 }
 
 enum LockProblem {
@@ -426,7 +466,7 @@ mod tests {
         );
         s.commit().unwrap();
         assert_eq!(names(&target), [MANIFEST, "dataset.csv"]);
-        assert_eq!(manifest_files(&target).unwrap(), ["dataset.csv"]);
+        assert_eq!(manifest::read(&target).unwrap(), ["dataset.csv"]);
         assert_eq!(
             std::fs::read_to_string(target.join("dataset.csv")).unwrap(),
             "new"
@@ -475,15 +515,24 @@ mod tests {
         for f in ["dataset.csv", "net-br-3.json", "net-lm-1.json"] {
             std::fs::write(target.join(f), "old").unwrap();
         }
+        manifest::write(&target, manifest::entries(&target).unwrap()).unwrap();
         let s = Staging::begin(&target).unwrap();
         std::fs::write(s.dir().join("net-br-1.json"), "new").unwrap();
+        // A file of the user's that appears during the work is kept and not made preselect's.
+        std::fs::write(target.join("notes.txt"), "mine").unwrap();
         s.commit_merge(&|n| n.starts_with("net-br-")).unwrap();
         assert_eq!(
             names(&target),
-            [MANIFEST, "dataset.csv", "net-br-1.json", "net-lm-1.json"]
+            [
+                MANIFEST,
+                "dataset.csv",
+                "net-br-1.json",
+                "net-lm-1.json",
+                "notes.txt"
+            ]
         );
         assert_eq!(
-            manifest_files(&target).unwrap(),
+            manifest::read(&target).unwrap(),
             ["dataset.csv", "net-br-1.json", "net-lm-1.json"]
         );
     }
@@ -506,7 +555,7 @@ mod tests {
         assert!(check_replaceable(&target).is_err());
         // A manifest that lists every entry does; one entry more and it is refused again.
         std::fs::remove_file(target.join("thesis.tex")).unwrap();
-        write_manifest(&target).unwrap();
+        manifest::write(&target, manifest::entries(&target).unwrap()).unwrap();
         assert!(check_replaceable(&target).is_ok());
         std::fs::write(target.join("notes.txt"), "mine").unwrap();
         let e = check_replaceable(&target).unwrap_err().to_string();
