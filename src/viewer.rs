@@ -151,14 +151,20 @@ pub struct ReadjustView {
     pub violations: Vec<String>,
 }
 
+/// A missing run folder is named as such before anything is said of its page.
+fn require_folder(dir: &Path) -> Result<(), ViewerError> {
+    if dir.is_dir() {
+        return Ok(());
+    }
+    Err(ViewerError::NotARunFolder {
+        dir: dir.display().to_string(),
+        reason: "no such folder".into(),
+    })
+}
+
 /// Reads a run folder into what the page embeds.
 pub fn load(dir: &Path) -> Result<ViewerData, ViewerError> {
-    if !dir.is_dir() {
-        return Err(ViewerError::NotARunFolder {
-            dir: dir.display().to_string(),
-            reason: "no such folder".into(),
-        });
-    }
+    require_folder(dir)?;
     let summary = dir.join("summary.json");
     if !summary.is_file() {
         return Err(ViewerError::NotARunFolder {
@@ -253,7 +259,10 @@ pub fn page(dir: &Path, out: Option<&Path>) -> Result<Page, ViewerError> {
     let file = out.map_or_else(|| dir.join(FILE_NAME), Path::to_path_buf);
     let in_run = match out {
         Some(out) => check_out(dir, out)?,
-        None => true,
+        None => {
+            require_folder(dir)?;
+            true
+        }
     };
     let own = in_run.then_some(dir);
     crate::io::check_file_out(&file, own).map_err(|e| match out {

@@ -2,7 +2,7 @@
 //! each a test that failed before its fix. Numbers refer to the issue's items.
 
 mod common;
-use common::{assert_refused, bin, show};
+use common::{assert_refused, bin, generate_into, show};
 
 use preselect::progress::Stage;
 use std::path::Path;
@@ -657,22 +657,6 @@ fn item_14_messages_name_the_option_or_field() {
 }
 
 // ---- the second catalogue (issue 24): links, foreign folders, targets checked up front ----
-
-fn generate_into(out: &Path) -> Output {
-    bin()
-        .args([
-            "generate",
-            "-q",
-            "--backend",
-            "cpu",
-            "-s",
-            "obstacle",
-            "--out",
-        ])
-        .arg(out)
-        .output()
-        .unwrap()
-}
 
 /// `view RUN [--out OUT]`.
 fn view(run: &Path, out: Option<&Path>) -> Output {

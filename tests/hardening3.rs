@@ -4,7 +4,7 @@
 //! Each test failed before its fix; numbers refer to the items.
 
 mod common;
-use common::{assert_refused, bin, show};
+use common::{assert_refused, bin, generate_into, show};
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -45,22 +45,6 @@ fn fixture() -> &'static Fixture {
             _dir: dir,
         }
     })
-}
-
-fn generate_into(out: &Path) -> Output {
-    bin()
-        .args([
-            "generate",
-            "-q",
-            "--backend",
-            "cpu",
-            "-s",
-            "obstacle",
-            "--out",
-        ])
-        .arg(out)
-        .output()
-        .unwrap()
 }
 
 /// A copy of the fixture's generated folder at `to`, manifest and all.

@@ -27,3 +27,20 @@ pub fn assert_refused(out: &Output, needles: &[&str]) -> String {
     assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
     err
 }
+
+/// `generate` of the built-in `obstacle` on the CPU into `out`, quietly.
+pub fn generate_into(out: &std::path::Path) -> Output {
+    bin()
+        .args([
+            "generate",
+            "-q",
+            "--backend",
+            "cpu",
+            "-s",
+            "obstacle",
+            "--out",
+        ])
+        .arg(out)
+        .output()
+        .unwrap()
+}
