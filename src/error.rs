@@ -65,3 +65,53 @@ impl Classified for crate::solve::SolveError {
         }
     }
 }
+
+impl Classified for crate::sampling::SamplingError {
+    /// A thread count beyond the cap is the user's; a GPU that fails is the work's.
+    fn is_bad_input(&self) -> bool {
+        matches!(self, crate::sampling::SamplingError::Threads(_))
+    }
+}
+
+impl Classified for crate::sampling::ThreadsError {
+    /// A thread count beyond the cap, refused before any thread starts.
+    fn is_bad_input(&self) -> bool {
+        true
+    }
+}
+
+/// A number as messages print it: plainly where that is short, with an exponent for very
+/// large or tiny magnitudes (`1e300`, not the 301 digits `{}` writes for an f64).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Num(pub f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let a = self.0.abs();
+        if a.is_finite() && a != 0.0 && !(1e-4..1e16).contains(&a) {
+            write!(f, "{:e}", self.0)
+        } else {
+            write!(f, "{}", self.0)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Num;
+
+    #[test]
+    fn numbers_print_short() {
+        let s = |v: f64| Num(v).to_string();
+        assert_eq!(s(1e300), "1e300");
+        assert_eq!(s(-1e300), "-1e300");
+        assert_eq!(s(1e-300), "1e-300");
+        assert_eq!(s(2.5e16), "2.5e16");
+        assert_eq!(s(1234.5), "1234.5");
+        assert_eq!(s(0.001), "0.001");
+        assert_eq!(s(0.0), "0");
+        assert_eq!(s(25.0), "25");
+        assert_eq!(s(f64::NAN), "NaN");
+        assert_eq!(s(f64::NEG_INFINITY), "-inf");
+    }
+}

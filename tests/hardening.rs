@@ -2,7 +2,7 @@
 //! each a test that failed before its fix. Numbers refer to the items.
 
 mod common;
-use common::{assert_refused, bin, generate_into, show};
+use common::{assert_refused, bin, generate_cmd, generate_into, show, signal, spawn_paused};
 
 use preselect::progress::Stage;
 use std::path::Path;
@@ -276,37 +276,22 @@ fn item_2_an_interrupt_at_any_stage_leaves_the_previous_folder() {
     let first = run_into(&s, &out, &["--runs", "1"]).output().unwrap();
     assert!(first.status.success());
     let before = snapshot(&out);
-    for (stage, signal, code) in [
+    for (stage, sig, code) in [
         (Stage::Generation.name(), "INT", 130),
         (Stage::Training.name(), "INT", 130),
         (Stage::Figures.name(), "TERM", 143),
         ("commit", "INT", 130),
     ] {
-        let mut child = run_into(&s, &out, &["--runs", "1", "--seed", "9"])
-            .env("PRESELECT_PAUSE_AT", stage)
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap();
-        let mut stderr = std::io::BufReader::new(child.stderr.take().unwrap());
-        let mut line = String::new();
-        std::io::BufRead::read_line(&mut stderr, &mut line).unwrap();
-        assert_eq!(line.trim(), format!("paused at {stage}"));
+        let mut c = run_into(&s, &out, &["--runs", "1", "--seed", "9"]);
+        let paused = spawn_paused(&mut c, stage, "60");
         // The staging folder exists while the run is held.
         assert!(
             siblings(&out)
                 .iter()
                 .any(|n| n.contains("preselect-staging"))
         );
-        let kill = Command::new("kill")
-            .arg(format!("-{signal}"))
-            .arg(child.id().to_string())
-            .status()
-            .unwrap();
-        assert!(kill.success());
-        let status = child.wait().unwrap();
-        let mut rest = String::new();
-        std::io::Read::read_to_string(&mut stderr, &mut rest).unwrap();
-        assert_eq!(status.code(), Some(code), "{stage}: {rest}");
+        let (got, rest) = signal(paused, sig);
+        assert_eq!(got, Some(code), "{stage}: {rest}");
         assert!(
             rest.contains("interrupted") && rest.contains("as it was"),
             "{rest}"
@@ -321,50 +306,16 @@ fn item_2_an_interrupt_at_any_stage_leaves_the_previous_folder() {
 fn item_3_a_second_writer_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let mut first = bin()
-        .args([
-            "generate",
-            "-q",
-            "--backend",
-            "cpu",
-            "-s",
-            "obstacle",
-            "--out",
-        ])
-        .arg(&out)
-        .env("PRESELECT_PAUSE_AT", "commit")
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut stderr = std::io::BufReader::new(first.stderr.take().unwrap());
-    let mut line = String::new();
-    std::io::BufRead::read_line(&mut stderr, &mut line).unwrap();
-    assert_eq!(line.trim(), "paused at commit");
-    let second = bin()
-        .args([
-            "generate",
-            "-q",
-            "--backend",
-            "cpu",
-            "-s",
-            "obstacle",
-            "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let first = spawn_paused(&mut generate_cmd(&out), "commit", "60");
+    let second = generate_into(&out);
     let err = String::from_utf8_lossy(&second.stderr);
     assert_eq!(second.status.code(), Some(2), "{err}");
     assert!(
         err.contains("is being written by another preselect")
-            && err.contains(&format!("(pid {})", first.id())),
+            && err.contains(&format!("(pid {})", first.child.id())),
         "{err}"
     );
-    Command::new("kill")
-        .args(["-TERM", &first.id().to_string()])
-        .status()
-        .unwrap();
-    assert_eq!(first.wait().unwrap().code(), Some(143));
+    assert_eq!(signal(first, "TERM").0, Some(143));
     assert!(!out.exists(), "the interrupted first writer left nothing");
 }
 
@@ -373,19 +324,7 @@ fn item_3_a_second_writer_is_refused() {
 fn a_users_folder_is_not_replaced() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("thesis.tex"), "mine").unwrap();
-    let out = bin()
-        .args([
-            "generate",
-            "-q",
-            "--backend",
-            "cpu",
-            "-s",
-            "obstacle",
-            "--out",
-        ])
-        .arg(dir.path())
-        .output()
-        .unwrap();
+    let out = generate_into(dir.path());
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("did not write"), "{err}");
@@ -940,46 +879,11 @@ fn second_6_16_signals_tell_the_truth_and_clean_up() {
     let out = dir.path().join("out");
     assert!(generate_into(&out).status.success());
     let spawn = |stage: &str, secs: &str| {
-        let mut child = bin()
-            .args([
-                "generate",
-                "-q",
-                "--backend",
-                "cpu",
-                "-s",
-                "obstacle",
-                "--seed",
-                "7",
-                "--out",
-            ])
-            .arg(&out)
-            .env("PRESELECT_PAUSE_AT", stage)
-            .env("PRESELECT_PAUSE_S", secs)
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap();
-        let mut stderr = std::io::BufReader::new(child.stderr.take().unwrap());
-        let mut line = String::new();
-        std::io::BufRead::read_line(&mut stderr, &mut line).unwrap();
-        assert_eq!(line.trim(), format!("paused at {stage}"));
-        (child, stderr)
-    };
-    let finish = |mut child: std::process::Child, mut stderr: std::io::BufReader<_>, sig: &str| {
-        let kill = Command::new("kill")
-            .arg(format!("-{sig}"))
-            .arg(child.id().to_string())
-            .status()
-            .unwrap();
-        assert!(kill.success());
-        let status = child.wait().unwrap();
-        let mut rest = String::new();
-        std::io::Read::read_to_string(&mut stderr, &mut rest).unwrap();
-        (status.code(), rest)
+        spawn_paused(generate_cmd(&out).args(["--seed", "7"]), stage, secs)
     };
 
     let before = snapshot(&out);
-    let (child, stderr) = spawn("swapped", "2");
-    let (code, rest) = finish(child, stderr, "TERM");
+    let (code, rest) = signal(spawn("swapped", "2"), "TERM");
     assert_eq!(code, Some(0), "{rest}");
     assert!(rest.contains("after the output was complete"), "{rest}");
     let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
@@ -991,8 +895,7 @@ fn second_6_16_signals_tell_the_truth_and_clean_up() {
 
     let before = snapshot(&out);
     for (sig, code) in [("HUP", 129), ("QUIT", 131), ("USR1", 138)] {
-        let (child, stderr) = spawn("commit", "60");
-        let (got, rest) = finish(child, stderr, sig);
+        let (got, rest) = signal(spawn("commit", "60"), sig);
         assert_eq!(got, Some(code), "{sig}: {rest}");
         assert!(rest.contains(&format!("interrupted (SIG{sig})")) && rest.contains("as it was"));
         assert!(snapshot(&out) == before, "{sig}: the folder changed");

@@ -4,7 +4,7 @@
 //! Each test failed before its fix; numbers refer to the items.
 
 mod common;
-use common::{assert_refused, bin, generate_into, show};
+use common::{assert_refused, bin, generate_into, show, signal, spawn_paused};
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -343,46 +343,14 @@ fn third_7_15_a_manifest_is_capped_and_its_faults_named() {
     // 600 MB of spaces would be read whole before; now the size alone refuses it.
     let f = std::fs::File::create(out.join(MANIFEST)).unwrap();
     f.set_len(600 << 20).unwrap();
-    let g = bin()
-        .args([
-            "generate",
-            "-q",
-            "--backend",
-            "cpu",
-            "-s",
-            "obstacle",
-            "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let g = generate_into(&out);
     assert_refused(&g, &["629145600 bytes", "1 MiB"]);
     assert!(out.join("dataset.csv").is_file(), "the folder is untouched");
 }
 
 /// Spawns `c` paused at `stage`, sends SIGINT there, and returns its code and stderr.
 fn interrupt_at(mut c: Command, stage: &str) -> (Option<i32>, String) {
-    let mut child = c
-        .env("PRESELECT_PAUSE_AT", stage)
-        .env("PRESELECT_PAUSE_S", "60")
-        .stdin(std::process::Stdio::null())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut stderr = std::io::BufReader::new(child.stderr.take().unwrap());
-    let mut line = String::new();
-    std::io::BufRead::read_line(&mut stderr, &mut line).unwrap();
-    assert_eq!(line.trim(), format!("paused at {stage}"));
-    let kill = Command::new("kill")
-        .arg("-INT")
-        .arg(child.id().to_string())
-        .status()
-        .unwrap();
-    assert!(kill.success());
-    let status = child.wait().unwrap();
-    let mut rest = String::new();
-    std::io::Read::read_to_string(&mut stderr, &mut rest).unwrap();
-    (status.code(), rest)
+    signal(spawn_paused(&mut c, stage, "60"), "INT")
 }
 
 /// 33.8: an interrupt while `view`, `solve` or `eval` writes its file removes the

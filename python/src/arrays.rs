@@ -4,6 +4,7 @@
 use crate::errors::bad;
 use numpy::{PyArray2, PyArrayDescrMethods, PyArrayMethods, PyReadonlyArray2, PyUntypedArray};
 use numpy::{PyUntypedArrayMethods, dtype};
+use preselect::solve::MAX_COORDINATE;
 use pyo3::prelude::*;
 
 /// `value` as rows of `cols` float64 values, for the argument `name`.
@@ -35,7 +36,36 @@ pub fn rows<'py>(
         return Err(bad(format!("{expected}, got shape {shape:?}")));
     }
     let contiguous = np.call_method1("ascontiguousarray", (array,))?;
-    Ok(contiguous.cast_into::<PyArray2<f64>>()?.readonly())
+    let array = contiguous.cast_into::<PyArray2<f64>>()?.readonly();
+    // NaN and inf have no answer: the CLI refuses them, and so does every front end.
+    if let Some((i, row)) = array
+        .as_array()
+        .rows()
+        .into_iter()
+        .enumerate()
+        .find(|(_, r)| !r.iter().all(|v| v.is_finite()))
+    {
+        return Err(bad(format!(
+            "{name}: row {i} is not finite: {}",
+            tuple(row.iter())
+        )));
+    }
+    Ok(array)
+}
+
+/// Values as Python prints a tuple of floats: `(nan, 1.0)`.
+fn tuple<'a>(values: impl Iterator<Item = &'a f64>) -> String {
+    let repr = |v: f64| {
+        if v.is_nan() {
+            "nan".to_string()
+        } else if v.is_infinite() {
+            if v > 0.0 { "inf" } else { "-inf" }.to_string()
+        } else {
+            format!("{v:?}")
+        }
+    };
+    let all: Vec<String> = values.map(|v| repr(*v)).collect();
+    format!("({})", all.join(", "))
 }
 
 fn type_name(value: &Bound<'_, PyAny>) -> String {
@@ -45,18 +75,30 @@ fn type_name(value: &Bound<'_, PyAny>) -> String {
         .map_or_else(|_| "an object".into(), |n| format!("a {n}"))
 }
 
-/// `value` as (x, y) points, for the argument `name` (see [`rows`]).
+/// `value` as (x, y) points, for the argument `name` (see [`rows`]), each coordinate at most
+/// the solver's largest magnitude, as the CLI's targets and path.
 pub fn points_in<'py>(
     py: Python<'py>,
     name: &str,
     value: &Bound<'py, PyAny>,
 ) -> PyResult<Vec<[f64; 2]>> {
-    Ok(rows(py, name, value, 2)?
+    let points: Vec<[f64; 2]> = rows(py, name, value, 2)?
         .as_array()
         .rows()
         .into_iter()
         .map(|r| [r[0], r[1]])
-        .collect())
+        .collect();
+    if let Some((i, p)) = points
+        .iter()
+        .enumerate()
+        .find(|(_, p)| p[0].abs().max(p[1].abs()) > MAX_COORDINATE)
+    {
+        return Err(bad(format!(
+            "{name}: row {i} is beyond the largest coordinate magnitude {MAX_COORDINATE:e}: {}",
+            tuple(p.iter())
+        )));
+    }
+    Ok(points)
 }
 
 /// A (N, cols) float64 array of `values` (row after row).

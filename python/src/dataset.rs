@@ -98,14 +98,17 @@ impl Dataset {
 
     /// Writes `dataset.csv`: the same bytes as the CLI's, whole or not at all (a FIFO or
     /// a device in place); a folder, a socket or a dangling link raises `ValueError`.
-    fn to_csv(&self, path: PathBuf) -> PyResult<()> {
-        preselect::io::write_atomic(&path, &self.csv).map_err(|e| {
-            let message = format!("writing {}: {e}", path.display());
-            match e.kind() {
-                std::io::ErrorKind::InvalidInput => bad(message),
-                _ => failure(message),
-            }
-        })
+    /// Without the GIL: a FIFO blocks until its reader opens it, which may be a thread.
+    fn to_csv(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        let csv = &self.csv;
+        py.detach(|| preselect::io::write_atomic(&path, csv))
+            .map_err(|e| {
+                let message = format!("writing {}: {e}", path.display());
+                match e.kind() {
+                    std::io::ErrorKind::InvalidInput => bad(message),
+                    _ => failure(message),
+                }
+            })
     }
 
     /// Reads a `dataset.csv` the CLI (or `to_csv`) wrote.
@@ -137,6 +140,12 @@ pub fn backend_choice(name: &str) -> PyResult<BackendChoice> {
     }
 }
 
+/// `threads=` (None or 0: one per core), at most the library's cap, checked before any work.
+pub fn threads(threads: Option<usize>) -> PyResult<usize> {
+    preselect::sampling::check_threads(threads.unwrap_or(0))
+        .map_err(|e| bad(format!("threads={}: {}", e.asked, e.rule())))
+}
+
 /// The scenario with `seed` as its sampling seed, where one is given.
 pub fn seeded(scenario: &Scenario, seed: Option<u64>) -> preselect::scenario::Scenario {
     let mut s = scenario.inner.clone();
@@ -165,10 +174,11 @@ pub fn generate(
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Dataset> {
     let choice = backend_choice(backend)?;
+    let threads = self::threads(threads)?;
     let s = seeded(scenario, seed);
     let sink = work::sink(py, progress)?;
     let out = work::run(py, sink, |p| {
-        let mut backend = Backend::choose(choice, threads.unwrap_or(0), p).map_err(failure)?;
+        let mut backend = Backend::choose(choice, threads, p).map_err(failure)?;
         let g = preselect::generate::generate(&s, &mut backend, p).map_err(failure)?;
         if let Some(why) = backend.take_fallback() {
             p.note(&format!("warning: {why}; continued on the CPU"));

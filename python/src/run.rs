@@ -37,6 +37,7 @@ pub fn run(
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Py<PyAny>> {
     let choice = backend_choice(backend)?;
+    let threads = crate::dataset::threads(threads)?;
     let s = seeded(scenario, seed);
     let mut options = RunOptions {
         methods: match methods {
@@ -55,12 +56,16 @@ pub fn run(
         }
     }
     options.area.targets = area_targets;
+    options
+        .area
+        .check()
+        .map_err(|e| bad(format!("area_targets={area_targets}: {e}")))?;
     let target = resolve_out(&out).map_err(classified)?;
     check_replaceable(&target).map_err(classified)?;
     let staging = Staging::begin(&target).map_err(classified)?;
     let sink = work::sink(py, progress)?;
     work::run(py, sink, |p| {
-        let mut backend = Backend::choose(choice, threads.unwrap_or(0), p).map_err(failure)?;
+        let mut backend = Backend::choose(choice, threads, p).map_err(failure)?;
         experiment::run(&s, &mut backend, &options, staging.dir(), p).map_err(failure)?;
         if p.cancelled() {
             return Ok(());

@@ -3,12 +3,15 @@
 
 use crate::arrays::{matrix, points_in};
 use crate::dataset::Dataset;
-use crate::errors::classified;
+use crate::errors::{bad, classified};
 use crate::network::Network;
 use crate::scenario::{Scenario, points};
 use crate::work;
 use numpy::PyArray1;
-use preselect::solve::{PathSolution, Solution, SolveOptions, Solver as Inner};
+use preselect::error::Num;
+use preselect::solve::{
+    MAX_TARGETS, PathSolution, Solution, SolveError, SolveOptions, Solver as Inner,
+};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
@@ -87,6 +90,12 @@ impl Solver {
     /// `iterations` (N,) int64, and `violations`, a list of the rules each pose breaks.
     fn solve<'py>(&self, py: Python<'py>, xy: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
         let targets = points_in(py, "xy", xy)?;
+        if targets.len() > MAX_TARGETS {
+            return Err(bad(format!(
+                "xy: {} targets, at most {MAX_TARGETS} in one call; solve them in parts",
+                targets.len()
+            )));
+        }
         let inner = &self.inner;
         let answers = work::run(py, None, |p| {
             let mut out = Vec::with_capacity(targets.len());
@@ -119,7 +128,10 @@ impl Solver {
         let polyline = points_in(py, "points", points)?;
         let inner = &self.inner;
         let path =
-            work::run(py, None, |_| inner.solve_path(&polyline, step))?.map_err(classified)?;
+            work::run(py, None, |_| inner.solve_path(&polyline, step))?.map_err(|e| match e {
+                SolveError::Step { step, rule } => bad(format!("step={}: {rule}", Num(step))),
+                e => classified(e),
+            })?;
         path_dict(py, &path, self.inner.scenario().n_links())
     }
 }

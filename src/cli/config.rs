@@ -5,6 +5,7 @@ use super::args::{BenchArgs, EvalArgs, GenerateArgs, MethodArg, RunArgs, Samplin
 use super::exit::bad;
 use anyhow::Result;
 use preselect::bench::BenchOptions;
+use preselect::error::Num;
 use preselect::experiment::{DEFAULT_CLEARANCE_WEIGHT, RunOptions};
 use preselect::nn::position::check_weight;
 use preselect::nn::{Method, Mlp};
@@ -20,18 +21,11 @@ pub struct Sampling {
     pub quiet: bool,
 }
 
-/// At most this many sampler threads per core: beyond it threads only wait for each other.
-pub const THREADS_PER_CORE: usize = 4;
-
+/// `--threads`, checked by the library (at most `THREADS_PER_CORE` per core), in the CLI's
+/// words.
 pub fn threads(t: usize) -> Result<usize> {
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    if t > THREADS_PER_CORE * cores {
-        return bad(format!(
-            "--threads {t}: at most {} ({THREADS_PER_CORE} per core on this machine's {cores}); 0 uses one per core",
-            THREADS_PER_CORE * cores
-        ));
-    }
-    Ok(t)
+    preselect::sampling::check_threads(t)
+        .or_else(|e| bad(format!("--threads {}: {}", e.asked, e.rule())))
 }
 
 pub fn sampling(a: &SamplingArgs) -> Result<Sampling> {
@@ -134,6 +128,12 @@ pub fn run(a: &RunArgs) -> Result<Run> {
             s.smoothing.keep
         ));
     }
+    let area = AreaOptions {
+        targets: a.area_targets,
+        ..AreaOptions::default()
+    };
+    area.check()
+        .or_else(|e| bad(format!("--area-targets {}: {e}", a.area_targets)))?;
     Ok(Run {
         out: out_dir(&a.out, s),
         options: RunOptions {
@@ -146,10 +146,7 @@ pub fn run(a: &RunArgs) -> Result<Run> {
             position_epochs: a.training.position_epochs,
             clearance_weight,
             clearance_margin: a.training.clearance_margin,
-            area: AreaOptions {
-                targets: a.area_targets,
-                ..AreaOptions::default()
-            },
+            area,
         },
         sampling,
     })
@@ -170,7 +167,8 @@ pub fn train(a: &TrainArgs) -> Result<Option<Scenario>> {
         check_weight(w)?;
         if w > 0.0 && a.scenario.is_none() {
             return bad(format!(
-                "--position-weight {w} needs the arm's link lengths, which dataset.csv does not hold: give --scenario NAME|FILE, the scenario the dataset was generated for"
+                "--position-weight {} needs the arm's link lengths, which dataset.csv does not hold: give --scenario NAME|FILE, the scenario the dataset was generated for",
+                Num(w)
             ));
         }
     }
@@ -179,7 +177,8 @@ pub fn train(a: &TrainArgs) -> Result<Option<Scenario>> {
     if let Some(w) = a.clearance_weight {
         if w > 0.0 && a.scenario.is_none() {
             return bad(format!(
-                "--clearance-weight {w} needs the scenario's obstacles and links, which dataset.csv does not hold: give --scenario NAME|FILE, the scenario the dataset was generated for"
+                "--clearance-weight {} needs the scenario's obstacles and links, which dataset.csv does not hold: give --scenario NAME|FILE, the scenario the dataset was generated for",
+                Num(w)
             ));
         }
         if a.finetune.is_none() {
@@ -224,7 +223,7 @@ pub fn bench(a: &BenchArgs) -> Result<Bench> {
     if !(a.seconds > 0.0 && a.seconds.is_finite()) {
         return bad(format!(
             "--seconds must be a positive number, not {}",
-            a.seconds
+            Num(a.seconds)
         ));
     }
     at_least_one("--repeats", a.repeats)?;

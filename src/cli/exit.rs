@@ -4,6 +4,7 @@
 use preselect::error::Classified;
 use preselect::io::StagingError;
 use preselect::nn::{DataError, NnError};
+use preselect::sampling::SamplingError;
 use preselect::scenario::ScenarioError;
 use preselect::solve::SolveError;
 use preselect::viewer::ViewerError;
@@ -67,6 +68,7 @@ fn is_bad_input(e: &anyhow::Error) -> bool {
             || says::<StagingError>(c)
             || says::<ViewerError>(c)
             || says::<SolveError>(c)
+            || says::<SamplingError>(c)
     })
 }
 

@@ -27,20 +27,32 @@ pub fn generation(g: &Generated, s: &Scenario) {
     };
     println!("start tile: ({sc}, {sr}), {how}");
     println!("{}", summary.coverage_line());
-    for line in g
-        .chain_lines(&s.path)
-        .iter()
-        .chain(&g.crossing_lines(&s.path))
-    {
+    let mut path = g.chain_lines(&s.path);
+    path.extend(g.crossing_lines(&s.path));
+    for line in path.iter().take(FIRST_TILES) {
         eprintln!("warning: {line}");
+    }
+    if let Some(more) = path.len().checked_sub(FIRST_TILES).filter(|&m| m > 0) {
+        eprintln!(
+            "warning: ... and {more} more on the path's tiles (summary.json's path_crossings lists every crossing)"
+        );
     }
     if let Some(q) = &g.start_question {
         eprintln!("warning: {}", q.line());
     }
-    for line in summary.short_lines() {
+    // The heading, then one line per short tile.
+    let short = summary.short_lines();
+    for line in short.iter().take(1 + FIRST_TILES) {
         println!("{line}");
     }
+    if let Some(more) = short.len().checked_sub(1 + FIRST_TILES).filter(|&m| m > 0) {
+        println!("  ... and {more} more tiles (pools.csv's shortfall column lists every tile)");
+    }
 }
+
+/// Lines about single tiles printed before the rest are only counted: a fine grid gave
+/// hundreds (619 warnings on 450 000 tiles), which the files list anyway.
+const FIRST_TILES: usize = 5;
 
 /// The networks, the dense check and where the files went.
 pub fn run(o: &RunOutcome, out: &Path, seconds: f64) {

@@ -3,6 +3,7 @@
 use super::args::SolveArgs;
 use super::exit::{BadInput, Exit, bad};
 use anyhow::{Context, Result};
+use preselect::error::Num;
 use preselect::nn::{Dataset, json};
 use preselect::readjust::max_change_deg;
 use preselect::scenario::Scenario;
@@ -92,7 +93,7 @@ fn counts(statuses: impl Iterator<Item = Status>) -> String {
 
 pub fn solve(a: &SolveArgs) -> Result<Exit> {
     if !(a.step.is_finite() && a.step > 0.0) {
-        return bad(format!("--step {}: must be a positive length", a.step));
+        return bad(format!("--step {}: must be a positive length", Num(a.step)));
     }
     check_out(&a.out, a.run.as_deref())?;
     let options = SolveOptions {
@@ -129,7 +130,12 @@ pub fn solve(a: &SolveArgs) -> Result<Exit> {
             let polyline = table::parse_path(path).map_err(|e| BadInput(e.to_string()))?;
             let p = pool
                 .install(|| solver.solve_path(&polyline, a.step))
-                .map_err(|e| BadInput(e.to_string()))?;
+                .map_err(|e| match e {
+                    SolveError::Step { step, rule } => {
+                        BadInput(format!("--step {}: {rule}", Num(step)))
+                    }
+                    e => BadInput(e.to_string()),
+                })?;
             let seconds = started.elapsed().as_secs_f64();
             let mut lines = vec![format!(
                 "solved {} path points in {seconds:.3} s ({:.0} targets/s): {}; largest joint step {:.2} deg ({:.2} deg within families), {} seams",

@@ -145,6 +145,9 @@ pub fn run(
     dir: &Path,
     progress: &dyn Progress,
 ) -> Result<RunOutcome, RunError> {
+    o.area
+        .check()
+        .map_err(|e| RunError::Nn(crate::nn::NnError::Options(e.to_string())))?;
     let mut stages = Vec::new();
     let timed =
         |stages: &mut Vec<_>, name, t: Instant| stages.push((name, t.elapsed().as_secs_f64()));

@@ -23,6 +23,7 @@
 //! and an N that followed the active set would move beta from epoch to epoch.
 
 use super::mlp::{Batch, Forward, Mlp};
+use crate::error::Num;
 use crate::geometry::AboveBox;
 pub use crate::geometry::{link_clearance, signed_distance};
 use crate::scenario::Scenario;
@@ -108,17 +109,20 @@ pub fn check_options(
     let max = super::MAX_WEIGHT;
     if !(0.0..=max).contains(&weight) {
         return fail(format!(
-            "--clearance-weight must be a number in [0, {max}], not {weight}"
+            "--clearance-weight must be a number in [0, {max}], not {}",
+            Num(weight)
         ));
     }
     if let Some(m) = margin.filter(|m| !(m.is_finite() && *m > 0.0)) {
         return fail(format!(
-            "--clearance-margin must be a finite length > 0, not {m}"
+            "--clearance-margin must be a finite length > 0, not {}",
+            Num(m)
         ));
     }
     if weight > 0.0 && position_weight == 0.0 {
         return fail(format!(
-            "--clearance-weight {weight} needs --position-weight > 0: its residuals join the end-point stage of training"
+            "--clearance-weight {} needs --position-weight > 0: its residuals join the end-point stage of training",
+            Num(weight)
         ));
     }
     Ok(())
@@ -129,7 +133,9 @@ pub fn check_options(
 pub fn check_margin(margin: Option<f64>, mean_link: f64) -> Result<(), super::NnError> {
     match margin {
         Some(m) if m > mean_link => Err(super::NnError::Options(format!(
-            "--clearance-margin must be at most the mean link length {mean_link} of the scenario, not {m}"
+            "--clearance-margin must be at most the mean link length {} of the scenario, not {}",
+            Num(mean_link),
+            Num(m)
         ))),
         _ => Ok(()),
     }

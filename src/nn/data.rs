@@ -30,7 +30,7 @@ pub enum DataError {
         column: String,
         value: String,
     },
-    #[error("{file}: line {line}, column {column}: {value} {rule}")]
+    #[error("{file}: line {line}, column {column}: {} {rule}", crate::error::Num(*value))]
     Range {
         file: String,
         line: u64,
@@ -65,8 +65,9 @@ pub enum DataError {
         outputs: usize,
     },
     #[error(
-        "{file}: column {column} is constant ({value}) over the rows used; it cannot be scaled \
-         to [-1, 1]"
+        "{file}: column {column} is constant ({}) over the rows used; it cannot be scaled \
+         to [-1, 1]",
+        crate::error::Num(*value)
     )]
     Constant {
         file: String,

@@ -6,6 +6,7 @@
 //! bit-exact through a save and load.
 
 use super::{Mlp, NnError, Scaling};
+use crate::error::Num;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -176,7 +177,8 @@ impl NetworkFile {
             if let Some(c) = (0..len).find(|&c| s.min[c] >= s.max[c]) {
                 return Err(format!(
                     "{name}: column {c} has min {} >= max {}",
-                    s.min[c], s.max[c]
+                    Num(s.min[c]),
+                    Num(s.max[c])
                 ));
             }
             // Beyond this an unscaled output overflows or loses every digit.
@@ -185,7 +187,8 @@ impl NetworkFile {
             {
                 return Err(format!(
                     "{name}: column {c} has range [{}, {}]; min and max must be finite and at most {SANE:e} in magnitude",
-                    s.min[c], s.max[c]
+                    Num(s.min[c]),
+                    Num(s.max[c])
                 ));
             }
             Ok(Scaling {

@@ -101,8 +101,9 @@ pub fn check_weight(w: f64) -> Result<(), super::NnError> {
         Ok(())
     } else {
         Err(super::NnError::Options(format!(
-            "--position-weight must be a number in [0, {}], not {w}",
-            super::MAX_WEIGHT
+            "--position-weight must be a number in [0, {}], not {}",
+            super::MAX_WEIGHT,
+            crate::error::Num(w)
         )))
     }
 }

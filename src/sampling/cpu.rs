@@ -237,22 +237,26 @@ impl CpuSampler {
         // the scalar kernel.
         let active_box = active_box(t.active, t.params.cols);
         let limits: Vec<JointBox> = (0..n).map(|i| [0.0, t.params.limit(i), 0.0, 0.0]).collect();
-        // Collect per-chunk results and concatenate once: a rayon reduce would copy the
-        // candidate vectors at every level of its tree.
+        // One result per piece of work rayon splits off (a few per thread), not per chunk:
+        // each holds two counters per tile, and per chunk a round of 2^24 samples on 450 000
+        // tiles held 3.7 GB of them. Collected in order and concatenated once: a rayon
+        // reduce would copy the candidate vectors at every level of its tree.
         let parts: Vec<BatchResult> = self.pool.install(|| {
             items
                 .par_iter()
-                .map(|&(first, count, source)| {
-                    let mut acc = BatchResult::empty(tiles);
-                    let src = match source {
-                        None => &limits[..],
-                        Some(tile) => &t.boxes[tile as usize * n..tile as usize * n + n],
-                    };
-                    let stream = batch.stream;
-                    self.kernel
-                        .run(t, active_box, stream, first, count, src, &mut acc);
-                    acc
-                })
+                .fold(
+                    || BatchResult::empty(tiles),
+                    |mut acc, &(first, count, source)| {
+                        let src = match source {
+                            None => &limits[..],
+                            Some(tile) => &t.boxes[tile as usize * n..tile as usize * n + n],
+                        };
+                        let stream = batch.stream;
+                        self.kernel
+                            .run(t, active_box, stream, first, count, src, &mut acc);
+                        acc
+                    },
+                )
                 .collect()
         });
         BatchResult::concat(parts, tiles)

@@ -473,10 +473,56 @@ pub fn source<'a>(tile: Option<u32>, boxes: &'a [JointBox], n: usize) -> kernel:
 
 use crate::progress::Progress;
 
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug, PartialEq, thiserror::Error)]
 pub enum SamplingError {
     #[error("GPU sampling failed: {0} (rerun with --backend cpu)")]
     Gpu(String),
+    /// Refused before any thread starts, whichever front end asked.
+    #[error(transparent)]
+    Threads(#[from] ThreadsError),
+}
+
+/// At most this many sampler threads per core: beyond it threads only wait for each other
+/// (and thousands of them took minutes to start).
+pub const THREADS_PER_CORE: usize = 4;
+
+/// A thread count beyond [`THREADS_PER_CORE`] per core of this machine.
+#[derive(Debug, PartialEq)]
+pub struct ThreadsError {
+    pub asked: usize,
+    pub cores: usize,
+}
+
+impl std::fmt::Display for ThreadsError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "the thread count {}: {}", self.asked, self.rule())
+    }
+}
+
+impl std::error::Error for ThreadsError {}
+
+impl ThreadsError {
+    /// The limit, after the value: each front end puts its own name for the option first.
+    pub fn rule(&self) -> String {
+        format!(
+            "at most {} ({THREADS_PER_CORE} per core on this machine's {}); 0 uses one per core",
+            THREADS_PER_CORE * self.cores,
+            self.cores
+        )
+    }
+}
+
+/// `threads` (0: one per core) if it is at most [`THREADS_PER_CORE`] per core, checked
+/// before any thread starts.
+pub fn check_threads(threads: usize) -> Result<usize, ThreadsError> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if threads > THREADS_PER_CORE * cores {
+        return Err(ThreadsError {
+            asked: threads,
+            cores,
+        });
+    }
+    Ok(threads)
 }
 
 /// Which executor samples (`--backend`).
@@ -498,6 +544,7 @@ impl Backend {
         threads: usize,
         progress: &dyn Progress,
     ) -> Result<Self, SamplingError> {
+        check_threads(threads)?;
         let gpu = |hardware_only: bool| -> Result<Self, SamplingError> {
             let adapter = gpu::find_adapter(hardware_only).map_err(SamplingError::Gpu)?;
             let sampler = gpu::GpuSampler::new(&adapter)?;
@@ -518,6 +565,7 @@ impl Backend {
                     progress.note(&format!("backend: cpu (no hardware GPU: {why})"));
                     return Ok(Backend::Cpu(cpu::CpuSampler::new(threads)));
                 }
+                Err(e) => return Err(e),
             },
         };
         progress.note(&format!("backend: {}", backend.describe()));
@@ -525,5 +573,29 @@ impl Backend {
             progress.note("warning: a software adapter runs on the CPU; expect CPU speed at best");
         }
         Ok(backend)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every front end gets the cap from the library: a count past it starts no thread and
+    /// no adapter, and the error is the user's (exit 2, Python's ValueError).
+    #[test]
+    fn choose_refuses_threads_beyond_the_cap() {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let cap = THREADS_PER_CORE * cores;
+        for choice in [BackendChoice::Cpu, BackendChoice::Gpu, BackendChoice::Auto] {
+            for asked in [cap + 1, 100_000] {
+                let e = Backend::choose(choice, asked, &crate::progress::Silent)
+                    .err()
+                    .expect("refused");
+                assert_eq!(e, SamplingError::Threads(ThreadsError { asked, cores }));
+                assert!(crate::error::Classified::is_bad_input(&e));
+            }
+        }
+        let b = Backend::choose(BackendChoice::Cpu, cap, &crate::progress::Silent).unwrap();
+        assert!(b.describe().starts_with(&format!("cpu ({cap} threads")));
     }
 }

@@ -8,7 +8,7 @@ mod validate;
 
 pub use builtin::{BUILTIN_NAMES, builtin};
 pub use grid::{Grid, clipped_area};
-pub use validate::ScenarioError;
+pub use validate::{MAX_HELD_SAMPLES, MAX_MAGNITUDE, ScenarioError};
 
 use serde::{Deserialize, Serialize};
 use std::path::Path;

@@ -1,6 +1,7 @@
 //! Every rule a scenario must satisfy, each failure naming the field, the value and the rule.
 
 use super::*;
+use crate::error::Num;
 
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum ScenarioError {
@@ -44,6 +45,13 @@ const MAX_POOL: usize = 1_000_000;
 
 /// Repair samples per tile and reference at most: beyond it a tile is not short of samples.
 const MAX_REPAIR: u32 = 10_000_000;
+
+/// Samples held at once at most: in the pools (`sampling.pool` x the tiles within reach,
+/// where the budget can fill them) and in one refinement round's candidates (`per_tile` x
+/// the active tiles). Some 90 bytes each, copied once between stages: about 18 GB at the
+/// cap, where tiles of side 0.2 on the paper's area (150 000 within reach) with pools of
+/// 5000 asked for 7.5e8.
+pub const MAX_HELD_SAMPLES: u64 = 100_000_000;
 
 fn bad(field: impl Into<String>, value: impl std::fmt::Debug, rule: &str) -> ScenarioError {
     ScenarioError::Invalid {
@@ -97,7 +105,7 @@ fn point_in_area(field: &str, p: [f64; 2], a: &Area) -> Result<(), ScenarioError
 }
 
 /// Lengths and coordinates at most this large: beyond it f32 kinematics lose the tile.
-const MAX_MAGNITUDE: f64 = 1e6;
+pub const MAX_MAGNITUDE: f64 = 1e6;
 
 /// A finite number of sane size.
 fn magnitude(field: &str, v: f64) -> Result<(), ScenarioError> {
@@ -187,8 +195,10 @@ impl Scenario {
                 "area.tile",
                 a.tile,
                 &format!(
-                    "is larger than the working area ({w} x {h}); use a tile at most {}",
-                    w.min(h)
+                    "is larger than the working area ({} x {}); use a tile at most {}",
+                    Num(w),
+                    Num(h),
+                    Num(w.min(h))
                 ),
             ));
         }
@@ -207,7 +217,7 @@ impl Scenario {
                     format!("x = {:?}, y = {:?}", r.x, r.y),
                     &format!(
                         "is narrower than one tile (area.tile = {}): no tile lies inside it",
-                        a.tile
+                        Num(a.tile)
                     ),
                 ));
             }
@@ -418,6 +428,30 @@ impl Scenario {
                     "rounds x per_tile x {} active tiles = {refinement:e} samples exceeds sampling.budget ({}); refinement counts against it",
                     grid.active_count(),
                     self.sampling.budget
+                ),
+            ));
+        }
+        let reached = grid.within_reach(reach).iter().filter(|&&r| r).count() as u64;
+        let pooled = self.sampling.pool as u64 * reached;
+        if pooled.min(self.sampling.budget) > MAX_HELD_SAMPLES {
+            return Err(bad(
+                "sampling.pool",
+                self.sampling.pool,
+                &format!(
+                    "with {reached} tiles within reach the pools hold up to {:e} samples, and sampling.budget ({}) can fill them; at most {MAX_HELD_SAMPLES:e} samples are held; lower sampling.pool or sampling.budget, or use larger tiles",
+                    pooled as f64, self.sampling.budget
+                ),
+            ));
+        }
+        let active = grid.active_count() as u64;
+        let round = self.refinement.per_tile as u64 * active;
+        if self.refinement.rounds > 0 && round > MAX_HELD_SAMPLES {
+            return Err(bad(
+                "refinement.per_tile",
+                self.refinement.per_tile,
+                &format!(
+                    "with {active} active tiles one round draws {:e} samples, whose candidates are held at once; at most {MAX_HELD_SAMPLES:e} samples are held; lower refinement.per_tile",
+                    round as f64
                 ),
             ));
         }

@@ -4,7 +4,7 @@
 //! times; and continuity along random straight segments.
 
 use super::baseline;
-use super::{Solver, Status, densify, mix, unit};
+use super::{SolveError, Solver, Status, densify, mix, unit};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -20,6 +20,22 @@ pub struct AreaOptions {
     pub segment_length: f64,
     /// Spacing of the points along each segment.
     pub step: f64,
+}
+
+impl AreaOptions {
+    /// The targets drawn at most, [`super::MAX_TARGETS`] as for one batch of `solve`: they
+    /// are held at once, and drawn only after the training, so a count past it is refused
+    /// before any work.
+    pub fn check(&self) -> Result<(), SolveError> {
+        if self.targets > super::MAX_TARGETS {
+            return Err(SolveError::Input(format!(
+                "{} area targets: at most {}, as many as one batch of `solve` holds",
+                self.targets,
+                super::MAX_TARGETS
+            )));
+        }
+        Ok(())
+    }
 }
 
 impl Default for AreaOptions {

@@ -37,7 +37,9 @@ pub mod table;
 
 use answer::Search;
 pub use answer::{Solution, Status, Step};
-pub use path::{CONTINUITY_DEG_PER_UNIT, PathPoint, PathSolution, Seam, SeamReason, densify};
+pub use path::{
+    CONTINUITY_DEG_PER_UNIT, PathPoint, PathSolution, Seam, SeamReason, dense_count, densify,
+};
 pub use push::EXACT;
 
 use crate::check::Checker;
@@ -73,6 +75,19 @@ impl Default for SolveOptions {
     }
 }
 
+/// Points a path is walked in at most (its vertices and the points between them). Each
+/// holds an answer and a CSV row, some 500 bytes with 7 links: the largest path takes about
+/// 5 GB, where `--step 1e-9` on a path 20 long asked for 2e10 points and aborted the
+/// process; a controller's path is thousands.
+pub const MAX_PATH_POINTS: usize = 10_000_000;
+
+/// Targets one batch holds at most, for the same reason as [`MAX_PATH_POINTS`].
+pub const MAX_TARGETS: usize = 10_000_000;
+
+/// Largest magnitude of a target's or a path point's coordinate: the scenario's bound on
+/// lengths and coordinates, so no arm reaches further.
+pub const MAX_COORDINATE: f64 = crate::scenario::MAX_MAGNITUDE;
+
 #[derive(Debug, thiserror::Error)]
 pub enum SolveError {
     #[error(transparent)]
@@ -83,6 +98,10 @@ pub enum SolveError {
     Format { file: String, reason: String },
     #[error("{0}")]
     Input(String),
+    /// The path's step does not serve (`rule` says why): each front end names the option
+    /// its own way before the rule.
+    #[error("the path's step {}: {rule}", crate::error::Num(*step))]
+    Step { step: f64, rule: String },
 }
 
 /// A trained network, its scenario and the kept rows: ready for many targets.
@@ -154,10 +173,21 @@ impl Solver {
                     }
                     .into());
                 }
-                for (r, [c, row]) in d.tiles.iter().enumerate() {
-                    if *c < grid.cols && *row < grid.rows {
-                        tile_rows[grid.index(*c, *row)].push(d.target(r).to_vec());
+                for (r, &[c, row]) in d.tiles.iter().enumerate() {
+                    // A row of another grid is refused, as `view` refuses it, not dropped.
+                    if c >= grid.cols || row >= grid.rows {
+                        return Err(SolveError::Format {
+                            file: d.file.clone(),
+                            reason: format!(
+                                "line {}: tile ({c}, {row}) lies outside the {} x {} grid of scenario `{}`",
+                                r + 2,
+                                grid.cols,
+                                grid.rows,
+                                scenario.name
+                            ),
+                        });
                     }
+                    tile_rows[grid.index(c, row)].push(d.target(r).to_vec());
                 }
                 tile_rows.iter().map(|r| !r.is_empty()).collect()
             }

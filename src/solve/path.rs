@@ -3,7 +3,8 @@
 //! joint further than [`CONTINUITY_DEG_PER_UNIT`] allows, the whole strategy runs and the
 //! place is reported as a seam: the path never changes family silently.
 
-use super::{Solution, SolveError, Solver, Status};
+use super::{MAX_COORDINATE, MAX_PATH_POINTS, Solution, SolveError, Solver, Status};
+use crate::error::Num;
 use crate::readjust::max_change_deg;
 
 /// Seams of one reason this few points apart are one stretch.
@@ -123,17 +124,63 @@ pub fn densify(polyline: &[[f64; 2]], step: f64) -> Vec<(usize, [f64; 2])> {
     out
 }
 
+/// How many points [`densify`] makes of `polyline` at `step`, counted without making them
+/// (in f64, which holds any count that overflows a `usize`).
+pub fn dense_count(polyline: &[[f64; 2]], step: f64) -> f64 {
+    if polyline.is_empty() {
+        return 0.0;
+    }
+    let between: f64 = polyline
+        .windows(2)
+        .map(|w| {
+            ((w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]) / step)
+                .ceil()
+                .max(1.0)
+        })
+        .sum();
+    1.0 + between
+}
+
+/// The path's points and step, refused before any work where they do not serve: points
+/// beyond [`MAX_COORDINATE`], a step that is no positive length, more than
+/// [`MAX_PATH_POINTS`] points to walk.
+fn check_path(polyline: &[[f64; 2]], step: f64) -> Result<(), SolveError> {
+    if polyline.is_empty() {
+        return Err(SolveError::Input("the path has no points".into()));
+    }
+    for (i, p) in polyline.iter().enumerate() {
+        if !p.iter().all(|v| v.abs() <= MAX_COORDINATE) {
+            return Err(SolveError::Input(format!(
+                "the path's point {} ({}, {}): each coordinate must be finite and at most {MAX_COORDINATE:e} in magnitude",
+                i + 1,
+                Num(p[0]),
+                Num(p[1])
+            )));
+        }
+    }
+    let rule = |rule: String| Err(SolveError::Step { step, rule });
+    if !(step.is_finite() && step > 0.0) {
+        return rule("must be a positive length".into());
+    }
+    let count = dense_count(polyline, step);
+    if count > MAX_PATH_POINTS as f64 {
+        let length: f64 = polyline
+            .windows(2)
+            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+            .sum();
+        return rule(format!(
+            "the path (length {}) would be walked in {} points, more than the largest count of {MAX_PATH_POINTS} points; use a larger step or a shorter path",
+            Num(length),
+            Num(count)
+        ));
+    }
+    Ok(())
+}
+
 impl Solver {
     /// Walks `polyline` in steps of at most `step` units (see the module's doc).
     pub fn solve_path(&self, polyline: &[[f64; 2]], step: f64) -> Result<PathSolution, SolveError> {
-        if polyline.is_empty() {
-            return Err(SolveError::Input("the path has no points".into()));
-        }
-        if !(step.is_finite() && step > 0.0) {
-            return Err(SolveError::Input(format!(
-                "step {step} is no positive length"
-            )));
-        }
+        check_path(polyline, step)?;
         let mut points: Vec<PathPoint> = Vec::new();
         let mut seams: Vec<Seam> = Vec::new();
         let mut last = polyline[0];

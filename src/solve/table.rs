@@ -1,10 +1,11 @@
 //! `solve`'s files: targets in (CSV with columns x and y, read by name), answers out (one
 //! row per target, in the targets' order).
 
-use super::{PathSolution, Solution, SolveError};
+use super::{MAX_COORDINATE, MAX_PATH_POINTS, MAX_TARGETS, PathSolution, Solution, SolveError};
 
-/// Reads targets from CSV text with a header naming columns `x` and `y` (others are
-/// ignored); `file` names the source in errors, which give the line and the value.
+/// Reads targets from CSV text with a header naming columns `x` and `y` once each (others
+/// are ignored); `file` names the source in errors, which give the line and the value. At
+/// most [`MAX_TARGETS`], each coordinate at most [`MAX_COORDINATE`] in magnitude.
 pub fn read_targets(text: &[u8], file: &str) -> Result<Vec<[f64; 2]>, SolveError> {
     let bad =
         |line: u64, reason: String| SolveError::Input(format!("{file} line {line}: {reason}"));
@@ -17,12 +18,24 @@ pub fn read_targets(text: &[u8], file: &str) -> Result<Vec<[f64; 2]>, SolveError
         .map_err(|e| bad(1, format!("not CSV: {e}")))?
         .clone();
     let column = |name: &str| header.iter().position(|h| h == name);
+    let joined = || header.iter().collect::<Vec<_>>().join(",");
+    for name in ["x", "y"] {
+        if header.iter().filter(|h| *h == name).count() > 1 {
+            return Err(bad(
+                1,
+                format!(
+                    "the header names column {name} twice (it is `{}`); name each column once",
+                    joined()
+                ),
+            ));
+        }
+    }
     let (Some(ix), Some(iy)) = (column("x"), column("y")) else {
         return Err(bad(
             1,
             format!(
                 "the header must name columns x and y (it is `{}`)",
-                header.iter().collect::<Vec<_>>().join(",")
+                joined()
             ),
         ));
     };
@@ -38,13 +51,24 @@ pub fn read_targets(text: &[u8], file: &str) -> Result<Vec<[f64; 2]>, SolveError
                 .get(i)
                 .ok_or_else(|| bad(line, format!("no value in column {name}")))?;
             match text.parse::<f64>() {
-                Ok(v) if v.is_finite() => Ok(v),
+                Ok(v) if v.abs() <= MAX_COORDINATE => Ok(v),
+                Ok(v) if v.is_finite() => Err(bad(
+                    line,
+                    format!(
+                        "column {name}: `{text}` must be at most {MAX_COORDINATE:e} in magnitude"
+                    ),
+                )),
                 _ => Err(bad(
                     line,
                     format!("column {name}: `{text}` is not a finite number"),
                 )),
             }
         };
+        if out.len() == MAX_TARGETS {
+            return Err(SolveError::Input(format!(
+                "{file}: more than {MAX_TARGETS} targets, the most one batch solves; split the file"
+            )));
+        }
         out.push([cell(ix, "x")?, cell(iy, "y")?]);
     }
     if out.is_empty() {
@@ -55,7 +79,8 @@ pub fn read_targets(text: &[u8], file: &str) -> Result<Vec<[f64; 2]>, SolveError
     Ok(out)
 }
 
-/// Parses `"x,y x,y ..."` (points separated by spaces or semicolons).
+/// Parses `"x,y x,y ..."` (points separated by spaces or semicolons): at most
+/// [`MAX_PATH_POINTS`], each coordinate at most [`MAX_COORDINATE`] in magnitude.
 pub fn parse_path(text: &str) -> Result<Vec<[f64; 2]>, SolveError> {
     let mut out = Vec::new();
     for (i, point) in text
@@ -68,9 +93,19 @@ pub fn parse_path(text: &str) -> Result<Vec<[f64; 2]>, SolveError> {
         let (Some(x), Some(y), None) = (parts.next(), parts.next(), parts.next()) else {
             return Err(bad("expected x,y"));
         };
+        if out.len() == MAX_PATH_POINTS {
+            return Err(SolveError::Input(format!(
+                "--path has more than {MAX_PATH_POINTS} points"
+            )));
+        }
         let num = |t: &str| t.trim().parse::<f64>().ok().filter(|v| v.is_finite());
         match (num(x), num(y)) {
-            (Some(x), Some(y)) => out.push([x, y]),
+            (Some(x), Some(y)) if x.abs().max(y.abs()) <= MAX_COORDINATE => out.push([x, y]),
+            (Some(_), Some(_)) => {
+                return Err(bad(&format!(
+                    "x and y must be at most {MAX_COORDINATE:e} in magnitude"
+                )));
+            }
             _ => return Err(bad("x and y must be finite numbers")),
         }
     }

@@ -28,19 +28,61 @@ pub fn assert_refused(out: &Output, needles: &[&str]) -> String {
     err
 }
 
-/// `generate` of the built-in `obstacle` on the CPU into `out`, quietly.
+/// `generate` of the built-in `obstacle` on the CPU into `out`, quietly, to run or spawn.
+pub fn generate_cmd(out: &std::path::Path) -> Command {
+    let mut c = bin();
+    c.args([
+        "generate",
+        "-q",
+        "--backend",
+        "cpu",
+        "-s",
+        "obstacle",
+        "--out",
+    ])
+    .arg(out);
+    c
+}
+
+/// [`generate_cmd`], run to its end.
 pub fn generate_into(out: &std::path::Path) -> Output {
-    bin()
-        .args([
-            "generate",
-            "-q",
-            "--backend",
-            "cpu",
-            "-s",
-            "obstacle",
-            "--out",
-        ])
-        .arg(out)
-        .output()
-        .unwrap()
+    generate_cmd(out).output().unwrap()
+}
+
+/// A command spawned with its stderr read: [`spawn_paused`] gives it, [`signal`] ends it.
+pub struct Paused {
+    pub child: std::process::Child,
+    pub stderr: std::io::BufReader<std::process::ChildStderr>,
+}
+
+/// Spawns `c` to wait `secs` at the pause point `stage` (`PRESELECT_PAUSE_AT`), and
+/// returns once it says it is there.
+pub fn spawn_paused(c: &mut Command, stage: &str, secs: &str) -> Paused {
+    let mut child = c
+        .env("PRESELECT_PAUSE_AT", stage)
+        .env("PRESELECT_PAUSE_S", secs)
+        .stdin(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stderr = std::io::BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    std::io::BufRead::read_line(&mut stderr, &mut line).unwrap();
+    assert_eq!(line.trim(), format!("paused at {stage}"));
+    Paused { child, stderr }
+}
+
+/// Sends `sig` (`INT`, `TERM`, ...) to the paused command and returns its exit code and
+/// the rest of its stderr.
+pub fn signal(mut p: Paused, sig: &str) -> (Option<i32>, String) {
+    let kill = Command::new("kill")
+        .arg(format!("-{sig}"))
+        .arg(p.child.id().to_string())
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let status = p.child.wait().unwrap();
+    let mut rest = String::new();
+    std::io::Read::read_to_string(&mut p.stderr, &mut rest).unwrap();
+    (status.code(), rest)
 }
