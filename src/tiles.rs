@@ -47,6 +47,23 @@ impl Sample {
     }
 }
 
+#[cfg(test)]
+impl Sample {
+    /// A unit test's sample: generated (stream 0), `index` to tell it apart, the first
+    /// joints `joints` and the rest 0, its end point at the origin.
+    pub(crate) fn of_joints(index: u64, fitness: f32, joints: &[f32]) -> Self {
+        let mut beta = [0.0; MAX_LINKS];
+        beta[..joints.len()].copy_from_slice(joints);
+        Self {
+            fitness,
+            stream: 0,
+            index,
+            beta,
+            end: [0.0, 0.0],
+        }
+    }
+}
+
 impl From<&Candidate> for Sample {
     fn from(c: &Candidate) -> Self {
         Self {

@@ -283,8 +283,7 @@ fn unknown_scenario_name_is_bad_input() {
         .args(["generate", "-q", "--scenario", "no-such-scenario"])
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = assert_refused(&out, &[]);
     assert!(
         err.contains("no-such-scenario") && err.contains("obstacle-refined"),
         "{err}"

@@ -2,7 +2,7 @@
 //! each a test that failed before its fix. Numbers refer to the items.
 
 mod common;
-use common::{assert_refused, bin, generate_cmd, generate_into, show, signal, spawn_paused};
+use common::{assert_refused, bin, generate_cmd, generate_into, names, show, signal, spawn_paused};
 
 use preselect::progress::Stage;
 use std::path::Path;
@@ -37,7 +37,7 @@ fn assert_toml_refused(toml: &str, needles: &[&str]) {
 
 /// 4: the name names the output folder, so it must not be a path.
 #[test]
-fn item_4_a_scenario_name_is_not_a_path() {
+fn a_scenario_name_is_not_a_path() {
     for name in ["../../x", "/tmp/abs", "", ".hidden", "a/b", &"n".repeat(65)] {
         assert_toml_refused(
             &with("name = \"obstacle\"", &format!("name = {name:?}")),
@@ -60,7 +60,7 @@ fn item_4_a_scenario_name_is_not_a_path() {
 
 /// 7: an area no pose can reach, and absurd magnitudes, are refused before sampling.
 #[test]
-fn item_7_unreachable_areas_and_absurd_magnitudes() {
+fn unreachable_areas_and_absurd_magnitudes() {
     assert_toml_refused(
         &with(
             "links = [25.0, 25.0, 25.0, 25.0, 25.0, 25.0, 25.0]",
@@ -84,7 +84,7 @@ fn item_7_unreachable_areas_and_absurd_magnitudes() {
 /// 7: active tiles beyond the reach are unreachable from the start: no pool waits for them,
 /// and they say so.
 #[test]
-fn item_7_tiles_beyond_the_reach_are_reported_unreachable() {
+fn tiles_beyond_the_reach_are_reported_unreachable() {
     let dir = tempfile::tempdir().unwrap();
     let f = dir.path().join("s.toml");
     // Reach 80: the active region's upper tiles lie beyond it.
@@ -115,7 +115,7 @@ fn item_7_tiles_beyond_the_reach_are_reported_unreachable() {
 
 /// 8: a long offending line is cut in the message; a huge file is refused by its size.
 #[test]
-fn item_8_long_lines_are_cut_and_huge_files_refused() {
+fn long_lines_are_cut_and_huge_files_refused() {
     let long = format!("description = \"{}\" junk", "x".repeat(20_000));
     let dir = tempfile::tempdir().unwrap();
     let f = dir.path().join("s.toml");
@@ -125,8 +125,7 @@ fn item_8_long_lines_are_cut_and_huge_files_refused() {
     )
     .unwrap();
     let out = generate(&f, Some(&dir.path().join("out")));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
+    let err = assert_refused(&out, &[]);
     assert!(err.len() < 400, "a {}-byte message", err.len());
     assert!(err.contains("..."), "{err}");
     let big = dir.path().join("big.toml");
@@ -136,15 +135,13 @@ fn item_8_long_lines_are_cut_and_huge_files_refused() {
     )
     .unwrap();
     let out = generate(&big, Some(&dir.path().join("out")));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains("at most 1048576 bytes"), "{err}");
+    assert_refused(&out, &["at most 1048576 bytes"]);
 }
 
 /// 9: a self-intersecting polygon (a star) turns the same way at every vertex but twice
 /// round: not convex.
 #[test]
-fn item_9_a_star_is_not_convex() {
+fn a_star_is_not_convex() {
     let rect = "[obstacles.rect]\nx = [10.0, 50.0]\ny = [20.0, 70.0]";
     assert_toml_refused(
         &with(
@@ -157,7 +154,7 @@ fn item_9_a_star_is_not_convex() {
 
 /// 6: refinement rounds are bounded, and refinement counts against the sample budget.
 #[test]
-fn item_6_refinement_is_bounded_by_rounds_and_the_budget() {
+fn refinement_is_bounded_by_rounds_and_the_budget() {
     assert_toml_refused(
         &with("rounds = 0", "rounds = 1000000000"),
         &["refinement.rounds", "at most 100"],
@@ -213,19 +210,15 @@ fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
 
 /// What lies beside `out` in its parent, but the lock file: no staging folder, no temp file.
 fn siblings(out: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(out.parent().unwrap())
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| !n.ends_with(".preselect-lock"))
-        .collect();
-    v.sort();
+    let mut v = names(out.parent().unwrap());
+    v.retain(|n| !n.ends_with(".preselect-lock"));
     v
 }
 
 /// 1 (a), (b): a run refused for its options changes nothing; (c) a rerun's folder holds only
 /// its own files.
 #[test]
-fn item_1_the_output_folder_is_replaced_as_a_set() {
+fn the_output_folder_is_replaced_as_a_set() {
     let dir = tempfile::tempdir().unwrap();
     let s = small(dir.path());
     let out = dir.path().join("out");
@@ -241,12 +234,7 @@ fn item_1_the_output_folder_is_replaced_as_a_set() {
     let refused = run_into(&s, &out, &["--runs", "1", "--seed", "5", "--hidden", "200"])
         .output()
         .unwrap();
-    let err = String::from_utf8_lossy(&refused.stderr);
-    assert_eq!(refused.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("--hidden 200") && err.contains("2007 parameters"),
-        "{err}"
-    );
+    assert_refused(&refused, &["--hidden 200", "2007 parameters"]);
     assert!(
         snapshot(&out) == before,
         "the refused run touched the folder"
@@ -269,7 +257,7 @@ fn item_1_the_output_folder_is_replaced_as_a_set() {
 /// 1, 2: an interrupt at any stage of `run` leaves the previous complete folder, no staging
 /// folder and no temporary file; SIGINT exits 130, SIGTERM 143.
 #[test]
-fn item_2_an_interrupt_at_any_stage_leaves_the_previous_folder() {
+fn an_interrupt_at_any_stage_leaves_the_previous_folder() {
     let dir = tempfile::tempdir().unwrap();
     let s = small(dir.path());
     let out = dir.path().join("out");
@@ -303,13 +291,12 @@ fn item_2_an_interrupt_at_any_stage_leaves_the_previous_folder() {
 
 /// 3: a second writer into the same folder is refused at once, naming the first.
 #[test]
-fn item_3_a_second_writer_is_refused() {
+fn a_second_writer_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let first = spawn_paused(&mut generate_cmd(&out), "commit", "60");
     let second = generate_into(&out);
-    let err = String::from_utf8_lossy(&second.stderr);
-    assert_eq!(second.status.code(), Some(2), "{err}");
+    let err = assert_refused(&second, &[]);
     assert!(
         err.contains("is being written by another preselect")
             && err.contains(&format!("(pid {})", first.child.id())),
@@ -325,9 +312,7 @@ fn a_users_folder_is_not_replaced() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("thesis.tex"), "mine").unwrap();
     let out = generate_into(dir.path());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains("did not write"), "{err}");
+    assert_refused(&out, &["did not write"]);
     assert!(dir.path().join("thesis.tex").exists());
 }
 
@@ -335,7 +320,7 @@ fn a_users_folder_is_not_replaced() {
 
 /// 5: thousands of threads are refused, naming the limit.
 #[test]
-fn item_5_threads_are_capped() {
+fn threads_are_capped() {
     let out = bin()
         .args([
             "generate",
@@ -351,12 +336,7 @@ fn item_5_threads_are_capped() {
         ])
         .output()
         .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("--threads 10000") && err.contains("per core"),
-        "{err}"
-    );
+    assert_refused(&out, &["--threads 10000", "per core"]);
 }
 
 /// A dataset as `generate` writes it for `obstacle`, and a place to train into.
@@ -389,7 +369,7 @@ fn train(data: &Path, out: &Path, extra: &[&str]) -> Output {
 /// 10: huge values, angles that are no angles and rows outside the scenario's area are
 /// refused, naming the line and the column; nothing is written.
 #[test]
-fn item_10_train_refuses_values_out_of_range() {
+fn train_refuses_values_out_of_range() {
     let dir = tempfile::tempdir().unwrap();
     let data = dataset(dir.path());
     let text = std::fs::read_to_string(&data).unwrap();
@@ -409,8 +389,7 @@ fn item_10_train_refuses_values_out_of_range() {
         std::fs::write(&bad, l.join("\n") + "\n").unwrap();
         let out_dir = dir.path().join("t");
         let out = train(&bad, &out_dir, &[]);
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{err}");
+        let err = assert_refused(&out, &[]);
         for n in needles {
             assert!(err.contains(n), "{n:?} not in {err}");
         }
@@ -421,18 +400,13 @@ fn item_10_train_refuses_values_out_of_range() {
     let bad = dir.path().join("bad.csv");
     std::fs::write(&bad, lines.join("\n") + "\n").unwrap();
     let out = train(&bad, &dir.path().join("t"), &["--scenario", "obstacle"]);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("line 3") && err.contains("outside the scenario's working area"),
-        "{err}"
-    );
+    assert_refused(&out, &["line 3", "outside the scenario's working area"]);
 }
 
 /// 11: a network whose scaling is absurd (the way outputs of NaN got in) is refused when
 /// read, and no eval.csv is written.
 #[test]
-fn item_11_eval_refuses_non_finite_networks() {
+fn eval_refuses_non_finite_networks() {
     let dir = tempfile::tempdir().unwrap();
     let data = dataset(dir.path());
     let nets = dir.path().join("nets");
@@ -455,12 +429,7 @@ fn item_11_eval_refuses_non_finite_networks() {
     wide["output_scaling"]["min"][0] = (-1e308).into();
     wide["output_scaling"]["max"][0] = 1e308.into();
     let out = eval(&wide);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("output_scaling") && err.contains("at most 1e6"),
-        "{err}"
-    );
+    assert_refused(&out, &["output_scaling", "at most 1e6"]);
     // A network whose outputs are not finite fails eval with exit 1, naming the point:
     // `eval::tests::a_network_without_a_finite_pose_fails_naming_the_point` (JSON cannot
     // carry one; the scaling above was how one got in).
@@ -468,7 +437,7 @@ fn item_11_eval_refuses_non_finite_networks() {
 
 /// 12: a method named twice and zero repeats are refused.
 #[test]
-fn item_12_duplicates_and_zero_repeats() {
+fn duplicates_and_zero_repeats() {
     let out = bin()
         .args([
             "run",
@@ -480,20 +449,16 @@ fn item_12_duplicates_and_zero_repeats() {
         ])
         .output()
         .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains("--methods names br twice"), "{err}");
+    assert_refused(&out, &["--methods names br twice"]);
     let out = bin().args(["bench", "--repeats", "0"]).output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains("--repeats must be at least 1"), "{err}");
+    assert_refused(&out, &["--repeats must be at least 1"]);
     assert!(out.stdout.is_empty(), "no table");
 }
 
 /// 13: an output folder that cannot be made is bad input for every command, found before
 /// any training.
 #[test]
-fn item_13_unwritable_output_is_bad_input_everywhere() {
+fn unwritable_output_is_bad_input_everywhere() {
     let dir = tempfile::tempdir().unwrap();
     let data = dataset(dir.path());
     let blocker = dir.path().join("file");
@@ -530,7 +495,7 @@ fn item_13_unwritable_output_is_bad_input_everywhere() {
 
 /// 14: each message names its option or field and says what to do.
 #[test]
-fn item_14_messages_name_the_option_or_field() {
+fn messages_name_the_option_or_field() {
     for (opt, args) in [
         ("--runs", vec!["run", "--runs", "0"]),
         ("--hidden", vec!["run", "--hidden", "0"]),
@@ -541,9 +506,7 @@ fn item_14_messages_name_the_option_or_field() {
             .args(["-q", "--out", "/nonexistent/never"])
             .output()
             .unwrap();
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{err}");
-        assert!(err.contains(&format!("{opt} must be at least 1")), "{err}");
+        assert_refused(&out, &[&format!("{opt} must be at least 1")]);
     }
     assert_toml_refused(
         &with("tile = 10.0", "tile = 500.0"),
@@ -610,7 +573,7 @@ fn view(run: &Path, out: Option<&Path>) -> Output {
 /// 24.1: a folder is preselect's by its manifest, not by a file named `summary.json`; one
 /// `train` wrote is recognised too.
 #[test]
-fn second_1_a_foreign_folder_with_a_summary_json_is_refused() {
+fn a_foreign_folder_with_a_summary_json_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let other = dir.path().join("other");
     std::fs::create_dir_all(other.join("src")).unwrap();
@@ -659,7 +622,7 @@ fn second_1_a_foreign_folder_with_a_summary_json_is_refused() {
 /// 24.2: no temporary, probe or lock file is written through a link someone planted.
 #[cfg(unix)]
 #[test]
-fn second_2_planted_links_are_never_written_through() {
+fn planted_links_are_never_written_through() {
     use std::os::unix::fs::symlink;
     let dir = tempfile::tempdir().unwrap();
     let victim = dir.path().join("victim.txt");
@@ -707,7 +670,7 @@ fn second_2_planted_links_are_never_written_through() {
 /// link stays); a dangling link, a loop, `.` and a mount point are refused before any work.
 #[cfg(unix)]
 #[test]
-fn second_3_7_links_and_impossible_targets_are_settled_up_front() {
+fn links_and_impossible_targets_are_settled_up_front() {
     use std::os::unix::fs::symlink;
     let dir = tempfile::tempdir().unwrap();
     let real = dir.path().join("real");
@@ -753,7 +716,7 @@ fn second_3_7_links_and_impossible_targets_are_settled_up_front() {
 
 /// 24.4: `view --out` never replaces a file of the run folder but its page.
 #[test]
-fn second_4_view_never_overwrites_the_runs_own_files() {
+fn view_never_overwrites_the_runs_own_files() {
     let dir = tempfile::tempdir().unwrap();
     let run = dir.path().join("gen");
     assert!(generate_into(&run).status.success());
@@ -778,7 +741,7 @@ fn second_4_view_never_overwrites_the_runs_own_files() {
 
 /// 24.9: `view` refuses an impossible `--out` with exit 2, before any work.
 #[test]
-fn second_9_view_refuses_an_impossible_out_with_exit_2() {
+fn view_refuses_an_impossible_out_with_exit_2() {
     let dir = tempfile::tempdir().unwrap();
     let run = dir.path().join("gen");
     assert!(generate_into(&run).status.success());
@@ -796,7 +759,7 @@ fn second_9_view_refuses_an_impossible_out_with_exit_2() {
 
 /// 24.8: an obstacle over the arm's base is refused in validation, naming it.
 #[test]
-fn second_8_an_obstacle_over_the_base_is_refused() {
+fn an_obstacle_over_the_base_is_refused() {
     let toml = with("y = [20.0, 120.0]", "y = [-20.0, 120.0]").replace(
         "x = [10.0, 50.0]\ny = [20.0, 70.0]",
         "x = [-5.0, 5.0]\ny = [-5.0, 5.0]",
@@ -807,7 +770,7 @@ fn second_8_an_obstacle_over_the_base_is_refused() {
 
 /// 24.11: a pair given three numbers is refused as one number is.
 #[test]
-fn second_11_a_pair_of_three_numbers_is_refused() {
+fn a_pair_of_three_numbers_is_refused() {
     for (old, new) in [
         ("x = [-90.0, 90.0]", "x = [-90.0, 90.0, 5.0]"),
         ("start = [20.0, 72.0]", "start = [20.0, 72.0, 1.0]"),
@@ -829,7 +792,7 @@ fn second_11_a_pair_of_three_numbers_is_refused() {
 /// 24.10, 24.13: weights and margins out of their documented ranges, and a margin that is
 /// not a number, are refused by `train` and `run` alike, before any work.
 #[test]
-fn second_10_13_weights_and_margins_are_bounded() {
+fn weights_and_margins_are_bounded() {
     let dir = tempfile::tempdir().unwrap();
     let data = dataset(dir.path());
     let out = dir.path().join("nets");
@@ -874,7 +837,7 @@ fn second_10_13_weights_and_margins_are_bounded() {
 /// folder holds the new output (exit 0). 24.16: SIGHUP, SIGQUIT and SIGUSR1 end a run as
 /// SIGTERM does, with a message, no staging folder left, and 128 + the signal's number.
 #[test]
-fn second_6_16_signals_tell_the_truth_and_clean_up() {
+fn signals_tell_the_truth_and_clean_up() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     assert!(generate_into(&out).status.success());
@@ -905,7 +868,7 @@ fn second_6_16_signals_tell_the_truth_and_clean_up() {
 
 /// 24.12: `view` checks a run folder as strictly as `train` checks a dataset.
 #[test]
-fn second_12_view_checks_the_run_folder() {
+fn view_checks_the_run_folder() {
     let dir = tempfile::tempdir().unwrap();
     let run = dir.path().join("gen");
     assert!(generate_into(&run).status.success());
@@ -974,7 +937,7 @@ fn second_12_view_checks_the_run_folder() {
 
 /// 24.14: `train` refuses a folder `run` wrote, whose report describes its own networks.
 #[test]
-fn second_14_train_refuses_a_run_folder() {
+fn train_refuses_a_run_folder() {
     let dir = tempfile::tempdir().unwrap();
     let run = dir.path().join("run");
     let r = run_into(&small(dir.path()), &run, &["--runs", "1"])
@@ -990,7 +953,7 @@ fn second_14_train_refuses_a_run_folder() {
 /// 24.19: a lock that cannot be made is named: its name too long for the file system (a
 /// legal 240-character folder name), or a folder in its place.
 #[test]
-fn second_19_the_lock_is_named_when_it_is_the_problem() {
+fn the_lock_is_named_when_it_is_the_problem() {
     let dir = tempfile::tempdir().unwrap();
     let long = dir.path().join("n".repeat(240));
     assert_refused(&generate_into(&long), &[".preselect-lock", "too long"]);
@@ -1005,7 +968,7 @@ fn second_19_the_lock_is_named_when_it_is_the_problem() {
 /// 24.5: `report.md` shows a scenario's description as text: no raw HTML, no open comment.
 /// 24.18: `view` names a bad network file once.
 #[test]
-fn second_5_18_a_description_is_escaped_and_a_bad_network_named_once() {
+fn a_description_is_escaped_and_a_bad_network_named_once() {
     let dir = tempfile::tempdir().unwrap();
     let f = dir.path().join("html.toml");
     let text = std::fs::read_to_string(small(dir.path())).unwrap();

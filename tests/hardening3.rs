@@ -4,7 +4,7 @@
 //! Each test failed before its fix; numbers refer to the items.
 
 mod common;
-use common::{assert_refused, bin, generate_into, show, signal, spawn_paused};
+use common::{assert_refused, bin, generate_into, names, show, signal, spawn_paused};
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -119,15 +119,6 @@ fn ok(out: &Output) {
     );
 }
 
-fn names(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
-}
-
 fn mkfifo(path: &Path) {
     assert!(Command::new("mkfifo").arg(path).status().unwrap().success());
 }
@@ -165,7 +156,7 @@ impl Drain {
 /// and `mydir/` stay theirs, so the next `generate` refuses the folder instead of deleting
 /// them.
 #[test]
-fn third_1_view_and_eval_record_only_their_own_files() {
+fn view_and_eval_record_only_their_own_files() {
     let dir = tempfile::tempdir().unwrap();
     let run = copy_gen(&dir.path().join("run"));
     std::fs::write(run.join("notes.txt"), "mine").unwrap();
@@ -195,7 +186,7 @@ fn third_1_view_and_eval_record_only_their_own_files() {
 /// refused before the work. (A FIFO stands for `/dev/null`, which a test run as root must
 /// not risk.)
 #[test]
-fn third_2_fifos_and_links_to_them_are_written_in_place() {
+fn fifos_and_links_to_them_are_written_in_place() {
     let dir = tempfile::tempdir().unwrap();
     let pipe = dir.path().join("answers.pipe");
     mkfifo(&pipe);
@@ -252,7 +243,7 @@ fn third_2_fifos_and_links_to_them_are_written_in_place() {
 /// 33.3: a lock file with a second name (a hard link to the user's file) or another
 /// user's is refused with exit 2; the linked file keeps its bytes.
 #[test]
-fn third_3_a_hard_linked_or_foreign_lock_is_refused() {
+fn a_hard_linked_or_foreign_lock_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let victim = dir.path().join("victim.txt");
     std::fs::write(&victim, "the victim's bytes").unwrap();
@@ -289,7 +280,7 @@ fn third_3_a_hard_linked_or_foreign_lock_is_refused() {
 /// 33.4: `solve --net` writes nowhere inside a folder preselect wrote: not over its
 /// dataset, not over its networks, not in a folder below it.
 #[test]
-fn third_4_solve_never_writes_into_a_preselect_folder() {
+fn solve_never_writes_into_a_preselect_folder() {
     let dir = tempfile::tempdir().unwrap();
     let run = copy_gen(&dir.path().join("run"));
     std::fs::create_dir(run.join("sub")).unwrap();
@@ -312,7 +303,7 @@ fn third_4_solve_never_writes_into_a_preselect_folder() {
 /// 33.7, 33.15: a manifest over 1 MiB is refused unread; a broken one is named for what
 /// is wrong with it, not reported missing.
 #[test]
-fn third_7_15_a_manifest_is_capped_and_its_faults_named() {
+fn a_manifest_is_capped_and_its_faults_named() {
     let dir = tempfile::tempdir().unwrap();
     let out = copy_gen(&dir.path().join("out"));
     let cases: [(&str, &[&str]); 5] = [
@@ -357,7 +348,7 @@ fn interrupt_at(mut c: Command, stage: &str) -> (Option<i32>, String) {
 /// temporary and says that nothing was written; the run folder stays one `generate` may
 /// replace.
 #[test]
-fn third_8_an_interrupted_write_leaves_no_temporary() {
+fn an_interrupted_write_leaves_no_temporary() {
     let dir = tempfile::tempdir().unwrap();
     let run = copy_gen(&dir.path().join("run"));
     let before = names(&run);
@@ -413,7 +404,7 @@ fn path_of_length(root: &Path, len: usize) -> PathBuf {
 /// 33.9: a long `--out` works where its files fit the file system (a 4 028-byte path did
 /// on 2026-12-17), and one too long is refused before the work, saying so.
 #[test]
-fn third_9_a_long_out_works_or_is_refused_up_front() {
+fn a_long_out_works_or_is_refused_up_front() {
     let dir = tempfile::tempdir().unwrap();
     let fits = path_of_length(dir.path(), 4028);
     ok(&generate_into(&fits));
@@ -431,7 +422,7 @@ fn third_9_a_long_out_works_or_is_refused_up_front() {
 /// 33.10: a bind mount as `--out` is a mount point (same file system, same device as its
 /// parent), refused before the work. Needs root for `mount --bind`, as CI has.
 #[test]
-fn third_10_a_bind_mount_is_refused_up_front() {
+fn a_bind_mount_is_refused_up_front() {
     let dir = tempfile::tempdir().unwrap();
     let (source, target) = (dir.path().join("source"), dir.path().join("target"));
     std::fs::create_dir(&source).unwrap();
@@ -462,7 +453,7 @@ fn third_10_a_bind_mount_is_refused_up_front() {
 /// 33.11: `view` whose default `viewer.html` cannot be written (a folder stands there)
 /// exits 2 before building the page.
 #[test]
-fn third_11_view_checks_its_default_page_up_front() {
+fn view_checks_its_default_page_up_front() {
     let dir = tempfile::tempdir().unwrap();
     let run = copy_gen(&dir.path().join("run"));
     std::fs::create_dir(run.join("viewer.html")).unwrap();

@@ -3,9 +3,9 @@
 //! refusals and per-tile warnings cut. Each test failed before its fix.
 
 mod common;
-use common::{assert_refused, bin, show};
+use common::{assert_refused, bin, show, training_info};
 
-use preselect::nn::json::{self, TrainingInfo};
+use preselect::nn::json;
 use preselect::nn::{Mlp, Scaling};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -18,11 +18,7 @@ fn free_net(dir: &Path) -> PathBuf {
         max: vec![hi; n],
     };
     let net = Mlp::nguyen_widrow(5, scaling(-90.0, 120.0, 2), scaling(-1.0, 1.0, 7), 1);
-    let info: TrainingInfo = serde_json::from_value(serde_json::json!({
-        "method": "br", "run": 1, "seed": 1, "epochs": 0, "final_performance": 0.0,
-        "stop_reason": "untrained", "seconds": 0.0, "rows": 0
-    }))
-    .unwrap();
+    let info = training_info("br");
     let file = dir.join("net.json");
     json::save(&file, &net, info).unwrap();
     file
@@ -60,7 +56,7 @@ fn file(dir: &Path, name: &str, text: &str) -> String {
 /// 33.5: `--step 1e-9` or `1e-300`, or a point at 1e300, asked for billions of points, and
 /// the process aborted (exit 134) allocating them; now they are refused before any work.
 #[test]
-fn item_33_5_a_path_of_too_many_points_is_refused_at_once() {
+fn a_path_of_too_many_points_is_refused_at_once() {
     let dir = tempfile::tempdir().unwrap();
     for step in ["1e-9", "1e-300"] {
         let out = solve(
@@ -79,7 +75,7 @@ fn item_33_5_a_path_of_too_many_points_is_refused_at_once() {
 /// 33.5: a target beyond the largest coordinate magnitude is refused with its line, as the
 /// path's points are.
 #[test]
-fn item_33_5_targets_beyond_the_largest_coordinate_are_refused() {
+fn targets_beyond_the_largest_coordinate_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     let targets = file(dir.path(), "t.csv", "x,y\n0,80\n1e300,0\n");
     let out = solve(dir.path(), 2048, &["--targets", &targets]);
@@ -89,7 +85,7 @@ fn item_33_5_targets_beyond_the_largest_coordinate_are_refused() {
 
 /// 33.5: more targets than the largest count are refused before they are solved.
 #[test]
-fn item_33_5_too_many_targets_are_refused() {
+fn too_many_targets_are_refused() {
     let mut text = String::from("x,y\n");
     text.push_str(&"0,80\n".repeat(10_000_001));
     let e = preselect::solve::table::read_targets(text.as_bytes(), "t.csv")
@@ -114,7 +110,7 @@ fn assert_scenario_refused(edits: &[(&str, &str)], needles: &[&str]) -> String {
 /// 33.5: the samples the pools can hold (`sampling.pool` x tiles, or the budget where it is
 /// less) and one refinement round's samples (`per_tile` x active tiles) are bounded.
 #[test]
-fn item_33_5_scenario_counts_are_capped() {
+fn scenario_counts_are_capped() {
     // 450 000 tiles of side 0.2, 150 000 within reach, 5000 samples each: 7.5e8 held.
     assert_scenario_refused(
         &[("tile = 10.0", "tile = 0.2")],
@@ -151,7 +147,7 @@ fn dataset(col: usize, row: usize) -> String {
 /// 33.13: a dataset row whose tile lies outside the grid was dropped silently by `solve`
 /// (and refused by `view`); now it is refused with its line.
 #[test]
-fn item_33_13_dataset_rows_outside_the_grid_are_refused() {
+fn dataset_rows_outside_the_grid_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     let targets = file(dir.path(), "t.csv", "x,y\n0,80\n");
     let inside = file(dir.path(), "in.csv", &dataset(17, 9));
@@ -185,7 +181,7 @@ fn item_33_13_dataset_rows_outside_the_grid_are_refused() {
 
 /// 33.14: a targets header naming `x` (or `y`) twice was read from its first column.
 #[test]
-fn item_33_14_a_column_named_twice_is_refused() {
+fn a_column_named_twice_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     for (header, twice) in [("x,y,x", "x"), ("y,x,y", "y"), (" x ,y,x", "x")] {
         let targets = file(dir.path(), "t.csv", &format!("{header}\n0,80,3\n"));
@@ -196,7 +192,7 @@ fn item_33_14_a_column_named_twice_is_refused() {
 
 /// 33.16: numbers such as 1e300 were printed as 301-digit decimals in refusals.
 #[test]
-fn item_33_16_large_numbers_print_short_in_refusals() {
+fn large_numbers_print_short_in_refusals() {
     let dir = tempfile::tempdir().unwrap();
     let out_dir = dir.path().join("out");
     let out_dir = out_dir.to_str().unwrap();
@@ -241,7 +237,7 @@ fn item_33_16_large_numbers_print_short_in_refusals() {
 /// 33.16: `generate` on many tiles printed one warning per tile of the path and one line per
 /// short tile (1633 lines here); now the first few, then how many more.
 #[test]
-fn item_33_16_per_tile_lines_are_cut_after_the_first_few() {
+fn per_tile_lines_are_cut_after_the_first_few() {
     let dir = tempfile::tempdir().unwrap();
     let toml = show("obstacle")
         .replacen("tile = 10.0", "tile = 2.0", 1)
@@ -290,7 +286,7 @@ fn item_33_16_per_tile_lines_are_cut_after_the_first_few() {
 /// round of `generate`; `bench` aborted (exit 134) within 700 MB. Now one set per piece of
 /// work the threads split.
 #[test]
-fn item_33_5_the_samplers_counters_do_not_grow_with_the_samples() {
+fn the_samplers_counters_do_not_grow_with_the_samples() {
     let dir = tempfile::tempdir().unwrap();
     let toml = show("obstacle")
         .replacen("tile = 10.0", "tile = 0.2", 1)
@@ -314,7 +310,7 @@ fn item_33_5_the_samplers_counters_do_not_grow_with_the_samples() {
 /// 33.5: `run --area-targets` drew its targets only after the training, all at once: a
 /// count past the batch cap is refused before any work, and the folder stays untouched.
 #[test]
-fn item_33_5_area_targets_are_capped_before_work() {
+fn area_targets_are_capped_before_work() {
     let dir = tempfile::tempdir().unwrap();
     let out_dir = dir.path().join("out");
     for n in ["10000001", "18446744073709551615"] {

@@ -2,14 +2,14 @@
 //! known function, reproducibility, the network file, bad input, evaluation, fine-tuning.
 
 mod common;
-use common::bin;
+use common::{assert_refused, bin, training_info};
 
 use preselect::eval;
+use preselect::experiment::finetune::rows_near_path;
 use preselect::nn::clearance::{ClearanceTerm, link_clearance};
 use preselect::nn::json::{self, NetworkFile};
 use preselect::nn::{
-    DataError, Dataset, Method, Mlp, PositionTerm, Scaling, TrainOptions, new_network,
-    rows_near_path, train,
+    DataError, Dataset, Method, Mlp, PositionTerm, Scaling, TrainOptions, new_network, train,
 };
 use preselect::scenario::Scenario;
 use std::path::Path;
@@ -486,26 +486,14 @@ fn saved_network_loads_back_bit_for_bit() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("net.json");
     let info = json::TrainingInfo {
-        method: "br".into(),
-        run: 1,
         seed: 7,
         epochs: 5,
         final_performance: 0.1,
-        objective: None,
-        position_weight: 0.0,
-        clearance_weight: 0.0,
-        clearance_margin: None,
-        end_point_rms: None,
         gamma: Some(100.0),
         stop_reason: "maximum epoch reached".into(),
         seconds: 0.5,
         rows: 300,
-        validation_performance: None,
-        test_performance: None,
-        best_epoch: None,
-        finetuned_from: None,
-        near_path: None,
-        end_point_stage: None,
+        ..training_info("br")
     };
     json::save(&path, &net, info.clone()).unwrap();
     let names: Vec<_> = std::fs::read_dir(dir.path())
@@ -537,26 +525,10 @@ fn network_file_has_exactly_the_documented_fields() {
     let data = two_link_data();
     let net = new_network(&data, 3, 1).unwrap();
     let info = json::TrainingInfo {
-        method: "lm".into(),
         run: 2,
-        seed: 1,
-        epochs: 0,
-        final_performance: 0.0,
-        objective: None,
-        position_weight: 0.0,
-        clearance_weight: 0.0,
-        clearance_margin: None,
-        end_point_rms: None,
-        gamma: None,
         stop_reason: "x".into(),
-        seconds: 0.0,
         rows: 225,
-        validation_performance: None,
-        test_performance: None,
-        best_epoch: None,
-        finetuned_from: None,
-        near_path: None,
-        end_point_stage: None,
+        ..training_info("lm")
     };
     let v = serde_json::to_value(NetworkFile::new(&net, info)).unwrap();
     let keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
@@ -632,26 +604,8 @@ fn malformed_network_files_are_refused() {
     let net = new_network(&data, 3, 1).unwrap();
     let path = dir.path().join("n.json");
     let info = json::TrainingInfo {
-        method: "lm".into(),
-        run: 1,
-        seed: 1,
-        epochs: 0,
-        final_performance: 0.0,
-        objective: None,
-        position_weight: 0.0,
-        clearance_weight: 0.0,
-        clearance_margin: None,
-        end_point_rms: None,
-        gamma: None,
         stop_reason: "x".into(),
-        seconds: 0.0,
-        rows: 0,
-        validation_performance: None,
-        test_performance: None,
-        best_epoch: None,
-        finetuned_from: None,
-        near_path: None,
-        end_point_stage: None,
+        ..training_info("lm")
     };
     json::save(&path, &net, info).unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
@@ -670,26 +624,12 @@ fn files_without_a_position_weight_read_as_weight_zero() {
     let net = new_network(&two_link_data(), 3, 1).unwrap();
     let path = dir.path().join("n.json");
     let info = json::TrainingInfo {
-        method: "br".into(),
-        run: 1,
-        seed: 1,
-        epochs: 0,
-        final_performance: 0.0,
-        objective: None,
         position_weight: 2.5,
         clearance_weight: 10.0,
         clearance_margin: Some(1.0),
         end_point_rms: Some(0.1),
-        gamma: None,
         stop_reason: "x".into(),
-        seconds: 0.0,
-        rows: 0,
-        validation_performance: None,
-        test_performance: None,
-        best_epoch: None,
-        finetuned_from: None,
-        near_path: None,
-        end_point_stage: None,
+        ..training_info("br")
     };
     json::save(&path, &net, info.clone()).unwrap();
     assert_eq!(json::load(&path).unwrap().1, info);
@@ -976,8 +916,7 @@ fn cli_trains_with_the_end_point_term_on_the_links_of_a_scenario() {
         preselect(&args)
     };
     let o = run(&["--position-weight", "3"]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = assert_refused(&o, &[]);
     assert!(
         err.contains("--position-weight 3") && err.contains("--scenario"),
         "{err}"
@@ -985,8 +924,7 @@ fn cli_trains_with_the_end_point_term_on_the_links_of_a_scenario() {
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     for bad in ["-1", "NaN"] {
         let o = run(&["--scenario", "free", "--position-weight", bad]);
-        assert_eq!(o.status.code(), Some(2), "{bad}");
-        assert!(String::from_utf8_lossy(&o.stderr).contains("--position-weight must be"));
+        assert_refused(&o, &["--position-weight must be"]);
     }
 
     let o = run(&[
@@ -1027,8 +965,7 @@ fn cli_trains_with_the_end_point_term_on_the_links_of_a_scenario() {
         "--position-weight",
         "1",
     ]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = assert_refused(&o, &[]);
     assert!(
         err.contains("6 links") && err.contains("7 angle columns"),
         "{err}"
@@ -1052,15 +989,13 @@ fn cli_bad_input_exits_with_code_2() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(2));
-    let stderr = String::from_utf8_lossy(&o.stderr);
+    let stderr = assert_refused(&o, &[]);
     assert!(stderr.contains("line 2, column y: `NaN`"), "{stderr}");
 
     let data = preselect::nn::data::synthetic(50, &[25.0; 7], 1);
     let csv = write_dataset(dir.path(), &data);
     let o = preselect(&["train", "--data", &csv, "--out", out.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("fewer than the 197 parameters"));
+    assert_refused(&o, &["fewer than the 197 parameters"]);
 
     let o = preselect(&["train", "--data", &csv, "--method", "br", "--validation"]);
     assert_eq!(o.status.code(), Some(2));
@@ -1092,8 +1027,7 @@ fn cli_bad_input_exits_with_code_2() {
         "--scenario",
         "obstacle",
     ]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("7 links"));
+    assert_refused(&o, &["7 links"]);
     let o = preselect(&["eval", "--net", "missing.json", "--scenario", "obstacle"]);
     assert_eq!(o.status.code(), Some(2));
 }

@@ -4,7 +4,7 @@
 //! rectangle floating above the base, path around it), both with small pools.
 
 mod common;
-use common::{bin, show};
+use common::{assert_refused, bin, show};
 
 use preselect::check::{Checker, Rule};
 use preselect::solve::area::random_targets;
@@ -513,8 +513,7 @@ fn bad_input_is_refused_in_one_line() {
         &["--run", tmp.path().to_str().unwrap(), "--path", "0,80"],
         None,
     );
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("is not a run folder"));
+    assert_refused(&out, &["is not a run folder"]);
 }
 
 /// `run` writes the area section: report.md's table and summary.json's counts agree with a

@@ -44,14 +44,14 @@ def net(net_file):
     return preselect.Network.load(net_file)
 
 
-def test_33_6_generate_refuses_threads_beyond_the_cap(own):
+def test_generate_refuses_threads_beyond_the_cap(own):
     """33.6: threads=9 on 2 cores was accepted (the CLI refuses it), threads=100000 ran on."""
     for threads in (4 * cores() + 1, 100000):
         with pytest.raises(ValueError, match=rf"^threads={threads}: at most \d+ \(4 per core on this machine's \d+\); 0 uses one per core$"):
             preselect.generate(own, backend="cpu", threads=threads)
 
 
-def test_33_6_run_refuses_threads_before_any_work(own, tmp_path):
+def test_run_refuses_threads_before_any_work(own, tmp_path):
     """33.6: `run` checks threads first, before the output folder (here one it would refuse)."""
     out = tmp_path / "mine"
     out.mkdir()
@@ -61,7 +61,7 @@ def test_33_6_run_refuses_threads_before_any_work(own, tmp_path):
     assert (out / "notes.txt").read_text() == "not preselect's"
 
 
-def test_33_5_run_refuses_area_targets_beyond_the_cap(own, tmp_path):
+def test_run_refuses_area_targets_beyond_the_cap(own, tmp_path):
     """33.5: area_targets are drawn after the training, all at once: refused before work."""
     out = tmp_path / "out"
     with pytest.raises(ValueError, match=r"^area_targets=10000001: 10000001 area targets: at most 10000000"):
@@ -69,7 +69,7 @@ def test_33_5_run_refuses_area_targets_beyond_the_cap(own, tmp_path):
     assert not out.exists()
 
 
-def test_33_12_nan_and_inf_are_refused_naming_the_row(net, own):
+def test_nan_and_inf_are_refused_naming_the_row(net, own):
     """33.12: predict turned NaN into finite angles, solve called NaN targets unreachable,
     solve_path took a NaN point; the CLI refuses all three, and now Python does."""
     with pytest.raises(ValueError, match=re.escape("xy: row 1 is not finite: (nan, 1.0)")):
@@ -85,7 +85,7 @@ def test_33_12_nan_and_inf_are_refused_naming_the_row(net, own):
     assert net.predict([[0.0, 50.0]]).shape == (1, 5)
 
 
-def test_33_5_targets_beyond_the_largest_coordinate_are_refused(net, own):
+def test_targets_beyond_the_largest_coordinate_are_refused(net, own):
     """33.5: the CLI refuses a target beyond 1e6 in magnitude; so does `solve`."""
     solver = preselect.Solver(net, own)
     with pytest.raises(ValueError, match=re.escape("xy: row 1 is beyond the largest coordinate magnitude 1e6: (1e300, 0.0)")):
@@ -109,7 +109,7 @@ for points, step in [([[0.0, 50.0], [0.0, 70.0]], 1e-9), ([[0.0, 50.0], [0.0, 70
 """
 
 
-def test_33_5_a_path_of_too_many_points_is_refused_at_once(net_file):
+def test_a_path_of_too_many_points_is_refused_at_once(net_file):
     """33.5: step=1e-9 (or a point at 1e300) allocated until the interpreter died; now a
     ValueError before any work. In a child with 3 GiB of address space, so that the old
     behaviour ends at once."""
@@ -125,7 +125,7 @@ def test_33_5_a_path_of_too_many_points_is_refused_at_once(net_file):
     assert lines[2] == "ValueError: points: row 0 is beyond the largest coordinate magnitude 1e6: (1e300, 0.0)"
 
 
-def test_33_13_dataset_rows_outside_the_grid_are_refused(net, own, tmp_path):
+def test_dataset_rows_outside_the_grid_are_refused(net, own, tmp_path):
     """33.13: the solver dropped rows whose tile lies outside the grid; now it names the line."""
     header = "tile_col,tile_row,x,y,beta_1,beta_2,beta_3,beta_4,beta_5,fitness"
     inside = tmp_path / "in.csv"

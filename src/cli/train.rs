@@ -9,7 +9,7 @@ use super::interrupt::write_file;
 use super::progress::Bars;
 use anyhow::{Context, Result};
 use preselect::eval;
-use preselect::nn::finetune::{self, FinetunePlan};
+use preselect::experiment::finetune::{self, FinetunePlan};
 use preselect::nn::runs::{RunPlan, summary_line, train_runs};
 use preselect::nn::{self, Dataset, History, Method, NnError, PositionTerm, json};
 use preselect::progress::Progress;

@@ -1,11 +1,14 @@
 //! The whole experiment of the paper in one call (`preselect run`): generate, train BR and
 //! LM networks, evaluate them on the path, check the chosen network's poses densely,
 //! readjust exactly, draw the figures and write a report a person can read. Every file goes
-//! into one folder the caller gives (the binary's staging folder).
+//! into one folder the caller gives (the binary's staging folder). Fine-tuning
+//! ([`finetune`]) lives here too: it trains on and then judges on the path, so it follows
+//! both the network stage and the evaluation.
 
 mod area;
 mod check;
 mod figures;
+pub mod finetune;
 mod report;
 mod train;
 

@@ -240,19 +240,10 @@ fn clear_first(s: &Scenario, survivors: &[Sample], keep: usize) -> Vec<Sample> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::MAX_LINKS;
 
     /// A sample of `beta` (7 joints); `index` tells samples apart.
     fn sample(index: u64, beta: [f32; 7]) -> Sample {
-        let mut b = [0.0; MAX_LINKS];
-        b[..7].copy_from_slice(&beta);
-        Sample {
-            fitness: -(index as f32),
-            stream: 0,
-            index,
-            beta: b,
-            end: [0.0, 0.0],
-        }
+        Sample::of_joints(index, -(index as f32), &beta)
     }
 
     /// obstacle-refined's rectangle is x 10..50, y 20..70: an arm straight up the y axis

@@ -5,7 +5,7 @@
 pub mod br;
 pub mod clearance;
 pub mod data;
-pub mod finetune;
+mod divide;
 pub mod history;
 pub mod json;
 pub mod lm;
@@ -35,11 +35,7 @@ pub use mlp::{Batch, Forward, GaussNewton, Mlp, Scaling};
 pub use position::PositionTerm;
 pub use runs::{RunPlan, TrainedRun, train_runs};
 
-use crate::scenario::{Grid, Scenario};
 use nalgebra::DVector;
-use rand::SeedableRng;
-use rand::rngs::Xoshiro256PlusPlus;
-use rand::seq::SliceRandom;
 
 use std::time::Instant;
 
@@ -391,7 +387,7 @@ pub fn train_until(
     check_inputs(net, data, opts)?;
     let start = Instant::now();
     let (train_rows, val_rows, test_rows) = if opts.validation {
-        divide(data.rows(), opts.seed)
+        divide::divide(data.rows(), opts.seed)
     } else {
         ((0..data.rows()).collect(), vec![], vec![])
     };
@@ -574,63 +570,5 @@ fn run_method(
     }
 }
 
-/// Matlab's dividerand 70/15/15: a seeded permutation, cut in three.
-fn divide(rows: usize, seed: u64) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
-    let mut idx: Vec<usize> = (0..rows).collect();
-    // Its own stream, so the division does not move with the initial weights.
-    idx.shuffle(&mut Xoshiro256PlusPlus::seed_from_u64(
-        seed ^ 0x6469_7669_6465_7261,
-    ));
-    let n_train = (rows as f64 * 0.70).round() as usize;
-    let n_val = (rows as f64 * 0.15).round() as usize;
-    let test = idx.split_off(n_train + n_val);
-    let val = idx.split_off(n_train);
-    (idx, val, test)
-}
-
-/// Rows whose tile is within `k` tiles (Chebyshev distance in column and row) of the tile of
-/// some path point: the training set of fine-tuning (paper 5.1).
-pub fn rows_near_path(
-    data: &Dataset,
-    scenario: &Scenario,
-    k: usize,
-) -> Result<Vec<usize>, NnError> {
-    let grid = Grid::new(scenario);
-    let path_tiles: Vec<(usize, usize)> = scenario
-        .path
-        .iter()
-        .filter_map(|p| grid.tile_of(p[0], p[1]))
-        .map(|i| grid.col_row(i))
-        .collect();
-    if path_tiles.is_empty() {
-        return Err(NnError::PathOutsideGrid {
-            scenario: scenario.name.clone(),
-        });
-    }
-    Ok((0..data.rows())
-        .filter(|&r| {
-            let [c, row] = data.tiles[r];
-            path_tiles
-                .iter()
-                .any(|&(pc, pr)| c.abs_diff(pc).max(row.abs_diff(pr)) <= k)
-        })
-        .collect())
-}
-
 /// One atomic writer for every stage's files.
 pub use crate::io::write_atomic;
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn division_is_70_15_15_and_a_permutation() {
-        let (a, b, c) = divide(1680, 3);
-        assert_eq!((a.len(), b.len(), c.len()), (1176, 252, 252));
-        let mut all: Vec<usize> = a.iter().chain(&b).chain(&c).copied().collect();
-        all.sort();
-        assert_eq!(all, (0..1680).collect::<Vec<_>>());
-        assert_eq!(divide(1680, 3), (a, b, c));
-    }
-}

@@ -443,19 +443,11 @@ fn backtrack(order: &[(usize, usize)], done: &[Step]) -> Vec<Link> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::{Order, builtin};
+    use crate::scenario::builtin;
     use crate::smoothing::NoRepair;
 
     fn sample(index: u64, b0: f32, fitness: f32) -> Sample {
-        let mut beta = [0.0; crate::scenario::MAX_LINKS];
-        beta[0] = b0;
-        Sample {
-            fitness,
-            stream: 0,
-            index,
-            beta,
-            end: [0.0, 0.0],
-        }
+        Sample::of_joints(index, fitness, &[b0])
     }
 
     /// A row of `cols` tiles and a path along it, through every tile's centre.
@@ -469,20 +461,7 @@ mod tests {
 
     fn chain_of(grid: &Grid, path: &[[f64; 2]], pools: &mut [Vec<Sample>]) -> Chain {
         let limits = [3.0f32; 7];
-        let rules = Rules {
-            grid,
-            n: 7,
-            delta: 0.5,
-            keep: 1,
-            limits: &limits,
-            order: Order::PathFirst,
-            path: &[],
-            repair: 0,
-            reachable: &[],
-            motion: None,
-            near_path: &[],
-            stop: crate::smoothing::Stop::default(),
-        };
+        let rules = Rules::for_test(grid, &limits);
         choose(&rules, path, pools, &[], &mut NoRepair).expect("infallible")
     }
 

@@ -346,18 +346,9 @@ mod tests {
             let path: Vec<usize> = (0..grid.len()).filter(|&t| grid.active[t] && t % 3 == 0).collect();
             let limits = [1.0f32; 7];
             let rules = Rules {
-                grid: &grid,
-                n: 7,
-                delta: 0.5,
-                keep: 1,
-                limits: &limits,
                 order: if breadth { Order::BreadthFirst } else { Order::PathFirst },
                 path: &path,
-                repair: 0,
-                reachable: &[],
-                motion: None,
-                near_path: &[],
-                stop: crate::smoothing::Stop::default(),
+                ..Rules::for_test(&grid, &limits)
             };
             let keys = keys(&rules, start);
             let mut filled = vec![false; grid.len()];
@@ -386,18 +377,8 @@ mod tests {
         let path = vec![0, 1, 2, 3, 9, 15];
         let limits = [1.0f32; 7];
         let rules = Rules {
-            grid: &grid,
-            n: 7,
-            delta: 0.5,
-            keep: 1,
-            limits: &limits,
-            order: Order::PathFirst,
             path: &path,
-            repair: 0,
-            reachable: &[],
-            motion: None,
-            near_path: &[],
-            stop: crate::smoothing::Stop::default(),
+            ..Rules::for_test(&grid, &limits)
         };
         let keys = keys(&rules, 0);
         let mut filled = vec![false; grid.len()];

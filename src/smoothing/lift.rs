@@ -202,7 +202,7 @@ fn step<R: Repair>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::{Grid, Order, builtin};
+    use crate::scenario::{Grid, builtin};
     use rand::rngs::Xoshiro256PlusPlus;
     use rand::{RngExt, SeedableRng};
 
@@ -216,33 +216,15 @@ mod tests {
         let m = Motion::for_scenario(&s).expect("an obstacle");
         let limits = [120f32.to_radians(); 7];
         let rules = Rules {
-            grid: &grid,
-            n: 7,
-            delta: 0.5,
-            keep: 1,
-            limits: &limits,
-            order: Order::PathFirst,
-            path: &[],
-            repair: 0,
-            reachable: &[],
             motion: Some(&m),
-            near_path: &[],
-            stop: crate::smoothing::Stop::default(),
+            ..Rules::for_test(&grid, &limits)
         };
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
         let pool: Vec<Sample> = (0..4000u64)
             .map(|index| {
-                let mut beta = [0.0f32; crate::scenario::MAX_LINKS];
-                for b in &mut beta[..7] {
-                    *b = rng.random_range(-limits[0]..limits[0]);
-                }
-                Sample {
-                    fitness: 0.0,
-                    stream: 0,
-                    index,
-                    beta,
-                    end: [0.0, 0.0],
-                }
+                let beta: [f32; 7] =
+                    std::array::from_fn(|_| rng.random_range(-limits[0]..limits[0]));
+                Sample::of_joints(index, 0.0, &beta)
             })
             .collect();
         let goal = m.margin() * GOAL;

@@ -69,6 +69,28 @@ pub struct Rules<'a> {
     pub stop: Stop<'a>,
 }
 
+#[cfg(test)]
+impl<'a> Rules<'a> {
+    /// A unit test's rules: 7 joints, delta 0.5, one row per tile, path first, no path, no
+    /// repair, no motion preference; each test sets what it is about.
+    pub(crate) fn for_test(grid: &'a Grid, limits: &'a [f32]) -> Self {
+        Rules {
+            grid,
+            n: 7,
+            delta: 0.5,
+            keep: 1,
+            limits,
+            order: Order::PathFirst,
+            path: &[],
+            repair: 0,
+            reachable: &[],
+            motion: None,
+            near_path: &[],
+            stop: Stop::default(),
+        }
+    }
+}
+
 /// The caller's wish to stop ([`Progress::cancelled`]), looked at once per tile: a pass that
 /// sees it ends early and returns what it has, which its caller, looking at the same
 /// progress after every pass, throws away. (A smoothing takes a second or more: Ctrl-C must

@@ -28,6 +28,16 @@ pub fn assert_refused(out: &Output, needles: &[&str]) -> String {
     err
 }
 
+/// The names in `dir`, sorted.
+pub fn names(dir: &std::path::Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
 /// `generate` of the built-in `obstacle` on the CPU into `out`, quietly, to run or spawn.
 pub fn generate_cmd(out: &std::path::Path) -> Command {
     let mut c = bin();
@@ -85,4 +95,31 @@ pub fn signal(mut p: Paused, sig: &str) -> (Option<i32>, String) {
     let mut rest = String::new();
     std::io::Read::read_to_string(&mut p.stderr, &mut rest).unwrap();
     (status.code(), rest)
+}
+
+/// A network file's training record with nothing trained (`method`, run 1, seed 1, no
+/// epochs, every optional field empty): tests set what they check with `..training_info(m)`.
+pub fn training_info(method: &str) -> preselect::nn::json::TrainingInfo {
+    preselect::nn::json::TrainingInfo {
+        method: method.into(),
+        run: 1,
+        seed: 1,
+        epochs: 0,
+        final_performance: 0.0,
+        objective: None,
+        position_weight: 0.0,
+        clearance_weight: 0.0,
+        clearance_margin: None,
+        end_point_rms: None,
+        gamma: None,
+        stop_reason: "untrained".into(),
+        seconds: 0.0,
+        rows: 0,
+        validation_performance: None,
+        test_performance: None,
+        best_epoch: None,
+        finetuned_from: None,
+        near_path: None,
+        end_point_stage: None,
+    }
 }

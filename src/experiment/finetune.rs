@@ -3,11 +3,11 @@
 //! path again. Checked whole ([`prepare`]) before any training, so that the caller can
 //! refuse bad input before it takes an output folder.
 
-use super::{Dataset, History, Method, Mlp, NnError, PositionTerm, TrainOptions, TrainReport};
-use super::{TrainingInfo, json, rows_near_path, train};
 use crate::eval::{self, Summary};
+use crate::nn::{Dataset, History, Method, Mlp, NnError, PositionTerm, TrainOptions, TrainReport};
+use crate::nn::{TrainingInfo, json, train};
 use crate::progress::Progress;
-use crate::scenario::Scenario;
+use crate::scenario::{Grid, Scenario};
 use std::path::Path;
 
 /// What the caller asks of a fine-tuning; None takes the source network's own value.
@@ -127,4 +127,33 @@ pub fn finetune(
         after,
         history,
     })
+}
+
+/// Rows whose tile is within `k` tiles (Chebyshev distance in column and row) of the tile of
+/// some path point: the training set of fine-tuning (paper 5.1).
+pub fn rows_near_path(
+    data: &Dataset,
+    scenario: &Scenario,
+    k: usize,
+) -> Result<Vec<usize>, NnError> {
+    let grid = Grid::new(scenario);
+    let path_tiles: Vec<(usize, usize)> = scenario
+        .path
+        .iter()
+        .filter_map(|p| grid.tile_of(p[0], p[1]))
+        .map(|i| grid.col_row(i))
+        .collect();
+    if path_tiles.is_empty() {
+        return Err(NnError::PathOutsideGrid {
+            scenario: scenario.name.clone(),
+        });
+    }
+    Ok((0..data.rows())
+        .filter(|&r| {
+            let [c, row] = data.tiles[r];
+            path_tiles
+                .iter()
+                .any(|&(pc, pr)| c.abs_diff(pc).max(row.abs_diff(pr)) <= k)
+        })
+        .collect())
 }
