@@ -1,16 +1,16 @@
 //! The path's chain lifted off the obstacles (issue 20). The pools keep each tile's best
 //! samples by the scenario's fitness, the summed clearance of the joints, which favours arms
-//! stretched away from the obstacles with one link grazing them. On `wrap` the one family
-//! that follows the whole path without cutting the pentagon between tiles came out of the
-//! joint pass 0.01 units from it at the path's end, and networks trained on it cut the
-//! pentagon there. So where the chain comes closer than [`GOAL`], the path is walked again
-//! from the clearest poses of either end tile: each tile's pose drawn by repair around its
-//! predecessor's (compatible, the motion between them clear of the obstacles), the clearest
-//! kept, up to [`GOAL`], then the nearest. The walk that keeps the most clearance everywhere
-//! replaces the chain if it keeps more than the chain does. It is a random search, not a
-//! guarantee: most walks die at a path's narrow places (on `wrap` the chosen one keeps 1.52
-//! units, the joint pass's chain 0.01), and on a path round three sides of a rectangle none
-//! gets past the corner where F4 turns the last link down, so the chain stays.
+//! stretched away from the obstacles with one link grazing them, so the one family that
+//! follows a whole path can come out of the joint pass grazing an obstacle, and networks
+//! trained on it cut the obstacle there (`wrap`'s pentagon; the numbers are in
+//! `docs/measurements.md`). So where the chain comes closer than [`GOAL`], the path is walked
+//! again from the clearest poses of either end tile: each tile's pose drawn by repair around
+//! its predecessor's (compatible, the motion between them clear of the obstacles), the
+//! clearest kept, up to [`GOAL`], then the nearest. The walk that keeps the most clearance
+//! everywhere replaces the chain if it keeps more than the chain does. It is a random
+//! search, not a guarantee: most walks die at a path's narrow places, and on a path round
+//! three sides of a rectangle none gets past the corner where F4 turns the last link down,
+//! so the chain stays.
 
 use super::chain::Link;
 use super::{Angles, Motion, Repair, Rules, bounds_of, compatible};

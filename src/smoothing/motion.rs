@@ -1,14 +1,14 @@
 //! Near the path, compatible poses should also be joinable around the obstacles (issue 20).
-//! Every angle within delta is not enough where the arm threads a corridor: on `wrap` the
-//! best rows of two neighbouring tiles under the pentagon were within 0.47 of each other in
-//! every angle, but the straight joint-space motion from one to the other passed a unit into
-//! the pentagon. A network blends the poses of neighbouring tiles, so every network trained
-//! on them cut the pentagon there, whatever its size. So near the path the pass prefers
-//! candidates that keep [`MARGIN`] from every obstacle and whose motion to each reference
-//! keeps the lesser of the two poses' clearances ([`Motion::joinable`]); it falls back to
-//! delta alone where no such candidate fills the tile. (As a rule over the whole area, or on
-//! the path's chain, it forced a seam onto wrap's path, whose pooled poses at its end all
-//! graze the pentagon; the chain asks only that the motion [`Motion::passes`].)
+//! Every angle within delta is not enough where the arm threads a corridor: two
+//! neighbouring tiles' best rows can be within delta in every angle while the straight
+//! joint-space motion from one to the other passes into an obstacle (`wrap`'s pentagon, in
+//! `docs/measurements.md`). A network blends the poses of neighbouring tiles, so every
+//! network trained on them cuts the obstacle there, whatever its size. So near the path the
+//! pass prefers candidates that keep [`MARGIN`] from every obstacle and whose motion to each
+//! reference keeps the lesser of the two poses' clearances ([`Motion::joinable`]); it falls
+//! back to delta alone where no such candidate fills the tile. (As a rule over the whole
+//! area, or on the path's chain, it forced a seam onto wrap's path, whose pooled poses at its
+//! end all graze the pentagon; the chain asks only that the motion [`Motion::passes`].)
 
 use crate::geometry::{Edge, P2, distance_to_polygon, distance_to_segment, segments_intersect};
 use crate::scenario::{Grid, Scenario};
