@@ -432,11 +432,18 @@ fn a_given_start_that_auto_beats_is_questioned() {
 /// the issue's target: no such step, and no dense pose of the chosen network breaks a rule
 /// (3 of 81 did, all at the step (18, 3) -> (17, 3), before the chain kept to one family
 /// and was lifted off the pentagon).
-#[test]
-fn wrap_names_the_steps_where_its_rows_cut_the_obstacle() {
+/// `run` on `scenario` (with `extra`): every step summary.json calls obstructed is named in
+/// the warnings and in report.md, and the dense line and the report count the dense poses
+/// within two tiles of one, recomputed here from report.md's rows. Returns the steps and
+/// the dense line.
+fn obstructed_steps_are_named(
+    scenario: &str,
+    extra: &[&str],
+) -> (Vec<[(usize, usize); 2]>, String) {
     let dir = tempfile::tempdir().unwrap();
     let out = bin()
-        .args(["run", "--scenario", "wrap", "--backend", "cpu"])
+        .args(["run", "--scenario", scenario, "--backend", "cpu"])
+        .args(extra)
         .args(["--area-targets", "0", "--out"])
         .arg(dir.path())
         .output()
@@ -466,7 +473,7 @@ fn wrap_names_the_steps_where_its_rows_cut_the_obstacle() {
         assert!(stderr.contains(&named), "{named} not warned: {stderr}");
         assert!(report.contains(&named), "{named} not in report.md");
     }
-    // The area's grid, from the scenario in summary.json: x from -90, y from 20, tiles of 5.
+    // The area's grid, from the scenario in summary.json.
     let area = &summary["scenario"]["area"];
     let (x0, y0, w) = (
         area["x"][0].as_f64().unwrap(),
@@ -494,11 +501,6 @@ fn wrap_names_the_steps_where_its_rows_cut_the_obstacle() {
         .lines()
         .find(|l| l.starts_with("dense path: "))
         .unwrap();
-    assert!(steps.is_empty(), "obstructed steps: {steps:?}");
-    assert!(
-        line.contains(" poses, 0 with a violation"),
-        "wrap's chosen network: {line}"
-    );
     if near.is_empty() {
         assert!(!line.contains("obstruct"), "{line}");
     } else {
@@ -515,4 +517,34 @@ fn wrap_names_the_steps_where_its_rows_cut_the_obstacle() {
             "{dense}"
         );
     }
+    (steps, line.to_string())
+}
+
+/// Wrap's path: no step of its rows cuts the pentagon, and the chosen network's dense poses
+/// have no violation.
+#[test]
+fn wrap_names_the_steps_where_its_rows_cut_the_obstacle() {
+    let (steps, line) = obstructed_steps_are_named("wrap", &[]);
+    assert!(steps.is_empty(), "obstructed steps: {steps:?}");
+    assert!(
+        line.contains(" poses, 0 with a violation"),
+        "wrap's chosen network: {line}"
+    );
+}
+
+/// Our own scenario, wrap with pools of 200: too few poses for a joinable one at every step,
+/// so a step of the path's rows cuts the pentagon. It is named (segment and tiles) on stderr
+/// and in report.md, and the dense poses near it are counted and attributed to the data.
+#[test]
+fn an_obstructed_step_is_named_and_its_poses_counted() {
+    let scenario = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/scenarios/wrap-small-pools.toml"
+    );
+    let (steps, line) = obstructed_steps_are_named(scenario, &["--runs", "1", "--methods", "br"]);
+    assert!(!steps.is_empty(), "no obstructed step: {line}");
+    assert!(
+        line.contains("at a step the path's rows obstruct"),
+        "{line}"
+    );
 }
