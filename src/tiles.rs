@@ -47,6 +47,17 @@ impl Sample {
     }
 }
 
+/// Repair samples put ahead of the pool's best, best first, so the pass's top candidates
+/// include them.
+pub fn put_ahead(pool: &mut Vec<Sample>, mut new: Vec<Sample>) {
+    if new.is_empty() {
+        return;
+    }
+    new.sort_unstable_by(Sample::rank);
+    new.append(pool);
+    *pool = new;
+}
+
 #[cfg(test)]
 impl Sample {
     /// A unit test's sample: generated (stream 0), `index` to tell it apart, the first

@@ -12,11 +12,12 @@ pub mod summary;
 pub use fill::{ROUND, round_size};
 pub use select::{Row, Shortfall, TileReport, TileState};
 
+use crate::path::{Chain, Crossing};
 use crate::progress::Progress;
 use crate::sampling::gpu::AdapterSummary;
 use crate::sampling::{Backend, SamplingError};
 use crate::scenario::{Grid, Order, Scenario, Start};
-use crate::smoothing::{Chain, Crossing, Seam, Smoothed, StartChoice};
+use crate::smoothing::{Seam, Smoothed, StartChoice};
 use std::time::Instant;
 
 #[derive(Clone, Debug, Default, serde::Serialize)]

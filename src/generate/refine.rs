@@ -6,10 +6,12 @@ use super::GenerateError;
 use super::fill::Filled;
 use super::repair::{BackendRepair, RuleTables};
 use super::start::choose;
+use crate::motion::Motion;
+use crate::path::{self, Chain, Crossing};
 use crate::progress::Progress;
 use crate::sampling::{Backend, Draw, Params, SampleBatch, Tables, kernel};
 use crate::scenario::{Grid, Order, Scenario};
-use crate::smoothing::{self, Chain, Motion, Rules, Smoothed, StartChoice, StartPose};
+use crate::smoothing::{self, Rules, Smoothed, StartChoice, StartPose};
 use crate::tiles::{Pools, Sample};
 use std::time::Instant;
 
@@ -62,9 +64,7 @@ pub(super) fn smooth_and_refine(
         // path's poses jointly and grow from them instead, if that leaves fewer.
         let t = Instant::now();
         let mut pools = filled.sorted();
-        let family = smoothing::start::family(&rules, &pools, c.chosen.tile);
-        super::go_on(progress)?;
-        let ch = smoothing::chain::choose(&rules, &s.path, &mut pools, &family, &mut repair)?;
+        let ch = path::plan(&rules, &s.path, &mut pools, c.chosen.tile, &mut repair)?;
         super::go_on(progress)?;
         if let Some((tile, sample)) = ch.first() {
             let start = StartPose {
@@ -128,7 +128,8 @@ fn passes(
 ) -> Result<Passes, GenerateError> {
     let t1 = Instant::now();
     let pooled_total: usize = filled.pooled().iter().sum();
-    let first = smoothing::smooth(rules, pools, start, chain, repair)?;
+    let laid = chain.map(|c| &c.links[..]);
+    let first = smoothing::smooth(rules, pools, start, laid, repair)?;
     super::go_on(progress)?;
     let mut smoothed = first.ok_or_else(|| {
         let (col, row) = rules.grid.col_row(start.tile);
@@ -150,7 +151,7 @@ fn passes(
         refinement_sampling_seconds += t.elapsed().as_secs_f64();
         refinement_samples += samples;
         merged_total = merged.iter().map(Vec::len).sum();
-        let again = smoothing::smooth(rules, merged, start, chain, repair)?;
+        let again = smoothing::smooth(rules, merged, start, laid, repair)?;
         super::go_on(progress)?;
         smoothed = again.expect("the start tile kept its samples");
     }
@@ -172,9 +173,9 @@ fn passes(
 fn path_seams(s: &Scenario, grid: &Grid, sm: &Smoothed, motion: Option<&Motion>) -> usize {
     let (best, full) = (sm.best_rows(), sm.full(grid, s.smoothing.keep));
     let rules = (s.n_links(), s.smoothing.delta);
-    smoothing::path_crossings(grid, &s.path, &best, &full, rules, motion)
+    path::path_crossings(grid, &s.path, &best, &full, rules, motion)
         .iter()
-        .filter(|c| !matches!(c, smoothing::Crossing::Unfilled { .. }))
+        .filter(|c| !matches!(c, Crossing::Unfilled { .. }))
         .count()
 }
 

@@ -2,11 +2,13 @@
 //! executor, and the tables every pass of one generation borrows.
 
 use crate::arm;
+use crate::motion::Motion;
+use crate::path::{near_path, path_tiles};
 use crate::progress::Progress;
 use crate::sampling::kernel::{EMPTY_BOX, joint_boxes};
 use crate::sampling::{Backend, Draw, Params, SampleBatch, SamplingError, Tables, kernel};
 use crate::scenario::{Grid, MAX_LINKS, Scenario};
-use crate::smoothing::{Angles, Bounds, Motion, Repair, Rules, Stop, path_tiles};
+use crate::smoothing::{Angles, Bounds, Repair, Rules, Stop};
 use crate::tiles::{REPAIR_STREAM, Sample};
 use std::time::Instant;
 
@@ -188,7 +190,7 @@ impl RuleTables {
         let path = path_tiles(grid, &s.path);
         Self {
             limits: (0..s.n_links()).map(|i| params.limit(i)).collect(),
-            near_path: crate::smoothing::motion::near_path(grid, &path),
+            near_path: near_path(grid, &path),
             path,
             reachable: grid.within_reach(s.reach()),
             motion: Motion::for_scenario(s),

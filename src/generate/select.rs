@@ -3,8 +3,10 @@
 
 use super::fill::Filled;
 use super::refine::Refined;
+use crate::motion::Motion;
+use crate::path::{Crossing, path_crossings};
 use crate::scenario::{Grid, Scenario};
-use crate::smoothing::{self, Crossing, Seam, TilePass};
+use crate::smoothing::{self, Seam, TilePass};
 use crate::tiles::{Origin, Sample};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -162,13 +164,13 @@ pub(super) fn select(s: &Scenario, grid: &Grid, f: &Filled, r: &Refined) -> Sele
     let (best, full) = (sm.best_rows(), sm.full(grid, keep));
     Selected {
         seams: smoothing::seams(grid, &best, n, s.smoothing.delta),
-        crossings: smoothing::path_crossings(
+        crossings: path_crossings(
             grid,
             &s.path,
             &best,
             &full,
             (n, s.smoothing.delta),
-            smoothing::Motion::for_scenario(s).as_ref(),
+            Motion::for_scenario(s).as_ref(),
         ),
         rows,
         tiles,

@@ -5,10 +5,11 @@
 use super::fill::Filled;
 use super::repair::{BackendRepair, RuleTables};
 use super::{GenerateError, StartQuestion};
+use crate::path::{self, Chain};
 use crate::progress::Progress;
 use crate::sampling::{Backend, Params, kernel};
 use crate::scenario::{Grid, Order, Scenario, Start};
-use crate::smoothing::{self, Chain, Rules, StartChoice, StartPose};
+use crate::smoothing::{self, Rules, StartChoice, StartPose};
 use crate::tiles::Sample;
 
 /// The start: the scenario's point (its tile's best pose), or the best candidate under
@@ -63,9 +64,7 @@ pub(super) fn auto_chain(
     let Some(c) = choice else {
         return Ok(None);
     };
-    let family = smoothing::start::family(&rules, &pools, c.chosen.tile);
-    super::go_on(progress)?;
-    let chain = smoothing::chain::choose(&rules, &s.path, &mut pools, &family, &mut repair)?;
+    let chain = path::plan(&rules, &s.path, &mut pools, c.chosen.tile, &mut repair)?;
     super::go_on(progress)?;
     Ok(Some((c, chain)))
 }

@@ -48,6 +48,14 @@ impl Grid {
         }
     }
 
+    /// A unit test's grid: `cols` by `rows` tiles of free's size and origin, all active.
+    #[cfg(test)]
+    pub(crate) fn for_test(cols: usize, rows: usize) -> Self {
+        let mut g = Grid::new(&crate::scenario::builtin("free").expect("built-in"));
+        (g.cols, g.rows, g.active) = (cols, rows, vec![true; cols * rows]);
+        g
+    }
+
     pub fn len(&self) -> usize {
         self.cols * self.rows
     }

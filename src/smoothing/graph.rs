@@ -6,9 +6,8 @@
 //! on; one that no neighbour can fill waits, and if none ever can it seeds a new component
 //! from its own best sample once the current component has grown as far as it can.
 
-use super::{
-    Angles, Chain, Motion, Pass, Repair, Rules, Smoothed, StartPose, TilePass, neighbours, seeds,
-};
+use super::{Angles, Link, Pass, Repair, Rules, Smoothed, StartPose, TilePass, neighbours, seeds};
+use crate::motion::Motion;
 use crate::scenario::{Grid, Order};
 use crate::tiles::Sample;
 use std::cmp::Reverse;
@@ -97,7 +96,7 @@ pub(super) fn smooth<R: Repair>(
     rules: &Rules,
     pools: Vec<Vec<Sample>>,
     start: StartPose,
-    chain: Option<&Chain>,
+    chain: Option<&[Link]>,
     repair: &mut R,
 ) -> Result<Smoothed, R::Error> {
     let grid = rules.grid;
@@ -170,9 +169,8 @@ impl<R: Repair> Pass<'_, '_, R> {
     /// rows compatible with it and its predecessor's pose (its reference) and, where enough
     /// are, its successor's. A piece's first tile, or one whose predecessor is not a
     /// 4-neighbour, seeds a component. Returns the tiles laid and the components made.
-    fn lay(&mut self, chain: &Chain) -> Result<(Vec<usize>, u32), R::Error> {
+    fn lay(&mut self, links: &[Link]) -> Result<(Vec<usize>, u32), R::Error> {
         let grid = self.rules.grid;
-        let links = &chain.links;
         let mut laid = Vec::new();
         let mut component = 0;
         for (j, l) in links.iter().enumerate() {
@@ -288,13 +286,13 @@ impl<R: Repair> Pass<'_, '_, R> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::builtin;
     use proptest::prelude::*;
 
     fn grid_with(cols: usize, rows: usize, active: Vec<bool>) -> Grid {
-        let mut g = Grid::new(&builtin("free").expect("built-in"));
-        (g.cols, g.rows, g.active) = (cols, rows, active);
-        g
+        Grid {
+            active,
+            ..Grid::for_test(cols, rows)
+        }
     }
 
     /// Tiles reachable from `start` through active 4-neighbours, by flood fill.

@@ -7,23 +7,22 @@
 //! scenarios of any shape the pass grows over the 4-neighbour graph of active tiles instead
 //! ([`graph`]), repairs a short tile by sampling inside its allowed box before moving on,
 //! and starts a new component where no neighbour can fill a tile. [`start`] chooses the
-//! start tile, [`seams`] finds where adjacent tiles disagree and whether the path crosses.
+//! start tile, [`seams`] finds where adjacent tiles disagree. Where the path's poses were
+//! chosen first (the path stage, [`crate::path`]), a graph pass lays them as given
+//! [`Link`]s and grows the area from them; near the path it prefers candidates whose motion
+//! to their references is clear ([`crate::motion`]).
 
-pub mod chain;
 mod graph;
-pub mod lift;
-pub mod motion;
 mod paper;
 pub mod seams;
 pub mod start;
 
+use crate::motion::Motion;
 use crate::progress::Progress;
 use crate::scenario::{Grid, MAX_LINKS, Order};
 use crate::tiles::Sample;
 
-pub use chain::Chain;
-pub use motion::Motion;
-pub use seams::{Crossing, Seam, path_crossings, path_tiles, seams};
+pub use seams::{Seam, seams};
 pub use start::{Score, StartChoice, choose_start};
 
 pub type Angles = [f32; MAX_LINKS];
@@ -31,6 +30,19 @@ pub type Angles = [f32; MAX_LINKS];
 /// Per joint [lo, hi]: the range a tile's samples were filtered with (SPEC 7's allowed
 /// range), so refinement and repair sample exactly where survivors may lie.
 pub type Bounds = [[f32; 2]; MAX_LINKS];
+
+/// One tile of a chain of poses laid before the area grows (the path's, from [`crate::path`]):
+/// the pass keeps `sample` as the tile's best row.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Link {
+    /// The path segment (0-based) that enters the tile.
+    pub segment: usize,
+    pub tile: usize,
+    /// The chosen candidate; None where the tile got none (a break with nothing drawn).
+    pub sample: Option<Sample>,
+    /// Which unbroken piece of the chain it belongs to, from 0.
+    pub piece: u32,
+}
 
 /// What the pass did with a tile.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -287,13 +299,13 @@ impl StartPose {
 }
 
 /// Smooths `pools` (per tile, best first) from `start` in the order the rules name, or from
-/// the path's `chain` where one was chosen (graph orders only). `None` if the start tile
-/// holds no sample.
+/// the `chain` of poses laid first where one was chosen (graph orders only). `None` if the
+/// start tile holds no sample.
 pub fn smooth<R: Repair>(
     rules: &Rules,
     pools: Vec<Vec<Sample>>,
     start: StartPose,
-    chain: Option<&Chain>,
+    chain: Option<&[Link]>,
     repair: &mut R,
 ) -> Result<Option<Smoothed>, R::Error> {
     if pools[start.tile].is_empty() && chain.is_none() {

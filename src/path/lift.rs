@@ -12,11 +12,11 @@
 //! three sides of a rectangle none gets past the corner where F4 turns the last link down,
 //! so the chain stays.
 
-use super::chain::Link;
-use super::{Angles, Motion, Repair, Rules, bounds_of, compatible};
-use crate::tiles::Sample;
+use crate::motion::Motion;
+use crate::smoothing::{Angles, Link, Repair, Rules, bounds_of, compatible};
+use crate::tiles::{Sample, put_ahead};
 
-/// Clearance wanted along the path, in margins ([`super::motion::MARGIN`]): 8 units for the
+/// Clearance wanted along the path, in margins ([`crate::motion::MARGIN`]): 8 units for the
 /// paper's arm, which the walk's choice of the clearest pose reaches on most of `wrap`'s
 /// path. A pose clearer than that is no better.
 pub const GOAL: f32 = 8.0;
@@ -180,7 +180,7 @@ fn step<R: Repair>(
     {
         let (new, d) = repair.repair(t, &bounds, &[*prev], NEED, rules.repair, &accept)?;
         drawn = d;
-        super::chain::put_ahead(&mut pools[t], new);
+        put_ahead(&mut pools[t], new);
     }
     let far = |s: &Sample| {
         (0..n)

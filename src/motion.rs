@@ -11,7 +11,7 @@
 //! end all graze the pentagon; the chain asks only that the motion [`Motion::passes`].)
 
 use crate::geometry::{Edge, P2, distance_to_polygon, distance_to_segment, segments_intersect};
-use crate::scenario::{Grid, Scenario};
+use crate::scenario::Scenario;
 
 /// The margin as a fraction of the mean link length: 1 unit for the paper's arm, the
 /// clearance term's default margin.
@@ -20,12 +20,6 @@ pub const MARGIN: f64 = 0.04;
 /// The motion is checked at t = k / STEPS, k = 1..STEPS: two compatible poses' links move
 /// up to tens of units between them, and a check at quarters missed a crossing near one end.
 pub const STEPS: usize = 10;
-
-/// Tiles within this many (Chebyshev distance in columns and rows) of a tile the path
-/// passes through are "near the path": the network's poses there are what the path gets.
-/// Measured with `run` on every built-in: 1 left a non-joinable step beside wrap's path
-/// and mid-obstacle with a pose through its obstacle, 2 neither.
-pub const NEAR_PATH: usize = 2;
 
 /// One convex obstacle: its edges, vertices and bounding box.
 #[derive(Clone, Debug)]
@@ -199,18 +193,6 @@ impl Obstacle {
     }
 }
 
-/// Whether each tile of `grid` is within [`NEAR_PATH`] of one of `path_tiles`.
-pub fn near_path(grid: &Grid, path_tiles: &[usize]) -> Vec<bool> {
-    let on: Vec<(usize, usize)> = path_tiles.iter().map(|&t| grid.col_row(t)).collect();
-    (0..grid.len())
-        .map(|t| {
-            let (c, r) = grid.col_row(t);
-            on.iter()
-                .any(|&(pc, pr)| c.abs_diff(pc).max(r.abs_diff(pr)) <= NEAR_PATH)
-        })
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -370,19 +352,6 @@ mod tests {
             let worst = worst_f64(&[25.0; 4], &poly, &a64, &b64);
             proptest::prop_assume!(worst.abs() > 1e-3);
             proptest::prop_assert_eq!(m.passes(&a, &b), worst > 0.0, "worst {}", worst);
-        }
-    }
-
-    #[test]
-    fn near_path_is_a_chebyshev_band_round_the_path_tiles() {
-        let s = builtin("obstacle-refined").expect("built-in");
-        let grid = Grid::new(&s);
-        let t = grid.index(10, 5);
-        let near = near_path(&grid, &[t]);
-        for tile in 0..grid.len() {
-            let (c, r) = grid.col_row(tile);
-            let want = c.abs_diff(10) <= NEAR_PATH && r.abs_diff(5) <= NEAR_PATH;
-            assert_eq!(near[tile], want, "tile ({c}, {r})");
         }
     }
 }

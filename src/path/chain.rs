@@ -12,9 +12,10 @@
 //! with the rule the chain keeps to the one family that follows the whole path, which
 //! [`super::lift`] then lifts off the pentagon.
 
-use super::{Angles, Motion, Repair, Rules, bounds_of, compatible, seams::walk};
-use crate::scenario::Grid;
-use crate::tiles::Sample;
+use super::walk::steps;
+use crate::motion::Motion;
+use crate::smoothing::{Angles, Link, Repair, Rules, bounds_of, compatible};
+use crate::tiles::{Sample, put_ahead};
 use rayon::prelude::*;
 
 /// Candidates per tile the pass compares at most, best first. The whole pool is needed: with
@@ -26,18 +27,6 @@ const CHAIN_WIDTH: usize = 16384;
 /// Surviving poses a dead step is repaired around, before the chain is cut: the best, then
 /// each next best that is not compatible with one already tried (another family).
 const REPAIR_AROUND: usize = 8;
-
-/// One tile of the chain.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Link {
-    /// The path segment (0-based) that enters the tile.
-    pub segment: usize,
-    pub tile: usize,
-    /// The chosen candidate; None where the tile got none (a break with nothing drawn).
-    pub sample: Option<Sample>,
-    /// Which unbroken piece of the chain it belongs to, from 0.
-    pub piece: u32,
-}
 
 /// Where the chain had to be cut: no candidate of `tile`, pooled or repaired, continues any
 /// pose that reached the tile before it.
@@ -67,34 +56,6 @@ impl Chain {
             .iter()
             .find_map(|l| l.sample.map(|s| (l.tile, s)))
     }
-}
-
-/// The tiles of the chain, in path order: the active tiles the path's walk passes through,
-/// each once, with a corner tile between two that meet only at a corner (so every pair
-/// the path crosses from one to the next is 4-adjacent or compared through that corner).
-pub fn steps(grid: &Grid, path: &[[f64; 2]]) -> Vec<(usize, usize)> {
-    let mut out: Vec<(usize, usize)> = Vec::new();
-    let mut seen = std::collections::HashSet::new();
-    for (segment, t) in walk(grid, path) {
-        if !grid.active[t] || seen.contains(&t) {
-            continue;
-        }
-        if let Some(&(_, prev)) = out.last() {
-            let ((c0, r0), (c1, r1)) = (grid.col_row(prev), grid.col_row(t));
-            if c0 != c1 && r0 != r1 && c0.abs_diff(c1) == 1 && r0.abs_diff(r1) == 1 {
-                let corner = [grid.index(c0, r1), grid.index(c1, r0)]
-                    .into_iter()
-                    .find(|&m| grid.active[m] && !seen.contains(&m));
-                if let Some(m) = corner {
-                    seen.insert(m);
-                    out.push((segment, m));
-                }
-            }
-        }
-        seen.insert(t);
-        out.push((segment, t));
-    }
-    out
 }
 
 /// A chain's worth so far: path tiles where it keeps to the preferred family, then summed
@@ -174,8 +135,8 @@ fn opening(samples: Vec<Sample>, prefer: Option<&Angles>, n: usize, delta: f64) 
 }
 
 /// Each candidate's best living predecessor it is compatible with and, with `motion`, whose
-/// straight motion to it passes (ties: the lower index). The predecessors are sorted by
-/// their first angle, so each candidate looks only at those within delta of its own.
+/// straight motion to it passes (ties: the lower index). Only the predecessors within
+/// delta of it in the first angle are looked at, best first ([`Near`]).
 fn advance(
     prev: &Step,
     samples: Vec<Sample>,
@@ -184,33 +145,19 @@ fn advance(
     delta: f64,
     motion: Option<&Motion>,
 ) -> Step {
-    let mut by_first: Vec<(f64, usize)> = (0..prev.samples.len())
-        .filter(|&i| prev.score[i].is_some())
-        .map(|i| (prev.samples[i].beta[0] as f64, i))
-        .collect();
-    by_first.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    // Widened by a hair: `compatible` decides, the window only has to hold every match.
-    let reach = delta + 1e-9;
+    let near = Near::new(prev, n, delta);
     let best: Vec<Option<(Score, usize)>> = samples
         .par_iter()
         .map(|s| {
-            let x = s.beta[0] as f64;
-            let lo = by_first.partition_point(|k| k.0 < x - reach);
-            let hi = by_first.partition_point(|k| k.0 <= x + reach);
-            let mut within: Vec<(Score, usize)> = by_first[lo..hi]
-                .iter()
-                .filter(|&&(_, i)| compatible(&s.beta[..n], &prev.samples[i].beta[..n], delta))
-                .map(|&(_, i)| (prev.score[i].expect("living"), i))
-                .collect();
             let passes = |i: usize| {
                 motion.is_none_or(|m| m.passes(&s.beta[..n], &prev.samples[i].beta[..n]))
             };
-            let better = |a: &(Score, usize), b: &(Score, usize)| b.0.cmp(&a.0).then(a.1.cmp(&b.1));
             // The motion check costs nine poses: the best alone, nearly always; in order else.
-            let first = within.iter().copied().min_by(better)?;
+            let first = near.best(&s.beta[..n])?;
             if passes(first.1) {
                 return Some(first);
             }
+            let mut within: Vec<(Score, usize)> = near.all(&s.beta[..n]).collect();
             within.sort_by(better);
             within.into_iter().skip(1).find(|&(_, i)| passes(i))
         })
@@ -223,6 +170,87 @@ fn advance(
             .collect(),
         back: best.iter().map(|b| b.map(|(_, i)| i)).collect(),
         samples,
+    }
+}
+
+/// Predecessors in the order a chain prefers them: the higher score, then the lower index.
+fn better(a: &(Score, usize), b: &(Score, usize)) -> std::cmp::Ordering {
+    b.0.cmp(&a.0).then(a.1.cmp(&b.1))
+}
+
+/// The living predecessors of a step by the cell of width delta their first angle falls
+/// in, best first within a cell, with their angles side by side in that order. A
+/// compatible pose lies in the cell of its own first angle or one of the two beside it, and
+/// the first compatible one met in a cell is that cell's best: most candidates stop after a
+/// few looks, and none looks beyond three cells.
+struct Near {
+    /// (cell of the first angle, score, index in the step), sorted.
+    keys: Vec<(i64, Score, usize)>,
+    angles: Vec<f32>,
+    n: usize,
+    delta: f64,
+    /// The cell width: delta widened by a hair (`compatible` decides; a cell only has to
+    /// hold every match).
+    width: f64,
+}
+
+impl Near {
+    fn new(prev: &Step, n: usize, delta: f64) -> Self {
+        let width = delta + 1e-9;
+        let mut keys: Vec<(i64, Score, usize)> = (0..prev.samples.len())
+            .filter_map(|i| {
+                let score = prev.score[i]?;
+                Some((Self::cell(&prev.samples[i].beta, width), score, i))
+            })
+            .collect();
+        keys.sort_by(|a, b| a.0.cmp(&b.0).then(better(&(a.1, a.2), &(b.1, b.2))));
+        let angles = keys
+            .iter()
+            .flat_map(|&(_, _, i)| prev.samples[i].beta[..n].iter().copied())
+            .collect();
+        Near {
+            keys,
+            angles,
+            n,
+            delta,
+            width,
+        }
+    }
+
+    fn cell(beta: &[f32], width: f64) -> i64 {
+        (beta[0] as f64 / width).floor() as i64
+    }
+
+    /// The positions in `keys` of the cells a pose compatible with `beta` can lie in.
+    fn cells(&self, beta: &[f32]) -> impl Iterator<Item = std::ops::Range<usize>> + '_ {
+        let c = Self::cell(beta, self.width);
+        (c - 1..=c + 1).map(|c| {
+            self.keys.partition_point(|k| k.0 < c)..self.keys.partition_point(|k| k.0 <= c)
+        })
+    }
+
+    fn fits(&self, beta: &[f32], j: usize) -> bool {
+        compatible(beta, &self.angles[j * self.n..(j + 1) * self.n], self.delta)
+    }
+
+    fn entry(&self, j: usize) -> (Score, usize) {
+        (self.keys[j].1, self.keys[j].2)
+    }
+
+    /// The best predecessor compatible with `beta`.
+    fn best(&self, beta: &[f32]) -> Option<(Score, usize)> {
+        self.cells(beta)
+            .filter_map(|mut run| run.find(|&j| self.fits(beta, j)))
+            .map(|j| self.entry(j))
+            .min_by(better)
+    }
+
+    /// Every predecessor compatible with `beta`.
+    fn all<'s>(&'s self, beta: &'s [f32]) -> impl Iterator<Item = (Score, usize)> + 's {
+        self.cells(beta)
+            .flatten()
+            .filter(move |&j| self.fits(beta, j))
+            .map(|j| self.entry(j))
     }
 }
 
@@ -384,17 +412,6 @@ fn repair_around<R: Repair>(
     Ok((drawn, found))
 }
 
-/// Repair samples put ahead of the pool's best, best first, so the pass's top candidates
-/// include them.
-pub(super) fn put_ahead(pool: &mut Vec<Sample>, mut new: Vec<Sample>) {
-    if new.is_empty() {
-        return;
-    }
-    new.sort_unstable_by(Sample::rank);
-    new.append(pool);
-    *pool = new;
-}
-
 /// Follows the back pointers from each piece's best last state.
 fn backtrack(order: &[(usize, usize)], done: &[Step]) -> Vec<Link> {
     let mut links: Vec<Link> = order
@@ -443,7 +460,7 @@ fn backtrack(order: &[(usize, usize)], done: &[Step]) -> Vec<Link> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::builtin;
+    use crate::scenario::Grid;
     use crate::smoothing::NoRepair;
 
     fn sample(index: u64, b0: f32, fitness: f32) -> Sample {
@@ -452,8 +469,7 @@ mod tests {
 
     /// A row of `cols` tiles and a path along it, through every tile's centre.
     fn row_of(cols: usize) -> (Grid, Vec<[f64; 2]>) {
-        let mut g = Grid::new(&builtin("free").expect("built-in"));
-        (g.cols, g.rows, g.active) = (cols, 1, vec![true; cols]);
+        let g = Grid::for_test(cols, 1);
         let at = |c: usize| [g.x_min + (c as f64 + 0.5) * g.side, g.y_min + 0.5 * g.side];
         let path = vec![at(0), at(cols - 1)];
         (g, path)
