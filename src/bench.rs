@@ -1,6 +1,7 @@
 //! `preselect bench`: raw samples per second of the GPU and the CPU executors measured in the
 //! same run, and the whole generate of a scenario on each; a table on stdout.
 
+use crate::error::{Num, Opt, OptionError};
 use crate::generate::{self, GenerateError, Generated};
 use crate::progress::{Progress, Silent};
 use crate::sampling::cpu::Kernel;
@@ -18,6 +19,20 @@ pub struct BenchOptions {
     pub seconds: f64,
     pub repeats: usize,
     pub generate: bool,
+}
+
+impl BenchOptions {
+    /// A positive, finite measurement time and at least one repeat.
+    pub fn check(&self) -> Result<(), OptionError> {
+        if !(self.seconds > 0.0 && self.seconds.is_finite()) {
+            return Err(OptionError::new(
+                Opt::Seconds,
+                Num(self.seconds),
+                "must be a positive number",
+            ));
+        }
+        OptionError::at_least_one(Opt::Repeats, self.repeats)
+    }
 }
 
 /// One executor's numbers.

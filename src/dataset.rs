@@ -121,7 +121,7 @@ fn summary_json(g: &Generated, s: &Scenario, write_seconds: f64) -> serde_json::
 
 /// The path's crossings with the tiles named by (col, row).
 fn crossings(g: &Generated) -> Vec<serde_json::Value> {
-    use crate::smoothing::Crossing;
+    use crate::path::Crossing;
     let at = |t: usize| {
         let (c, r) = g.grid.col_row(t);
         serde_json::json!({"tile_col": c, "tile_row": r})

@@ -5,78 +5,107 @@
 /// or a failure while working (a GPU, a full disk, a training that diverged).
 pub trait Classified {
     fn is_bad_input(&self) -> bool;
-}
 
-impl Classified for crate::scenario::ScenarioError {
-    /// A scenario that does not load or validate.
-    fn is_bad_input(&self) -> bool {
-        true
+    /// Where the fault is an option's value: the option, for each front end to name in its
+    /// own spelling (`--threads 99` on the command line, `threads=99` in Python).
+    fn option(&self) -> Option<OptionError> {
+        None
     }
 }
 
-impl Classified for crate::nn::DataError {
-    /// A dataset that cannot be read or does not fit.
-    fn is_bad_input(&self) -> bool {
-        true
-    }
+/// The options the library checks, by meaning; the CLI and the Python package each map them
+/// to their own names.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Opt {
+    Threads,
+    Runs,
+    Hidden,
+    Epochs,
+    PositionEpochs,
+    PositionWeight,
+    ClearanceWeight,
+    ClearanceMargin,
+    Methods,
+    Validation,
+    AreaTargets,
+    NearPath,
+    OutFolder,
+    OutFile,
+    Path,
+    Seconds,
+    Repeats,
 }
 
-impl Classified for crate::nn::NnError {
-    /// All but a training that diverged and a network without a finite pose: those are
-    /// the work failing on input that was good.
-    fn is_bad_input(&self) -> bool {
-        !matches!(
-            self,
-            crate::nn::NnError::Diverged { .. }
-                | crate::nn::NnError::NonFiniteOutput { .. }
-                | crate::nn::NnError::Cancelled
-        )
-    }
-}
-
-impl Classified for crate::io::StagingError {
-    /// An output folder that may not or cannot be used, found before any work.
-    fn is_bad_input(&self) -> bool {
-        true
-    }
-}
-
-impl Classified for crate::io::BadFile {
-    /// An output file that may not or cannot be written, found before any work.
-    fn is_bad_input(&self) -> bool {
-        true
-    }
-}
-
-impl Classified for crate::viewer::ViewerError {
-    /// Everything but a failed write is a problem of the run folder given.
-    fn is_bad_input(&self) -> bool {
-        !matches!(self, crate::viewer::ViewerError::Write { .. })
-    }
-}
-
-impl Classified for crate::solve::SolveError {
-    /// A run folder, a network or targets that do not serve; a network's own error as
-    /// [`crate::nn::NnError`] says.
-    fn is_bad_input(&self) -> bool {
+impl Opt {
+    /// The option in words, for a message with no front end's spelling.
+    pub fn meaning(self) -> &'static str {
         match self {
-            crate::solve::SolveError::Nn(e) => e.is_bad_input(),
-            _ => true,
+            Opt::Threads => "the thread count",
+            Opt::Runs => "the number of runs",
+            Opt::Hidden => "the number of hidden neurons",
+            Opt::Epochs => "the epoch limit",
+            Opt::PositionEpochs => "the end-point stage's epoch limit",
+            Opt::PositionWeight => "the end-point weight",
+            Opt::ClearanceWeight => "the clearance weight",
+            Opt::ClearanceMargin => "the clearance margin",
+            Opt::Methods => "the training methods",
+            Opt::Validation => "the validation division",
+            Opt::AreaTargets => "the number of area targets",
+            Opt::NearPath => "the fine-tuning band round the path",
+            Opt::OutFolder => "the output folder",
+            Opt::OutFile => "the output file",
+            Opt::Path => "the path",
+            Opt::Seconds => "the seconds of each measurement",
+            Opt::Repeats => "the number of repeats",
         }
     }
 }
 
-impl Classified for crate::sampling::SamplingError {
-    /// A thread count beyond the cap is the user's; a GPU that fails is the work's.
-    fn is_bad_input(&self) -> bool {
-        matches!(self, crate::sampling::SamplingError::Threads(_))
+/// An option refused before any work: which, its value as given (empty where the option
+/// is a switch or a list judged whole), and the rule it breaks.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{}", self.spelled(self.option.meaning(), " "))]
+pub struct OptionError {
+    pub option: Opt,
+    pub value: String,
+    pub rule: String,
+}
+
+impl OptionError {
+    pub fn new(option: Opt, value: impl std::fmt::Display, rule: impl Into<String>) -> Self {
+        Self {
+            option,
+            value: value.to_string(),
+            rule: rule.into(),
+        }
+    }
+
+    /// The message with the option called `name`, its value after `joint` (`" "` for
+    /// `--runs 0`, `"="` for `runs=0`).
+    pub fn spelled(&self, name: &str, joint: &str) -> String {
+        if self.value.is_empty() {
+            format!("{name}: {}", self.rule)
+        } else {
+            format!("{name}{joint}{}: {}", self.value, self.rule)
+        }
+    }
+
+    /// At least 1.
+    pub fn at_least_one(option: Opt, v: usize) -> Result<(), Self> {
+        if v == 0 {
+            return Err(Self::new(option, 0, "must be at least 1"));
+        }
+        Ok(())
     }
 }
 
-impl Classified for crate::sampling::ThreadsError {
-    /// A thread count beyond the cap, refused before any thread starts.
+impl Classified for OptionError {
     fn is_bad_input(&self) -> bool {
         true
+    }
+
+    fn option(&self) -> Option<OptionError> {
+        Some(self.clone())
     }
 }
 

@@ -42,26 +42,6 @@ const NETWORKS: [&str; 3] = ["br", "lm", "scg"];
 /// The page's file name in a run folder.
 const FILE_NAME: &str = "viewer.html";
 
-#[derive(Debug, thiserror::Error)]
-pub enum ViewerError {
-    #[error("{dir} is not a run folder: {reason}")]
-    NotARunFolder { dir: String, reason: String },
-    #[error("cannot read {file}: {reason}")]
-    Read { file: String, reason: String },
-    #[error("{file}: {reason}")]
-    Format { file: String, reason: String },
-    #[error("cannot write {file}: {reason}")]
-    Write { file: String, reason: String },
-    #[error("--out {file}: {reason}")]
-    BadOut { file: String, reason: String },
-    #[error("cannot write the page {file}: {reason}")]
-    BadPage { file: String, reason: String },
-    #[error("{0}")]
-    Net(String),
-    #[error("{0}")]
-    Data(String),
-}
-
 /// Everything the page embeds, as JSON.
 #[derive(Serialize, Clone, Debug)]
 pub struct ViewerData {
@@ -328,7 +308,7 @@ fn check_out(dir: &Path, out: &Path) -> Result<bool, ViewerError> {
         && (parent != *run || name != FILE_NAME)
     {
         return Err(bad(format!(
-            "inside the run folder {}, whose files it would replace; only {FILE_NAME} may be written there (leave out --out)",
+            "inside the run folder {}, whose files it would replace; only {FILE_NAME}, the default, may be written there",
             dir.display()
         )));
     }
@@ -579,7 +559,10 @@ fn load_net(path: &Path, name: &str, s: &Scenario) -> Result<NetView, ViewerErro
     })
 }
 
+mod error;
 mod table;
+
+pub use error::ViewerError;
 
 use table::Table;
 

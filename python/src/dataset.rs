@@ -142,8 +142,7 @@ pub fn backend_choice(name: &str) -> PyResult<BackendChoice> {
 
 /// `threads=` (None or 0: one per core), at most the library's cap, checked before any work.
 pub fn threads(threads: Option<usize>) -> PyResult<usize> {
-    preselect::sampling::check_threads(threads.unwrap_or(0))
-        .map_err(|e| bad(format!("threads={}: {}", e.asked, e.rule())))
+    preselect::sampling::check_threads(threads.unwrap_or(0)).map_err(classified)
 }
 
 /// The scenario with `seed` as its sampling seed, where one is given.

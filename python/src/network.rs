@@ -3,13 +3,13 @@
 
 use crate::arrays::rows;
 use crate::dataset::Dataset;
-use crate::errors::{bad, classified, failure};
+use crate::errors::{bad, classified, failure, refused};
 use crate::scenario::Scenario;
 use crate::work;
 use numpy::{PyArray2, PyArrayMethods};
 use preselect::experiment::{DEFAULT_CLEARANCE_WEIGHT, DEFAULT_POSITION_WEIGHT};
 use preselect::nn::runs::{RunPlan, train_runs};
-use preselect::nn::{History, Method, Mlp, PositionTerm, TrainingInfo, json};
+use preselect::nn::{History, Method, Mlp, PositionTerm, TrainRequest, TrainingInfo, json};
 use pyo3::prelude::*;
 use rayon::prelude::*;
 use std::path::PathBuf;
@@ -137,11 +137,6 @@ fn position_term(
     epochs: usize,
 ) -> PyResult<Option<PositionTerm>> {
     let Some(s) = scenario else {
-        if position_weight.is_some_and(|w| w != 0.0) || clearance_weight.is_some_and(|w| w != 0.0) {
-            return Err(bad(
-                "position_weight and clearance_weight need scenario= (the end-point term needs the arm's links and obstacles)",
-            ));
-        }
         return Ok(None);
     };
     let weight = position_weight.unwrap_or(DEFAULT_POSITION_WEIGHT);
@@ -184,11 +179,21 @@ pub fn train(
     validation: bool,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Network> {
-    for (name, v) in [("hidden", hidden), ("epochs", epochs)] {
-        if v == 0 {
-            return Err(bad(format!("{name}: must be at least 1")));
-        }
-    }
+    let request = TrainRequest {
+        method: self::method(method)?,
+        hidden,
+        runs: 1,
+        epochs,
+        position_epochs: preselect::nn::position::DEFAULT_EPOCHS,
+        validation,
+        position_weight,
+        clearance_weight,
+        clearance_margin: None,
+        finetune: false,
+    };
+    request
+        .check(scenario.map(|s| &s.inner))
+        .map_err(|e| refused(&e))?;
     let data = &dataset.rows;
     if let Some(s) = scenario {
         data.check_area(s.inner.area.x, s.inner.area.y)

@@ -2,7 +2,7 @@
 //! only when everything is written (an interrupted run leaves the folder as it was).
 
 use crate::dataset::{backend_choice, seeded};
-use crate::errors::{bad, classified, failure};
+use crate::errors::{classified, failure, refused};
 use crate::network::method;
 use crate::scenario::Scenario;
 use crate::work;
@@ -47,19 +47,8 @@ pub fn run(
         runs,
         ..RunOptions::default()
     };
-    if options.methods.is_empty() || runs == 0 {
-        return Err(bad("methods and runs: at least one method and one run"));
-    }
-    for (i, m) in options.methods.iter().enumerate() {
-        if options.methods[..i].contains(m) {
-            return Err(bad(format!("methods: `{m}` is given twice")));
-        }
-    }
     options.area.targets = area_targets;
-    options
-        .area
-        .check()
-        .map_err(|e| bad(format!("area_targets={area_targets}: {e}")))?;
+    options.check(&s).map_err(|e| refused(&e))?;
     let target = resolve_out(&out).map_err(classified)?;
     check_replaceable(&target).map_err(classified)?;
     let staging = Staging::begin(&target).map_err(classified)?;

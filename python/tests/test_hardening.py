@@ -64,7 +64,7 @@ def test_run_refuses_threads_before_any_work(own, tmp_path):
 def test_run_refuses_area_targets_beyond_the_cap(own, tmp_path):
     """33.5: area_targets are drawn after the training, all at once: refused before work."""
     out = tmp_path / "out"
-    with pytest.raises(ValueError, match=r"^area_targets=10000001: 10000001 area targets: at most 10000000"):
+    with pytest.raises(ValueError, match=r"^area_targets=10000001: at most 10000000"):
         preselect.run(own, out, backend="cpu", area_targets=10_000_001)
     assert not out.exists()
 

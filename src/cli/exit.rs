@@ -1,10 +1,12 @@
 //! The exit codes of `preselect`, in one table (README lists it), and which errors are the
 //! user's input rather than a failure of the run.
 
-use preselect::error::Classified;
+use preselect::error::{Classified, Opt, OptionError};
+use preselect::experiment::RunError;
+use preselect::generate::GenerateError;
 use preselect::io::StagingError;
 use preselect::nn::{DataError, NnError};
-use preselect::sampling::SamplingError;
+use preselect::sampling::{SamplingError, ThreadsError};
 use preselect::scenario::ScenarioError;
 use preselect::solve::SolveError;
 use preselect::viewer::ViewerError;
@@ -52,6 +54,50 @@ pub fn bad<T>(message: impl Into<String>) -> anyhow::Result<T> {
     Err(BadInput(message.into()).into())
 }
 
+/// The command line's name for an option the library checked.
+pub fn flag(o: Opt) -> &'static str {
+    match o {
+        Opt::Threads => "--threads",
+        Opt::Runs => "--runs",
+        Opt::Hidden => "--hidden",
+        Opt::Epochs => "--epochs",
+        Opt::PositionEpochs => "--position-epochs",
+        Opt::PositionWeight => "--position-weight",
+        Opt::ClearanceWeight => "--clearance-weight",
+        Opt::ClearanceMargin => "--clearance-margin",
+        Opt::Methods => "--methods",
+        Opt::Validation => "--validation",
+        Opt::AreaTargets => "--area-targets",
+        Opt::NearPath => "--near-path",
+        Opt::OutFolder | Opt::OutFile => "--out",
+        Opt::Path => "--path",
+        Opt::Seconds => "--seconds",
+        Opt::Repeats => "--repeats",
+    }
+}
+
+/// An option the library refused, in the command line's words (`--runs 0: ...`).
+pub fn spelled(e: &OptionError) -> String {
+    e.spelled(flag(e.option), " ")
+}
+
+/// The option a cause of the chain names, where the library's error type says it is one.
+fn option_of(c: &(dyn std::error::Error + 'static)) -> Option<OptionError> {
+    fn of<E: Classified + std::error::Error + 'static>(
+        c: &(dyn std::error::Error + 'static),
+    ) -> Option<OptionError> {
+        c.downcast_ref::<E>().and_then(Classified::option)
+    }
+    of::<OptionError>(c)
+        .or_else(|| of::<RunError>(c))
+        .or_else(|| of::<NnError>(c))
+        .or_else(|| of::<SolveError>(c))
+        .or_else(|| of::<StagingError>(c))
+        .or_else(|| of::<ViewerError>(c))
+        .or_else(|| of::<SamplingError>(c))
+        .or_else(|| of::<ThreadsError>(c))
+}
+
 /// Some cause in the chain is bad input, as the binary's own checks or the library's error
 /// types ([`Classified`]) say.
 fn is_bad_input(e: &anyhow::Error) -> bool {
@@ -69,6 +115,8 @@ fn is_bad_input(e: &anyhow::Error) -> bool {
             || says::<ViewerError>(c)
             || says::<SolveError>(c)
             || says::<SamplingError>(c)
+            || says::<OptionError>(c)
+            || says::<RunError>(c)
     })
 }
 
@@ -95,12 +143,38 @@ pub fn report(e: &anyhow::Error) -> ExitCode {
 fn one_line(e: &anyhow::Error) -> String {
     let mut parts: Vec<String> = Vec::new();
     for c in e.chain() {
-        let text = c.to_string();
+        let text = option_of(c).map_or_else(|| in_cli_words(c), |o| spelled(&o));
         if !parts.last().is_some_and(|p| p.ends_with(&text)) {
             parts.push(text);
         }
     }
     user_paths(&parts.join(": "))
+}
+
+/// A cause as the command line says it: a failed GPU names the flag that avoids it.
+fn in_cli_words(c: &(dyn std::error::Error + 'static)) -> String {
+    match gpu_failure(c) {
+        Some(why) => format!("GPU sampling failed: {why} (rerun with --backend cpu)"),
+        None => c.to_string(),
+    }
+}
+
+/// Why the GPU failed, where the cause is that (itself, or inside the stages' transparent
+/// errors, which the chain does not list).
+fn gpu_failure<'a>(c: &'a (dyn std::error::Error + 'static)) -> Option<&'a str> {
+    let sampling =
+        c.downcast_ref::<SamplingError>()
+            .or_else(|| match c.downcast_ref::<GenerateError>() {
+                Some(GenerateError::Sampling(s)) => Some(s),
+                _ => match c.downcast_ref::<RunError>() {
+                    Some(RunError::Generate(GenerateError::Sampling(s))) => Some(s),
+                    _ => None,
+                },
+            });
+    match sampling? {
+        SamplingError::Gpu(why) => Some(why),
+        SamplingError::Threads(_) => None,
+    }
 }
 
 /// `DIR/.NAME.preselect-staging-PID/FILE` as `DIR/NAME/FILE`: where the file will be.
@@ -167,6 +241,24 @@ mod tests {
         assert_eq!(Exit::BadInput.code(), 2);
         assert_eq!(Exit::Int.code(), 128 + 2);
         assert_eq!(Exit::Term.code(), 128 + 15);
+    }
+
+    /// The library says the CPU needs no GPU; the command line names its flag, wherever
+    /// the failure sits.
+    #[test]
+    fn a_failed_gpu_names_the_flag() {
+        let gpu = || SamplingError::Gpu("no adapter".into());
+        for e in [
+            anyhow::Error::new(gpu()),
+            anyhow::Error::new(GenerateError::from(gpu())),
+            anyhow::Error::new(RunError::from(GenerateError::from(gpu()))).context("run"),
+        ] {
+            let line = one_line(&e);
+            assert!(
+                line.ends_with("GPU sampling failed: no adapter (rerun with --backend cpu)"),
+                "{line}"
+            );
+        }
     }
 
     #[test]

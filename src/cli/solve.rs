@@ -127,7 +127,7 @@ pub fn solve(a: &SolveArgs) -> Result<Exit> {
             (table::solutions_csv(&solutions, n), vec![line])
         }
         (None, Some(path)) => {
-            let polyline = table::parse_path(path).map_err(|e| BadInput(e.to_string()))?;
+            let polyline = table::parse_path(path)?;
             let p = pool
                 .install(|| solver.solve_path(&polyline, a.step))
                 .map_err(|e| match e {

@@ -6,9 +6,9 @@ use crate::check::{Checker, Rule, dense_path};
 use crate::eval::PathError;
 use crate::generate::Generated;
 use crate::nn::{Method, Mlp};
+use crate::path::NEAR_PATH;
 use crate::readjust::{self, Readjusted};
 use crate::scenario::Scenario;
-use crate::smoothing::motion::NEAR_PATH;
 
 pub struct DenseCheck {
     pub points: Vec<[f64; 2]>,

@@ -3,6 +3,7 @@
 //! path again. Checked whole ([`prepare`]) before any training, so that the caller can
 //! refuse bad input before it takes an output folder.
 
+use crate::error::{Opt, OptionError};
 use crate::eval::{self, Summary};
 use crate::nn::{Dataset, History, Method, Mlp, NnError, PositionTerm, TrainOptions, TrainReport};
 use crate::nn::{TrainingInfo, json, train};
@@ -58,14 +59,19 @@ pub fn prepare(
     let rows = rows_near_path(data, scenario, plan.near_path)?;
     let near = data.subset(&rows);
     if near.rows() < net.n_params() {
-        return Err(NnError::Options(format!(
-            "only {} rows of {} lie within {} tile(s) of the path of `{}`, fewer than the {} parameters of the network; use a larger --near-path",
-            near.rows(),
-            data.file,
+        return Err(OptionError::new(
+            Opt::NearPath,
             plan.near_path,
-            scenario.name,
-            net.n_params()
-        )));
+            format!(
+                "only {} rows of {} lie within {} tile(s) of the path of `{}`, fewer than the {} parameters of the network; widen the band",
+                near.rows(),
+                data.file,
+                plan.near_path,
+                scenario.name,
+                net.n_params()
+            ),
+        )
+        .into());
     }
     let opts = TrainOptions {
         method: plan.method,

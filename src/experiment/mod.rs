@@ -9,6 +9,7 @@ mod area;
 mod check;
 mod figures;
 pub mod finetune;
+mod options;
 mod report;
 mod train;
 
@@ -17,6 +18,7 @@ pub use check::DenseCheck;
 pub use train::TrainedNet;
 
 use crate::dataset;
+use crate::error::OptionError;
 use crate::eval::PathError;
 use crate::generate::{self, GenerateError, Generated};
 use crate::nn::{Method, NnError};
@@ -51,6 +53,7 @@ pub const DEFAULT_POSITION_WEIGHT: f64 = 20.0;
 pub const DEFAULT_CLEARANCE_WEIGHT: f64 = 10.0;
 
 pub use crate::nn::clearance::DEFAULT_CLEARANCE_MARGIN;
+pub use options::check_methods;
 
 #[derive(Clone, Debug)]
 pub struct RunOptions {
@@ -124,8 +127,24 @@ pub enum RunError {
         path: String,
         source: std::io::Error,
     },
+    #[error(transparent)]
+    Option(#[from] OptionError),
     #[error("run cancelled")]
     Cancelled,
+}
+
+impl crate::error::Classified for RunError {
+    /// An option refused before any work; the stages' own errors are the work's.
+    fn is_bad_input(&self) -> bool {
+        matches!(self, RunError::Option(_))
+    }
+
+    fn option(&self) -> Option<OptionError> {
+        match self {
+            RunError::Option(e) => Some(e.clone()),
+            _ => None,
+        }
+    }
 }
 
 /// Err([`RunError::Cancelled`]) once the caller asked the run to stop: looked at between
@@ -141,19 +160,13 @@ pub(crate) fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> RunError +
     }
 }
 
-pub fn run(
+/// The generation stage: the dataset and its files written into `dir`.
+fn generation(
     s: &Scenario,
     backend: &mut Backend,
-    o: &RunOptions,
     dir: &Path,
     progress: &dyn Progress,
-) -> Result<RunOutcome, RunError> {
-    o.area
-        .check()
-        .map_err(|e| RunError::Nn(crate::nn::NnError::Options(e.to_string())))?;
-    let mut stages = Vec::new();
-    let timed =
-        |stages: &mut Vec<_>, name, t: Instant| stages.push((name, t.elapsed().as_secs_f64()));
+) -> Result<(Generated, Vec<PathBuf>), RunError> {
     progress.stage(
         Stage::Generation,
         &format!(
@@ -162,11 +175,9 @@ pub fn run(
             backend.describe()
         ),
     );
-    let t = Instant::now();
     let g = generate::generate(s, backend, progress)?;
     go_on(progress)?;
-    let mut files = dataset::write_all(dir, &g, s).map_err(io_error(dir))?;
-    timed(&mut stages, "generation", t);
+    let files = dataset::write_all(dir, &g, s).map_err(io_error(dir))?;
     progress.note(&format!(
         "      {} rows from {} samples ({:.1} M/s), survival {:.2} %",
         g.rows.len(),
@@ -174,6 +185,23 @@ pub fn run(
         g.samples_per_second() / 1e6,
         g.survival_pct
     ));
+    Ok((g, files))
+}
+
+pub fn run(
+    s: &Scenario,
+    backend: &mut Backend,
+    o: &RunOptions,
+    dir: &Path,
+    progress: &dyn Progress,
+) -> Result<RunOutcome, RunError> {
+    o.check(s)?;
+    let mut stages = Vec::new();
+    let timed =
+        |stages: &mut Vec<_>, name, t: Instant| stages.push((name, t.elapsed().as_secs_f64()));
+    let t = Instant::now();
+    let (g, mut files) = generation(s, backend, dir, progress)?;
+    timed(&mut stages, "generation", t);
     let t = Instant::now();
     let trained = train::train(s, o, dir, progress)?;
     files.extend(trained.files);

@@ -5,6 +5,7 @@
 //! Anything else is refused. While a temporary exists this process lists it, so that a
 //! signal handler can remove it and stop any rename after it ([`abandon_temporaries`]).
 
+use crate::error::Classified;
 use std::fs::{File, OpenOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -422,5 +423,11 @@ mod tests {
         assert!(!registry().open.iter().any(|p| p.ends_with(&tmp[0])));
         assert!(registry().written.contains(&path));
         assert_eq!(std::fs::read_to_string(&path).unwrap(), "done");
+    }
+}
+impl Classified for BadFile {
+    /// An output file that may not or cannot be written, found before any work.
+    fn is_bad_input(&self) -> bool {
+        true
     }
 }

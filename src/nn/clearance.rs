@@ -23,7 +23,7 @@
 //! and an N that followed the active set would move beta from epoch to epoch.
 
 use super::mlp::{Batch, Forward, Mlp};
-use crate::error::Num;
+use crate::error::{Num, Opt, OptionError};
 use crate::geometry::AboveBox;
 pub use crate::geometry::{link_clearance, signed_distance};
 use crate::scenario::Scenario;
@@ -95,7 +95,7 @@ impl ClearanceTerm {
 
 /// A weight is finite and >= 0, a margin finite and > 0; the residuals join the end-point
 /// stage, so a weight > 0 needs an end-point weight > 0.
-pub fn check(c: &ClearanceTerm, position_weight: f64) -> Result<(), super::NnError> {
+pub fn check(c: &ClearanceTerm, position_weight: f64) -> Result<(), OptionError> {
     check_options(c.weight, Some(c.margin), position_weight)
 }
 
@@ -104,25 +104,27 @@ pub fn check_options(
     weight: f64,
     margin: Option<f64>,
     position_weight: f64,
-) -> Result<(), super::NnError> {
-    let fail = |m: String| Err(super::NnError::Options(m));
+) -> Result<(), OptionError> {
     let max = super::MAX_WEIGHT;
     if !(0.0..=max).contains(&weight) {
-        return fail(format!(
-            "--clearance-weight must be a number in [0, {max}], not {}",
-            Num(weight)
+        return Err(OptionError::new(
+            Opt::ClearanceWeight,
+            Num(weight),
+            format!("must be a number in [0, {max}]"),
         ));
     }
     if let Some(m) = margin.filter(|m| !(m.is_finite() && *m > 0.0)) {
-        return fail(format!(
-            "--clearance-margin must be a finite length > 0, not {}",
-            Num(m)
+        return Err(OptionError::new(
+            Opt::ClearanceMargin,
+            Num(m),
+            "must be a finite length > 0",
         ));
     }
     if weight > 0.0 && position_weight == 0.0 {
-        return fail(format!(
-            "--clearance-weight {} needs --position-weight > 0: its residuals join the end-point stage of training",
-            Num(weight)
+        return Err(OptionError::new(
+            Opt::ClearanceWeight,
+            Num(weight),
+            "needs an end-point weight > 0: its residuals join the end-point stage of training",
         ));
     }
     Ok(())
@@ -130,13 +132,16 @@ pub fn check_options(
 
 /// A margin is at most the mean link length `mean_link` of the arm it trains: a wider one
 /// holds every link away from everything, and only bends the fit.
-pub fn check_margin(margin: Option<f64>, mean_link: f64) -> Result<(), super::NnError> {
+pub fn check_margin(margin: Option<f64>, mean_link: f64) -> Result<(), OptionError> {
     match margin {
-        Some(m) if m > mean_link => Err(super::NnError::Options(format!(
-            "--clearance-margin must be at most the mean link length {} of the scenario, not {}",
-            Num(mean_link),
-            Num(m)
-        ))),
+        Some(m) if m > mean_link => Err(OptionError::new(
+            Opt::ClearanceMargin,
+            Num(m),
+            format!(
+                "must be at most the mean link length {} of the scenario",
+                Num(mean_link)
+            ),
+        )),
         _ => Ok(()),
     }
 }

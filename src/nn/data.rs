@@ -2,6 +2,7 @@
 //! network inputs and targets. Every rejection names the file, the line, the column and the
 //! value, so a broken generator run is found from the message alone.
 
+use crate::error::Classified;
 use std::path::Path;
 
 /// Why a dataset cannot be used; all of these are bad input (exit code 2).
@@ -55,7 +56,7 @@ pub enum DataError {
     },
     #[error(
         "{file}: {rows} data rows, fewer than the {params} parameters of a 2-{hidden}-{outputs} \
-         network; use more data or fewer hidden neurons (--hidden)"
+         network; use more data or fewer hidden neurons"
     )]
     TooFewRows {
         file: String,
@@ -371,6 +372,13 @@ fn check_header(h: &[String]) -> Result<usize, String> {
             h[i],
             expected[i]
         )),
+    }
+}
+
+impl Classified for DataError {
+    /// A dataset that cannot be read or does not fit.
+    fn is_bad_input(&self) -> bool {
+        true
     }
 }
 

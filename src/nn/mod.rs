@@ -6,16 +6,19 @@ pub mod br;
 pub mod clearance;
 pub mod data;
 mod divide;
+mod error;
 pub mod history;
 pub mod json;
 pub mod lm;
 pub mod mlp;
 pub mod position;
+mod request;
 pub mod runs;
 pub mod safeguard;
 pub mod scg;
 
 pub use data::{DataError, Dataset};
+pub use error::NnError;
 
 /// Hidden neurons by default: the paper's 19 (a 2-19-7 network, 197 parameters).
 pub const DEFAULT_HIDDEN: usize = 19;
@@ -33,65 +36,13 @@ pub use history::History;
 pub use json::TrainingInfo;
 pub use mlp::{Batch, Forward, GaussNewton, Mlp, Scaling};
 pub use position::PositionTerm;
+pub use request::TrainRequest;
 pub use runs::{RunPlan, TrainedRun, train_runs};
 
 use nalgebra::DVector;
 
+use crate::error::{Opt, OptionError};
 use std::time::Instant;
-
-/// Bad input other than a dataset's content: network files, options, a scenario that does
-/// not fit the network. Like [`DataError`], always exit code 2.
-#[derive(Debug, thiserror::Error)]
-pub enum NnError {
-    #[error("cannot read network {file}: {reason}")]
-    NetRead { file: String, reason: String },
-    #[error("{file}: not a network file: {reason}")]
-    NetFormat { file: String, reason: String },
-    #[error("the network has {net} outputs but scenario `{scenario}` has {links} links")]
-    OutputsMismatch {
-        net: usize,
-        links: usize,
-        scenario: String,
-    },
-    #[error("the network has {net} outputs but dataset {file} has {data} angle columns")]
-    DataMismatch {
-        net: usize,
-        data: usize,
-        file: String,
-    },
-    #[error(
-        "the arm has {links} links but dataset {file} has {data} angle columns; the end-point \
-         term needs the arm the dataset was generated for"
-    )]
-    LinksMismatch {
-        links: usize,
-        data: usize,
-        file: String,
-    },
-    #[error("{0}")]
-    Options(String),
-    #[error(transparent)]
-    Data(#[from] DataError),
-    /// The network's pose at a path point is not finite: the evaluation failed (exit 1).
-    #[error("the network gives no finite pose at path point ({}, {}): reached {reached:?}", target[0], target[1])]
-    NonFiniteOutput { target: [f64; 2], reached: [f64; 2] },
-    /// The run failed (exit 1), not the input: nothing is written.
-    #[error(
-        "{method} training on {file} diverged after {epochs} epochs (a weight or the error is no longer finite); nothing was written"
-    )]
-    Diverged {
-        method: Method,
-        epochs: usize,
-        file: String,
-    },
-    #[error(
-        "no path point of scenario `{scenario}` lies in its tile grid, so no tile is near the path"
-    )]
-    PathOutsideGrid { scenario: String },
-    /// The caller stopped the training ([`crate::progress::Progress::cancelled`]).
-    #[error("training cancelled")]
-    Cancelled,
-}
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Method {
@@ -175,16 +126,23 @@ pub struct TrainOptions {
     pub position: Option<PositionTerm>,
 }
 
+/// A validation division only where the method uses one.
+pub fn check_validation(method: Method, validation: bool) -> Result<(), OptionError> {
+    if validation && method == Method::Br {
+        return Err(OptionError::new(
+            Opt::Validation,
+            "",
+            "does not apply to br (Bayesian regularization trains on all rows and \
+             regularizes itself); use it with lm or scg",
+        ));
+    }
+    Ok(())
+}
+
 impl TrainOptions {
     /// Combinations that make no sense, refused before any work.
     pub fn check(&self) -> Result<(), NnError> {
-        if self.validation && self.method == Method::Br {
-            return Err(NnError::Options(
-                "--validation does not apply to br (Bayesian regularization trains on all rows \
-                 and regularizes itself); use it with lm or scg"
-                    .into(),
-            ));
-        }
+        check_validation(self.method, self.validation)?;
         if let Some(p) = &self.position {
             position::check_weight(p.weight)?;
             if let Some(c) = &p.clearance {

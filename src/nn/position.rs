@@ -28,6 +28,7 @@
 
 use super::clearance::{ClearanceTerm, Hinge};
 use super::mlp::{Batch, Forward, Mlp, dot, pair_block};
+use crate::error::{Opt, OptionError};
 use nalgebra::{DMatrix, Dyn, MatrixView};
 
 /// The end-point term: its weight w, the arm it is measured on, and how long training
@@ -96,15 +97,15 @@ impl PositionTerm {
 }
 
 /// A weight is a finite number >= 0.
-pub fn check_weight(w: f64) -> Result<(), super::NnError> {
+pub fn check_weight(w: f64) -> Result<(), OptionError> {
     if (0.0..=super::MAX_WEIGHT).contains(&w) {
         Ok(())
     } else {
-        Err(super::NnError::Options(format!(
-            "--position-weight must be a number in [0, {}], not {}",
-            super::MAX_WEIGHT,
-            crate::error::Num(w)
-        )))
+        Err(OptionError::new(
+            Opt::PositionWeight,
+            crate::error::Num(w),
+            format!("must be a number in [0, {}]", super::MAX_WEIGHT),
+        ))
     }
 }
 

@@ -5,6 +5,7 @@
 //! GPU's candidates on the CPU (`reevaluate.rs`).
 
 pub mod cpu;
+mod error;
 pub mod gpu;
 pub mod kernel;
 pub mod lanes;
@@ -13,6 +14,7 @@ pub mod reevaluate;
 pub mod stream;
 
 use crate::scenario::MAX_LINKS;
+pub use error::{SamplingError, THREADS_PER_CORE, ThreadsError, check_threads};
 pub use kernel::{JointBox, Params};
 
 /// What a batch draws: a range of sample indices from the joint limits, or `per_tile`
@@ -472,58 +474,6 @@ pub fn source<'a>(tile: Option<u32>, boxes: &'a [JointBox], n: usize) -> kernel:
 }
 
 use crate::progress::Progress;
-
-#[derive(Debug, PartialEq, thiserror::Error)]
-pub enum SamplingError {
-    #[error("GPU sampling failed: {0} (rerun with --backend cpu)")]
-    Gpu(String),
-    /// Refused before any thread starts, whichever front end asked.
-    #[error(transparent)]
-    Threads(#[from] ThreadsError),
-}
-
-/// At most this many sampler threads per core: beyond it threads only wait for each other
-/// (and thousands of them took minutes to start).
-pub const THREADS_PER_CORE: usize = 4;
-
-/// A thread count beyond [`THREADS_PER_CORE`] per core of this machine.
-#[derive(Debug, PartialEq)]
-pub struct ThreadsError {
-    pub asked: usize,
-    pub cores: usize,
-}
-
-impl std::fmt::Display for ThreadsError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "the thread count {}: {}", self.asked, self.rule())
-    }
-}
-
-impl std::error::Error for ThreadsError {}
-
-impl ThreadsError {
-    /// The limit, after the value: each front end puts its own name for the option first.
-    pub fn rule(&self) -> String {
-        format!(
-            "at most {} ({THREADS_PER_CORE} per core on this machine's {}); 0 uses one per core",
-            THREADS_PER_CORE * self.cores,
-            self.cores
-        )
-    }
-}
-
-/// `threads` (0: one per core) if it is at most [`THREADS_PER_CORE`] per core, checked
-/// before any thread starts.
-pub fn check_threads(threads: usize) -> Result<usize, ThreadsError> {
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    if threads > THREADS_PER_CORE * cores {
-        return Err(ThreadsError {
-            asked: threads,
-            cores,
-        });
-    }
-    Ok(threads)
-}
 
 /// Which executor samples (`--backend`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]

@@ -363,6 +363,11 @@ impl Scenario {
     pub fn reach(&self) -> f64 {
         self.arm.links.iter().sum()
     }
+
+    /// The mean link length: the clearance margin's bound and its default's unit.
+    pub fn mean_link(&self) -> f64 {
+        self.reach() / self.n_links() as f64
+    }
 }
 
 impl Obstacle {

@@ -1,6 +1,7 @@
 //! Every rule a scenario must satisfy, each failure naming the field, the value and the rule.
 
 use super::*;
+use crate::error::Classified;
 use crate::error::Num;
 
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -539,4 +540,10 @@ fn covers_base(v: &[[f64; 2]]) -> bool {
         let (a, b) = (v[i], v[(i + 1) % v.len()]);
         (b[0] - a[0]) * (0.0 - a[1]) - (b[1] - a[1]) * (0.0 - a[0]) >= 0.0
     })
+}
+impl Classified for ScenarioError {
+    /// A scenario that does not load or validate.
+    fn is_bad_input(&self) -> bool {
+        true
+    }
 }

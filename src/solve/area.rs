@@ -4,7 +4,8 @@
 //! times; and continuity along random straight segments.
 
 use super::baseline;
-use super::{SolveError, Solver, Status, densify, mix, unit};
+use super::{Solver, Status, densify, mix, unit};
+use crate::error::{Opt, OptionError};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -26,13 +27,16 @@ impl AreaOptions {
     /// The targets drawn at most, [`super::MAX_TARGETS`] as for one batch of `solve`: they
     /// are held at once, and drawn only after the training, so a count past it is refused
     /// before any work.
-    pub fn check(&self) -> Result<(), SolveError> {
+    pub fn check(&self) -> Result<(), OptionError> {
         if self.targets > super::MAX_TARGETS {
-            return Err(SolveError::Input(format!(
-                "{} area targets: at most {}, as many as one batch of `solve` holds",
+            return Err(OptionError::new(
+                Opt::AreaTargets,
                 self.targets,
-                super::MAX_TARGETS
-            )));
+                format!(
+                    "at most {}, as many as one batch of `solve` holds",
+                    super::MAX_TARGETS
+                ),
+            ));
         }
         Ok(())
     }

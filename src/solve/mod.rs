@@ -43,6 +43,7 @@ pub use path::{
 pub use push::EXACT;
 
 use crate::check::Checker;
+use crate::error::Classified;
 use crate::nn::{Dataset, Mlp, NnError};
 use crate::readjust::{self, distance};
 use crate::scenario::{Grid, Scenario};
@@ -98,6 +99,8 @@ pub enum SolveError {
     Format { file: String, reason: String },
     #[error("{0}")]
     Input(String),
+    #[error(transparent)]
+    Option(#[from] crate::error::OptionError),
     /// The path's step does not serve (`rule` says why): each front end names the option
     /// its own way before the rule.
     #[error("the path's step {}: {rule}", crate::error::Num(*step))]
@@ -484,6 +487,25 @@ pub fn random_pose(limits: &[f64], seed: u64, target: [f64; 2], k: u64) -> Vec<f
         .enumerate()
         .map(|(i, l)| (2.0 * unit(key ^ mix(i as u64 + 1)) - 1.0) * l)
         .collect()
+}
+
+impl Classified for SolveError {
+    /// A run folder, a network or targets that do not serve; a network's own error as
+    /// [`crate::nn::NnError`] says.
+    fn is_bad_input(&self) -> bool {
+        match self {
+            SolveError::Nn(e) => e.is_bad_input(),
+            _ => true,
+        }
+    }
+
+    fn option(&self) -> Option<crate::error::OptionError> {
+        match self {
+            SolveError::Option(e) => Some(e.clone()),
+            SolveError::Nn(e) => e.option(),
+            _ => None,
+        }
+    }
 }
 
 #[cfg(test)]

@@ -2,6 +2,7 @@
 //! row per target, in the targets' order).
 
 use super::{MAX_COORDINATE, MAX_PATH_POINTS, MAX_TARGETS, PathSolution, Solution, SolveError};
+use crate::error::{Opt, OptionError};
 
 /// Reads targets from CSV text with a header naming columns `x` and `y` once each (others
 /// are ignored); `file` names the source in errors, which give the line and the value. At
@@ -88,15 +89,19 @@ pub fn parse_path(text: &str) -> Result<Vec<[f64; 2]>, SolveError> {
         .filter(|p| !p.is_empty())
         .enumerate()
     {
-        let bad = |why: &str| SolveError::Input(format!("--path point {} `{point}`: {why}", i + 1));
+        let bad =
+            |why: &str| OptionError::new(Opt::Path, format!("point {} `{point}`", i + 1), why);
         let mut parts = point.split(',');
         let (Some(x), Some(y), None) = (parts.next(), parts.next(), parts.next()) else {
-            return Err(bad("expected x,y"));
+            return Err(bad("expected x,y").into());
         };
         if out.len() == MAX_PATH_POINTS {
-            return Err(SolveError::Input(format!(
-                "--path has more than {MAX_PATH_POINTS} points"
-            )));
+            return Err(OptionError::new(
+                Opt::Path,
+                "",
+                format!("has more than {MAX_PATH_POINTS} points"),
+            )
+            .into());
         }
         let num = |t: &str| t.trim().parse::<f64>().ok().filter(|v| v.is_finite());
         match (num(x), num(y)) {
@@ -104,13 +109,14 @@ pub fn parse_path(text: &str) -> Result<Vec<[f64; 2]>, SolveError> {
             (Some(_), Some(_)) => {
                 return Err(bad(&format!(
                     "x and y must be at most {MAX_COORDINATE:e} in magnitude"
-                )));
+                ))
+                .into());
             }
-            _ => return Err(bad("x and y must be finite numbers")),
+            _ => return Err(bad("x and y must be finite numbers").into()),
         }
     }
     if out.is_empty() {
-        return Err(SolveError::Input("--path has no points".into()));
+        return Err(OptionError::new(Opt::Path, "", "has no points").into());
     }
     Ok(out)
 }
