@@ -308,13 +308,7 @@ fn unwritable_output_directory_is_bad_input() {
         .arg(file.join("sub"))
         .output()
         .unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot create output folder"));
+    assert_refused(&out, &["cannot create output folder"]);
 }
 
 #[test]

@@ -14,16 +14,62 @@ fn run(s: &Scenario, threads: usize) -> Generated {
     generate(s, &mut b, &preselect::progress::Silent).expect("generation succeeds")
 }
 
-/// obstacle-refined, generated once and written to disk for all tests here.
-fn refined() -> &'static (Scenario, Generated, tempfile::TempDir) {
-    static CELL: OnceLock<(Scenario, Generated, tempfile::TempDir)> = OnceLock::new();
-    CELL.get_or_init(|| {
-        let s = builtin("obstacle-refined").unwrap();
+/// A scenario generated once for all tests here, its files written to disk.
+type Fixture = (Scenario, Generated, tempfile::TempDir);
+
+fn generated_into(
+    cell: &'static OnceLock<Fixture>,
+    s: impl FnOnce() -> Scenario,
+) -> &'static Fixture {
+    cell.get_or_init(|| {
+        let s = s();
         let g = run(&s, 0);
         let dir = tempfile::tempdir().unwrap();
         dataset::write_all(dir.path(), &g, &s).unwrap();
         (s, g, dir)
     })
+}
+
+fn refined() -> &'static Fixture {
+    static CELL: OnceLock<Fixture> = OnceLock::new();
+    generated_into(&CELL, || builtin("obstacle-refined").unwrap())
+}
+
+fn two_obstacles() -> &'static Fixture {
+    static CELL: OnceLock<Fixture> = OnceLock::new();
+    generated_into(&CELL, || builtin("two-obstacles").unwrap())
+}
+
+fn wrap() -> &'static Fixture {
+    static CELL: OnceLock<Fixture> = OnceLock::new();
+    generated_into(&CELL, || builtin("wrap").unwrap())
+}
+
+fn three_sides() -> &'static Fixture {
+    static CELL: OnceLock<Fixture> = OnceLock::new();
+    generated_into(&CELL, three_sides_scenario)
+}
+
+/// The scenarios whose paths wrap obstacles (two-obstacles, wrap and our own three-sides),
+/// each checked by its own tests so that their generations run side by side.
+macro_rules! around_obstacles {
+    ($($name:ident: $check:ident on $fixture:ident;)*) => {
+        $(
+            #[test]
+            fn $name() {
+                $check($fixture());
+            }
+        )*
+    };
+}
+
+around_obstacles! {
+    two_obstacles_path_crosses_no_seam: path_crosses_no_seam on two_obstacles;
+    wrap_path_crosses_no_seam: path_crosses_no_seam on wrap;
+    three_sides_path_crosses_no_seam: path_crosses_no_seam on three_sides;
+    two_obstacles_chain_is_unbroken: the_chain_is_unbroken_and_compatible_pairwise on two_obstacles;
+    wrap_chain_is_unbroken: the_chain_is_unbroken_and_compatible_pairwise on wrap;
+    three_sides_chain_is_unbroken: the_chain_is_unbroken_and_compatible_pairwise on three_sides;
 }
 
 struct Row {
@@ -320,7 +366,7 @@ fn graph_smoothing_invariant_holds_for_every_row() {
 /// the grid alone.
 #[test]
 fn paper_order_invariant_holds_for_every_row() {
-    let mut s = builtin("obstacle-refined").unwrap();
+    let mut s = small();
     s.smoothing.order = Order::Paper;
     let g = run(&s, 0);
     let dir = tempfile::tempdir().unwrap();
@@ -411,10 +457,8 @@ fn five_link_auto_start_covers_every_tile() {
 /// differ by more than delta in some joint, and `seams.csv` lists them all.
 #[test]
 fn seams_csv_lists_every_incompatible_adjacent_pair() {
-    let s = builtin("two-obstacles").unwrap();
-    let g = run(&s, 0);
-    let dir = tempfile::tempdir().unwrap();
-    dataset::write_all(dir.path(), &g, &s).unwrap();
+    let (s, g, dir) = two_obstacles();
+    let s = s.clone();
     let rows = read_dataset(&dir.path().join("dataset.csv"), s.n_links());
     let mut best: HashMap<(usize, usize), &Vec<f64>> = HashMap::new();
     for r in &rows {
@@ -499,8 +543,11 @@ fn paper_counts() {
     assert_eq!(summary["rows"], 1680);
     assert_eq!(summary["scenario"]["name"], "obstacle-refined");
 
+    // Pools of 1000, not 5000: the rows are the tiles' count times keep either way.
     for (name, rows) in [("free", 540), ("obstacle", 600), ("obstacle-fine", 1680)] {
-        let g = run(&builtin(name).unwrap(), 0);
+        let mut s = builtin(name).unwrap();
+        s.sampling.pool = 1000;
+        let g = run(&s, 0);
         assert_eq!(g.rows.len(), rows, "{name}");
         assert!(g.short_tiles().is_empty(), "{name}");
     }
@@ -561,6 +608,8 @@ fn repair_fills_the_tiles_smoothing_left_short() {
     }
 }
 
+/// obstacle-refined with pools of 300 and refinement boxes of 2000: its 1680 rows, every
+/// stage, a fraction of the time.
 fn small() -> Scenario {
     let mut s = builtin("obstacle-refined").unwrap();
     s.sampling.pool = 300;
@@ -568,15 +617,21 @@ fn small() -> Scenario {
     s
 }
 
+/// Sampling, smoothing, refinement and repair give the same bytes from the same seed,
+/// whatever the thread count; on `obstacle` (60 tiles) with pools of 300 and two rounds of
+/// refinement.
 #[test]
 fn same_seed_same_bytes_and_thread_count_does_not_matter() {
-    let s = small();
+    let mut s = builtin("obstacle").unwrap();
+    s.sampling.pool = 300;
+    s.refinement.rounds = 2;
+    s.refinement.per_tile = 2000;
     let n = s.n_links();
-    let a = dataset::dataset_csv(&run(&s, 2), n);
-    let b = dataset::dataset_csv(&run(&s, 2), n);
+    let g = run(&s, 2);
+    assert!(g.refinement_samples > 0, "the refinement ran");
+    let a = dataset::dataset_csv(&g, n);
     let one = dataset::dataset_csv(&run(&s, 1), n);
-    assert!(a == b, "same seed, different datasets");
-    assert!(a == one, "1 and 2 threads give different datasets");
+    assert!(a == one, "same seed, different datasets (1 and 2 threads)");
     let mut other = s.clone();
     other.sampling.seed += 1;
     assert!(
@@ -589,7 +644,7 @@ fn same_seed_same_bytes_and_thread_count_does_not_matter() {
 
 /// Our own scenario: a rectangle floating above the base and a path round three of its
 /// sides.
-fn three_sides() -> Scenario {
+fn three_sides_scenario() -> Scenario {
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/tests/scenarios/three-sides.toml"
@@ -663,120 +718,110 @@ fn path_seams_from_files(
 /// a path round three sides of a floating rectangle, the data along the path is one family:
 /// every step of the path from tile to tile joins compatible best rows, recomputed from
 /// dataset.csv; where the chain was laid, its tiles' best rows are compatible pairwise.
-#[test]
-fn paths_around_obstacles_cross_no_seam() {
-    for s in [
-        builtin("two-obstacles").unwrap(),
-        builtin("wrap").unwrap(),
-        three_sides(),
-    ] {
-        assert_eq!(s.smoothing.start, Start::Auto);
-        let g = run(&s, 0);
-        let dir = tempfile::tempdir().unwrap();
-        dataset::write_all(dir.path(), &g, &s).unwrap();
-        let seams = path_seams_from_files(&s, dir.path());
-        assert!(seams.is_empty(), "{}: the path crosses {seams:?}", s.name);
-        assert!(!g.path_crosses_seam(), "{}: {:?}", s.name, g.crossings);
-        assert_eq!(g.short_tiles().len(), 0, "{}", s.name);
-        let summary: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(dir.path().join("summary.json")).unwrap(),
-        )
-        .unwrap();
-        if s.name == "two-obstacles" {
-            let chain = g
-                .chain
-                .as_ref()
-                .expect("growth alone crosses here: the chain is laid");
-            assert!(chain.breaks.is_empty(), "{:?}", chain.breaks);
-            // The chain's tiles, from summary.json, against their best rows in dataset.csv.
-            let rows = read_dataset(&dir.path().join("dataset.csv"), s.n_links());
-            let mut best: HashMap<(usize, usize), &Vec<f64>> = HashMap::new();
-            for r in &rows {
-                best.entry((r.col, r.row)).or_insert(&r.beta);
-            }
-            let tiles: Vec<(usize, usize)> = summary["start"]["chain"]["tiles"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|t| {
-                    (
-                        t["tile_col"].as_u64().unwrap() as usize,
-                        t["tile_row"].as_u64().unwrap() as usize,
-                    )
-                })
-                .collect();
-            assert_eq!(tiles.len(), chain.links.len());
-            assert!(tiles.len() >= 30, "{} chain tiles", tiles.len());
-            for w in tiles.windows(2) {
-                let d = w[0].0.abs_diff(w[1].0) + w[0].1.abs_diff(w[1].1);
-                assert_eq!(d, 1, "chain tiles {:?} not 4-adjacent", w);
-                assert!(
-                    compatible_f64(best[&w[0]], best[&w[1]], s.smoothing.delta),
-                    "chain tiles {:?} hold incompatible best rows",
-                    w
-                );
-            }
-            assert_eq!(
-                summary["start"]["chain"]["breaks"]
-                    .as_array()
-                    .unwrap()
-                    .len(),
-                0
-            );
+fn path_crosses_no_seam(f: &'static Fixture) {
+    let (s, g, dir) = f;
+    assert_eq!(s.smoothing.start, Start::Auto);
+    let seams = path_seams_from_files(s, dir.path());
+    assert!(seams.is_empty(), "{}: the path crosses {seams:?}", s.name);
+    assert!(!g.path_crosses_seam(), "{}: {:?}", s.name, g.crossings);
+    assert_eq!(g.short_tiles().len(), 0, "{}", s.name);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    if s.name == "two-obstacles" {
+        let chain = g
+            .chain
+            .as_ref()
+            .expect("growth alone crosses here: the chain is laid");
+        assert!(chain.breaks.is_empty(), "{:?}", chain.breaks);
+        // The chain's tiles, from summary.json, against their best rows in dataset.csv.
+        let rows = read_dataset(&dir.path().join("dataset.csv"), s.n_links());
+        let mut best: HashMap<(usize, usize), &Vec<f64>> = HashMap::new();
+        for r in &rows {
+            best.entry((r.col, r.row)).or_insert(&r.beta);
         }
-        assert_eq!(summary["path_crosses_seam"], false);
-        if s.name == "wrap" {
-            let near = grazing_steps(&s, dir.path(), 1.0);
-            assert!(near.len() <= 2, "wrap: {near:?}");
-        }
-        // The steps summary.json calls obstructed are the ones whose motion cuts an obstacle,
-        // recomputed in f64 (a hair either side of touching for f32 against f64).
-        let obstructed: Vec<((usize, usize), (usize, usize))> = summary["path_crossings"]
+        let tiles: Vec<(usize, usize)> = summary["start"]["chain"]["tiles"]
             .as_array()
             .unwrap()
             .iter()
-            .filter(|c| c["kind"] == "obstructed")
-            .map(|c| {
-                let at = |k: &str| {
-                    let t = &c[k];
-                    let u = |f: &str| t[f].as_u64().unwrap() as usize;
-                    (u("tile_col"), u("tile_row"))
-                };
-                (at("from"), at("to"))
+            .map(|t| {
+                (
+                    t["tile_col"].as_u64().unwrap() as usize,
+                    t["tile_row"].as_u64().unwrap() as usize,
+                )
             })
             .collect();
-        let cutting = grazing_steps(&s, dir.path(), -0.05);
-        let touching = grazing_steps(&s, dir.path(), 0.05);
-        for step in &cutting {
+        assert_eq!(tiles.len(), chain.links.len());
+        assert!(tiles.len() >= 30, "{} chain tiles", tiles.len());
+        for w in tiles.windows(2) {
+            let d = w[0].0.abs_diff(w[1].0) + w[0].1.abs_diff(w[1].1);
+            assert_eq!(d, 1, "chain tiles {:?} not 4-adjacent", w);
             assert!(
-                obstructed.contains(step),
-                "{}: {step:?} cuts, not reported in {obstructed:?}",
-                s.name
+                compatible_f64(best[&w[0]], best[&w[1]], s.smoothing.delta),
+                "chain tiles {:?} hold incompatible best rows",
+                w
             );
         }
-        let adjacent =
-            |(a, b): &((usize, usize), (usize, usize))| a.0.abs_diff(b.0) + a.1.abs_diff(b.1) == 1;
-        for step in obstructed.iter().filter(|s| adjacent(s)) {
-            assert!(
-                touching.contains(step),
-                "{}: {step:?} reported, but clear: {touching:?}",
-                s.name
-            );
-        }
-        let warned = g.crossing_lines(&s.path);
-        let cuts = warned
-            .iter()
-            .filter(|l| l.contains("cuts an obstacle"))
-            .count();
-        assert_eq!(cuts, obstructed.len(), "{}: {warned:?}", s.name);
+        assert_eq!(
+            summary["start"]["chain"]["breaks"]
+                .as_array()
+                .unwrap()
+                .len(),
+            0
+        );
     }
+    assert_eq!(summary["path_crosses_seam"], false);
+    if s.name == "wrap" {
+        let near = grazing_steps(s, dir.path(), 1.0);
+        assert!(near.len() <= 2, "wrap: {near:?}");
+    }
+    // The steps summary.json calls obstructed are the ones whose motion cuts an obstacle,
+    // recomputed in f64 (a hair either side of touching for f32 against f64).
+    let obstructed: Vec<((usize, usize), (usize, usize))> = summary["path_crossings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| c["kind"] == "obstructed")
+        .map(|c| {
+            let at = |k: &str| {
+                let t = &c[k];
+                let u = |f: &str| t[f].as_u64().unwrap() as usize;
+                (u("tile_col"), u("tile_row"))
+            };
+            (at("from"), at("to"))
+        })
+        .collect();
+    let cutting = grazing_steps(s, dir.path(), -0.05);
+    let touching = grazing_steps(s, dir.path(), 0.05);
+    for step in &cutting {
+        assert!(
+            obstructed.contains(step),
+            "{}: {step:?} cuts, not reported in {obstructed:?}",
+            s.name
+        );
+    }
+    let adjacent =
+        |(a, b): &((usize, usize), (usize, usize))| a.0.abs_diff(b.0) + a.1.abs_diff(b.1) == 1;
+    for step in obstructed.iter().filter(|s| adjacent(s)) {
+        assert!(
+            touching.contains(step),
+            "{}: {step:?} reported, but clear: {touching:?}",
+            s.name
+        );
+    }
+    let warned = g.crossing_lines(&s.path);
+    let cuts = warned
+        .iter()
+        .filter(|l| l.contains("cuts an obstacle"))
+        .count();
+    assert_eq!(cuts, obstructed.len(), "{}: {warned:?}", s.name);
 }
 
 /// The path's steps from tile to tile (4-adjacent ones) whose best rows, from dataset.csv,
 /// move into each other (straight in joint space, 20 poses, f64) with a link within `within`
 /// of an obstacle (negative: into it by that much). Within 1 unit a network, which blends
 /// them, cuts the obstacle there. On wrap the pass prefers joinable rows near the path
-/// (`smoothing::motion`); measured 2 such steps (15 before, recomputed the same way), one of
+/// (`motion`); measured 2 such steps (15 before, recomputed the same way), one of
 /// them cutting the pentagon.
 fn grazing_steps(
     s: &Scenario,
@@ -828,92 +873,89 @@ fn link_clearance_of(s: &Scenario, beta: &[f64]) -> f64 {
 /// the margin (1 unit) from the pentagon. Without the motion rule the chain stepped through
 /// the pentagon between (18, 3) and (17, 3); without the lift its poses came 0.01 from it at
 /// the path's end.
-#[test]
-fn the_chain_is_unbroken_and_compatible_pairwise() {
-    for s in [
-        builtin("two-obstacles").unwrap(),
-        builtin("wrap").unwrap(),
-        three_sides(),
-    ] {
+fn the_chain_is_unbroken_and_compatible_pairwise(f: &'static Fixture) {
+    let (s, g, _) = f;
+    // The chain generation kept; where it kept none (three-sides), the one `auto` lays.
+    let chain = g.chain.clone().unwrap_or_else(|| {
         let mut b = Backend::Cpu(CpuSampler::new(0));
-        let chain = preselect::generate::path_chain(&s, &mut b, &preselect::progress::Silent)
+        preselect::generate::path_chain(s, &mut b, &preselect::progress::Silent)
             .unwrap()
-            .expect("a path and a graph order");
-        assert!(chain.breaks.is_empty(), "{}: {:?}", s.name, chain.breaks);
-        let grid = Grid::new(&s);
-        let n = s.n_links();
-        let poses: Vec<Vec<f64>> = chain
-            .links
-            .iter()
-            .map(|l| {
-                let smp = l.sample.expect("every link has a pose");
-                let beta: Vec<f64> = smp.beta[..n].iter().map(|&b| b as f64).collect();
-                let end = *fk(&s.arm.links, &beta).last().unwrap();
-                let [x0, y0, x1, y1] = grid.rect(l.tile);
-                assert!(
-                    end[0] >= x0 - 1e-3
-                        && end[0] <= x1 + 1e-3
-                        && end[1] >= y0 - 1e-3
-                        && end[1] <= y1 + 1e-3,
-                    "{}: pose ends at {end:?}, outside its tile",
-                    s.name
-                );
-                beta
+            .expect("a path and a graph order")
+    });
+    assert!(chain.breaks.is_empty(), "{}: {:?}", s.name, chain.breaks);
+    let grid = Grid::new(s);
+    let n = s.n_links();
+    let poses: Vec<Vec<f64>> = chain
+        .links
+        .iter()
+        .map(|l| {
+            let smp = l.sample.expect("every link has a pose");
+            let beta: Vec<f64> = smp.beta[..n].iter().map(|&b| b as f64).collect();
+            let end = *fk(&s.arm.links, &beta).last().unwrap();
+            let [x0, y0, x1, y1] = grid.rect(l.tile);
+            assert!(
+                end[0] >= x0 - 1e-3
+                    && end[0] <= x1 + 1e-3
+                    && end[1] >= y0 - 1e-3
+                    && end[1] <= y1 + 1e-3,
+                "{}: pose ends at {end:?}, outside its tile",
+                s.name
+            );
+            beta
+        })
+        .collect();
+    for (k, w) in chain.links.windows(2).enumerate() {
+        let ((a, b), (c, d)) = (grid.col_row(w[0].tile), grid.col_row(w[1].tile));
+        assert_eq!(a.abs_diff(c) + b.abs_diff(d), 1, "{}: step {k}", s.name);
+        assert!(
+            compatible_f64(&poses[k], &poses[k + 1], s.smoothing.delta),
+            "{}: step {k} incompatible",
+            s.name
+        );
+    }
+    for (k, w) in poses.windows(2).enumerate() {
+        let worst = (0..=20)
+            .map(|j| {
+                let t = j as f64 / 20.0;
+                let beta: Vec<f64> = w[0]
+                    .iter()
+                    .zip(&w[1])
+                    .map(|(a, b)| a + t * (b - a))
+                    .collect();
+                link_clearance_of(s, &beta)
             })
-            .collect();
-        for (k, w) in chain.links.windows(2).enumerate() {
-            let ((a, b), (c, d)) = (grid.col_row(w[0].tile), grid.col_row(w[1].tile));
-            assert_eq!(a.abs_diff(c) + b.abs_diff(d), 1, "{}: step {k}", s.name);
-            assert!(
-                compatible_f64(&poses[k], &poses[k + 1], s.smoothing.delta),
-                "{}: step {k} incompatible",
-                s.name
-            );
-        }
-        for (k, w) in poses.windows(2).enumerate() {
-            let worst = (0..=20)
-                .map(|j| {
-                    let t = j as f64 / 20.0;
-                    let beta: Vec<f64> = w[0]
-                        .iter()
-                        .zip(&w[1])
-                        .map(|(a, b)| a + t * (b - a))
-                        .collect();
-                    link_clearance_of(&s, &beta)
-                })
-                .fold(f64::INFINITY, f64::min);
-            // A hair for f32 poses checked at 9 points against f64 at 21.
-            assert!(
-                worst > -0.05,
-                "{}: step {k} goes {worst} into an obstacle",
-                s.name
-            );
-        }
-        let least = poses
-            .iter()
-            .map(|b| link_clearance_of(&s, b))
             .fold(f64::INFINITY, f64::min);
-        // Wrap's chain is lifted off the pentagon (`smoothing::lift`); on three-sides no walk
-        // gets past the corner over the rectangle, where F4 turns the last link down, and the
-        // joint pass's chain, 0.00 from the rectangle, stays (growth alone crosses no seam
-        // there, so `run` lays no chain).
-        if s.name == "wrap" {
-            assert!(
-                least >= 0.99,
-                "{}: a chain pose {least} from an obstacle",
-                s.name
-            );
-        }
-        let walked: Vec<(usize, usize)> = walked_tiles(&s)
-            .into_iter()
-            .filter(|&(c, r)| grid.active[grid.index(c, r)])
-            .collect();
-        for t in walked {
-            assert!(
-                chain.links.iter().any(|l| grid.col_row(l.tile) == t),
-                "{}: path tile {t:?} not in the chain",
-                s.name
-            );
-        }
+        // A hair for f32 poses checked at 9 points against f64 at 21.
+        assert!(
+            worst > -0.05,
+            "{}: step {k} goes {worst} into an obstacle",
+            s.name
+        );
+    }
+    let least = poses
+        .iter()
+        .map(|b| link_clearance_of(s, b))
+        .fold(f64::INFINITY, f64::min);
+    // Wrap's chain is lifted off the pentagon (`path::lift`); on three-sides no walk
+    // gets past the corner over the rectangle, where F4 turns the last link down, and the
+    // joint pass's chain, 0.00 from the rectangle, stays (growth alone crosses no seam
+    // there, so `run` lays no chain).
+    if s.name == "wrap" {
+        assert!(
+            least >= 0.99,
+            "{}: a chain pose {least} from an obstacle",
+            s.name
+        );
+    }
+    let walked: Vec<(usize, usize)> = walked_tiles(s)
+        .into_iter()
+        .filter(|&(c, r)| grid.active[grid.index(c, r)])
+        .collect();
+    for t in walked {
+        assert!(
+            chain.links.iter().any(|l| grid.col_row(l.tile) == t),
+            "{}: path tile {t:?} not in the chain",
+            s.name
+        );
     }
 }

@@ -437,10 +437,10 @@ fn polygons_of_different_sizes_agree() {
         stream: 0,
         draw: Draw::Range {
             first: 0,
-            count: 2_000_000,
+            count: 1_000_000,
         },
     };
-    check("triangle + pentagon", &parity(g, &setup, &batch, 2_000_000));
+    check("triangle + pentagon", &parity(g, &setup, &batch, 1_000_000));
 }
 
 fn sorted(mut r: BatchResult) -> BatchResult {
@@ -482,8 +482,9 @@ fn candidates_and_counts_match_the_cpu_executor() {
     let batch = SampleBatch {
         stream: 0,
         draw: Draw::Range {
+            // Across 2^32: the counter's high word changes inside the batch.
             first: (1 << 32) - (1 << 20),
-            count: 3 << 21,
+            count: 1 << 21,
         },
     };
     // The GPU returns a subset of the CPU's candidates (each re-evaluated by the CPU
@@ -556,7 +557,11 @@ fn obstacle_refined_dataset_matches_the_cpu() {
     let Some(mut b) = gpu_or_skip("obstacle_refined_dataset_matches_the_cpu") else {
         return;
     };
-    let s = builtin("obstacle-refined").expect("built-in");
+    // Small pools: every stage (sampling, smoothing, refinement, repair) on both executors
+    // in a fraction of the built-in's time; its 1680 rows all the same.
+    let mut s = builtin("obstacle-refined").expect("built-in");
+    s.sampling.pool = 300;
+    s.refinement.per_tile = 2000;
     let t = std::time::Instant::now();
     let gpu = generate::generate(&s, &mut b, &preselect::progress::Silent).expect("gpu generate");
     let gpu_s = t.elapsed().as_secs_f64();

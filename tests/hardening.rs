@@ -2,7 +2,10 @@
 //! each a test that failed before its fix. Numbers refer to the issue's items.
 
 mod common;
-use common::{assert_refused, bin, generate_cmd, generate_into, names, show, signal, spawn_paused};
+use common::{
+    assert_refused, bin, generate_cmd, generate_into, names, show, signal, small_obstacle,
+    spawn_paused,
+};
 
 use preselect::progress::Stage;
 use std::path::Path;
@@ -53,7 +56,7 @@ fn a_scenario_name_is_not_a_path() {
         .args(["generate", "-q", "--backend", "cpu", "--scenario", "s.toml"])
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(2));
+    assert_refused(&out, &["name"]);
     assert!(!dir.path().join("../../escaped").exists());
     assert!(!dir.path().join("outputs").exists());
 }
@@ -167,13 +170,8 @@ fn refinement_is_bounded_by_rounds_and_the_budget() {
 
 // ---- the output folder: replaced as a set, never half-written, one writer at a time ----
 
-/// `obstacle` with small pools: `run` end to end in about two seconds.
-fn small(dir: &Path) -> std::path::PathBuf {
-    let f = dir.join("small.toml");
-    std::fs::write(&f, show("obstacle").replace("pool = 5000", "pool = 300")).unwrap();
-    f
-}
-
+/// `run` quietly on the CPU, as small as the folder's tests allow: BR only, 30 epochs, no
+/// area check.
 fn run_into(scenario: &Path, out: &Path, extra: &[&str]) -> Command {
     let mut c = bin();
     c.args([
@@ -183,6 +181,10 @@ fn run_into(scenario: &Path, out: &Path, extra: &[&str]) -> Command {
         "cpu",
         "--epochs",
         "30",
+        "--methods",
+        "br",
+        "--area-targets",
+        "0",
         "--scenario",
     ])
     .arg(scenario)
@@ -220,9 +222,9 @@ fn siblings(out: &Path) -> Vec<String> {
 #[test]
 fn the_output_folder_is_replaced_as_a_set() {
     let dir = tempfile::tempdir().unwrap();
-    let s = small(dir.path());
+    let s = small_obstacle();
     let out = dir.path().join("out");
-    let first = run_into(&s, &out, &["--runs", "3"]).output().unwrap();
+    let first = run_into(s, &out, &["--runs", "3"]).output().unwrap();
     assert!(
         first.status.success(),
         "{}",
@@ -231,7 +233,7 @@ fn the_output_folder_is_replaced_as_a_set() {
     assert!(out.join("net-br-3.json").exists());
     let before = snapshot(&out);
     // 60 tiles x keep 10 = 600 rows at most, fewer than 2007 parameters: refused before work.
-    let refused = run_into(&s, &out, &["--runs", "1", "--seed", "5", "--hidden", "200"])
+    let refused = run_into(s, &out, &["--runs", "1", "--seed", "5", "--hidden", "200"])
         .output()
         .unwrap();
     assert_refused(&refused, &["--hidden 200", "2007 parameters"]);
@@ -240,7 +242,7 @@ fn the_output_folder_is_replaced_as_a_set() {
         "the refused run touched the folder"
     );
     // A rerun with fewer runs: its folder has no net-br-3.json from the first.
-    let rerun = run_into(&s, &out, &["--runs", "2"]).output().unwrap();
+    let rerun = run_into(s, &out, &["--runs", "2"]).output().unwrap();
     assert!(
         rerun.status.success(),
         "{}",
@@ -251,7 +253,7 @@ fn the_output_folder_is_replaced_as_a_set() {
         "a stale network survived"
     );
     assert!(out.join("net-br-2.json").exists());
-    assert_eq!(siblings(&out), ["out", "small.toml"]);
+    assert_eq!(siblings(&out), ["out"]);
 }
 
 /// 1, 2: an interrupt at any stage of `run` leaves the previous complete folder, no staging
@@ -259,9 +261,9 @@ fn the_output_folder_is_replaced_as_a_set() {
 #[test]
 fn an_interrupt_at_any_stage_leaves_the_previous_folder() {
     let dir = tempfile::tempdir().unwrap();
-    let s = small(dir.path());
+    let s = small_obstacle();
     let out = dir.path().join("out");
-    let first = run_into(&s, &out, &["--runs", "1"]).output().unwrap();
+    let first = run_into(s, &out, &["--runs", "1"]).output().unwrap();
     assert!(first.status.success());
     let before = snapshot(&out);
     for (stage, sig, code) in [
@@ -270,7 +272,7 @@ fn an_interrupt_at_any_stage_leaves_the_previous_folder() {
         (Stage::Figures.name(), "TERM", 143),
         ("commit", "INT", 130),
     ] {
-        let mut c = run_into(&s, &out, &["--runs", "1", "--seed", "9"]);
+        let mut c = run_into(s, &out, &["--runs", "1", "--seed", "9"]);
         let paused = spawn_paused(&mut c, stage, "60");
         // The staging folder exists while the run is held.
         assert!(
@@ -285,7 +287,7 @@ fn an_interrupt_at_any_stage_leaves_the_previous_folder() {
             "{rest}"
         );
         assert!(snapshot(&out) == before, "{stage}: the folder changed");
-        assert_eq!(siblings(&out), ["out", "small.toml"], "{stage}");
+        assert_eq!(siblings(&out), ["out"], "{stage}");
     }
 }
 
@@ -344,7 +346,7 @@ fn dataset(dir: &Path) -> std::path::PathBuf {
     let out = dir.join("gen");
     let g = bin()
         .args(["generate", "-q", "--backend", "cpu", "-s"])
-        .arg(small(dir))
+        .arg(small_obstacle())
         .arg("--out")
         .arg(&out)
         .output()
@@ -449,9 +451,9 @@ fn duplicates_and_zero_repeats() {
         ])
         .output()
         .unwrap();
-    assert_refused(&out, &["--methods names br twice"]);
+    assert_refused(&out, &["--methods br,br: names br twice"]);
     let out = bin().args(["bench", "--repeats", "0"]).output().unwrap();
-    assert_refused(&out, &["--repeats must be at least 1"]);
+    assert_refused(&out, &["--repeats 0: must be at least 1"]);
     assert!(out.stdout.is_empty(), "no table");
 }
 
@@ -465,13 +467,7 @@ fn unwritable_output_is_bad_input_everywhere() {
     std::fs::write(&blocker, "").unwrap();
     let started = std::time::Instant::now();
     let t = train(&data, &blocker.join("out"), &[]);
-    assert_eq!(
-        t.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&t.stderr)
-    );
-    assert!(String::from_utf8_lossy(&t.stderr).contains("cannot create output folder"));
+    assert_refused(&t, &["cannot create output folder"]);
     assert!(
         started.elapsed().as_secs() < 20,
         "found only after training"
@@ -485,12 +481,7 @@ fn unwritable_output_is_bad_input_everywhere() {
         .arg(blocker.join("out"))
         .output()
         .unwrap();
-    assert_eq!(
-        e.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&e.stderr)
-    );
+    assert_refused(&e, &["output folder"]);
 }
 
 /// 14: each message names its option or field and says what to do.
@@ -506,7 +497,7 @@ fn messages_name_the_option_or_field() {
             .args(["-q", "--out", "/nonexistent/never"])
             .output()
             .unwrap();
-        assert_refused(&out, &[&format!("{opt} must be at least 1")]);
+        assert_refused(&out, &[&format!("{opt} 0: must be at least 1")]);
     }
     assert_toml_refused(
         &with("tile = 10.0", "tile = 500.0"),
@@ -799,11 +790,11 @@ fn weights_and_margins_are_bounded() {
     for (args, needle) in [
         (
             vec!["--position-weight", "1e300"],
-            "--position-weight must be a number in [0, 1000]",
+            "--position-weight 1e300: must be a number in [0, 1000]",
         ),
         (
             vec!["--position-weight", "20", "--clearance-weight", "1e300"],
-            "--clearance-weight must be a number in [0, 1000]",
+            "--clearance-weight 1e300: must be a number in [0, 1000]",
         ),
         (
             vec![
@@ -818,14 +809,14 @@ fn weights_and_margins_are_bounded() {
         ),
         (
             vec!["--clearance-margin", "nan"],
-            "--clearance-margin must be a finite length > 0",
+            "--clearance-margin NaN: must be a finite length > 0",
         ),
     ] {
         let mut a = args.clone();
         a.extend(["--scenario", "obstacle"]);
         let t = train(&data, &out, &a);
         assert_refused(&t, &[needle]);
-        let r = run_into(&small(dir.path()), &dir.path().join("run"), &args)
+        let r = run_into(small_obstacle(), &dir.path().join("run"), &args)
             .output()
             .unwrap();
         assert_refused(&r, &[needle]);
@@ -940,7 +931,7 @@ fn view_checks_the_run_folder() {
 fn train_refuses_a_run_folder() {
     let dir = tempfile::tempdir().unwrap();
     let run = dir.path().join("run");
-    let r = run_into(&small(dir.path()), &run, &["--runs", "1"])
+    let r = run_into(small_obstacle(), &run, &["--runs", "1"])
         .output()
         .unwrap();
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
@@ -971,7 +962,7 @@ fn the_lock_is_named_when_it_is_the_problem() {
 fn a_description_is_escaped_and_a_bad_network_named_once() {
     let dir = tempfile::tempdir().unwrap();
     let f = dir.path().join("html.toml");
-    let text = std::fs::read_to_string(small(dir.path())).unwrap();
+    let text = std::fs::read_to_string(small_obstacle()).unwrap();
     let description = "description = \"<b>bold</b> <!-- never closed & *stars*\"";
     let text = text
         .lines()

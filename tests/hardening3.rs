@@ -4,7 +4,7 @@
 //! Each test failed before its fix; numbers refer to the items.
 
 mod common;
-use common::{assert_refused, bin, generate_into, names, show, signal, spawn_paused};
+use common::{assert_refused, bin, generate_into, names, signal, small_obstacle, spawn_paused};
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -469,8 +469,7 @@ fn view_checks_its_default_page_up_front() {
 #[test]
 fn a_run_into_a_fresh_folder_still_writes_its_page() {
     let dir = tempfile::tempdir().unwrap();
-    let s = dir.path().join("small.toml");
-    std::fs::write(&s, show("obstacle").replace("pool = 5000", "pool = 300")).unwrap();
+    let s = small_obstacle();
     let out = dir.path().join("run");
     let r = bin()
         .args([
@@ -484,7 +483,7 @@ fn a_run_into_a_fresh_folder_still_writes_its_page() {
             "1",
             "--scenario",
         ])
-        .arg(&s)
+        .arg(s)
         .arg("--out")
         .arg(&out)
         .output()

@@ -207,14 +207,14 @@ fn large_numbers_print_short_in_refusals() {
             ])
             .output()
             .unwrap();
-        let line = assert_refused(&out, &[option, "not 1e300"]);
+        let line = assert_refused(&out, &[&format!("{option} 1e300: ")]);
         assert!(line.len() < 200, "{line}");
     }
     let out = bin()
         .args(["bench", "-q", "-s", "obstacle", "--seconds=-1e300"])
         .output()
         .unwrap();
-    assert_refused(&out, &["--seconds", "not -1e300"]);
+    assert_refused(&out, &["--seconds -1e300: "]);
     let out = solve(dir.path(), 2048, &["--path", "0,80", "--step=-1e300"]);
     assert_refused(&out, &["--step -1e300"]);
     // A dataset's end point beyond 1e6.

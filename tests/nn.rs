@@ -918,13 +918,14 @@ fn cli_trains_with_the_end_point_term_on_the_links_of_a_scenario() {
     let o = run(&["--position-weight", "3"]);
     let err = assert_refused(&o, &[]);
     assert!(
-        err.contains("--position-weight 3") && err.contains("--scenario"),
+        err.contains("--position-weight 3: needs the arm's link lengths")
+            && err.contains("give the scenario the dataset was generated for"),
         "{err}"
     );
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     for bad in ["-1", "NaN"] {
         let o = run(&["--scenario", "free", "--position-weight", bad]);
-        assert_refused(&o, &["--position-weight must be"]);
+        assert_refused(&o, &[&format!("--position-weight {bad}: must be")]);
     }
 
     let o = run(&[
@@ -998,7 +999,7 @@ fn cli_bad_input_exits_with_code_2() {
     assert_refused(&o, &["fewer than the 197 parameters"]);
 
     let o = preselect(&["train", "--data", &csv, "--method", "br", "--validation"]);
-    assert_eq!(o.status.code(), Some(2));
+    assert_refused(&o, &["--validation: does not apply to br"]);
 
     // A 2-output network on a 7-link scenario.
     let two = dir.path().join("two.csv");
@@ -1029,7 +1030,7 @@ fn cli_bad_input_exits_with_code_2() {
     ]);
     assert_refused(&o, &["7 links"]);
     let o = preselect(&["eval", "--net", "missing.json", "--scenario", "obstacle"]);
-    assert_eq!(o.status.code(), Some(2));
+    assert_refused(&o, &["missing.json"]);
 }
 
 /// Poses of a 7-link arm with every angle moved by up to ±`noise` rad: neighbouring rows
@@ -1185,19 +1186,18 @@ fn cli_trains_with_the_clearance_term_on_the_obstacles_of_a_scenario() {
         preselect(&args)
     };
     let refused = |extra: &[&str], says: &[&str]| {
-        let o = run(extra);
-        assert_eq!(o.status.code(), Some(2), "{extra:?}");
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert!(says.iter().all(|s| err.contains(s)), "{extra:?}: {err}");
-        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        assert_refused(&run(extra), says);
     };
     refused(
         &["--clearance-weight", "5"],
-        &["--clearance-weight 5", "--scenario"],
+        &[
+            "--clearance-weight 5: needs the scenario's obstacles",
+            "give the scenario",
+        ],
     );
     refused(
         &["--scenario", "obstacle", "--clearance-weight", "5"],
-        &["--clearance-weight 5", "--position-weight > 0"],
+        &["--clearance-weight 5: needs an end-point weight > 0"],
     );
     for bad in ["-1", "NaN"] {
         refused(
@@ -1209,7 +1209,7 @@ fn cli_trains_with_the_clearance_term_on_the_obstacles_of_a_scenario() {
                 "--clearance-weight",
                 bad,
             ],
-            &["--clearance-weight must be"],
+            &[&format!("--clearance-weight {bad}: must be")],
         );
     }
     refused(
@@ -1223,7 +1223,7 @@ fn cli_trains_with_the_clearance_term_on_the_obstacles_of_a_scenario() {
             "--clearance-margin",
             "0",
         ],
-        &["--clearance-margin must be a finite length > 0, not 0"],
+        &["--clearance-margin 0: must be a finite length > 0"],
     );
     let o = run(&[
         "--scenario",

@@ -230,86 +230,96 @@ fn dense_line(stdout: &str) -> [usize; 4] {
 }
 
 /// The coverage scenario with an obstacle in the middle, as shipped, over three seeds:
-/// `run`'s defaults, training seed 4 and sampling seed 2 (issues 10, 11 and 22). The path
-/// crosses no seam at any of them. The chosen network's dense poses along it are all
-/// feasible at the defaults, and at most 6 of the 59 break a rule at the other seeds (the
-/// bound README states: 1 at training seeds 4 to 6, 6 at sampling seed 2, all left of the
-/// obstacle near the path's start); its poses at the dataset rows mostly feasible (718 of
-/// 2030 break a rule without the clearance term, 177 with it at the defaults, under a fifth
-/// at the other seeds). What holds at every seed is
-/// the solver's: each dense point of the path gets an exact pose that breaks no rule.
-#[test]
-fn mid_obstacle_keeps_the_dense_path_feasible_over_seeds() {
-    // (seeds, dense poses with a violation at most, rows with one at most: a fraction 1/k)
-    for (seeds, bound, k) in [
-        (vec![], 0, 8),
-        (vec!["--train-seed", "4"], 6, 5),
-        (vec!["--seed", "2"], 6, 5),
-    ] {
-        let dir = tempfile::tempdir().unwrap();
-        let out = bin()
-            .args([
-                "run",
-                "-q",
-                "--scenario",
-                "mid-obstacle",
-                "--backend",
-                "cpu",
-            ])
-            .args(["--area-targets", "0"])
-            .args(&seeds)
-            .arg("--out")
-            .arg(dir.path())
-            .output()
-            .unwrap();
-        let stdout = String::from_utf8_lossy(&out.stdout);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let [poses, violating, bad_rows, rows] = dense_line(&stdout);
-        assert_eq!(poses, 59, "{seeds:?}: {stdout}");
-        assert!(
-            violating <= bound,
-            "{seeds:?}: {violating} of {poses}: {stdout}"
-        );
-        assert_eq!(rows, 2030);
-        assert!(
-            bad_rows * k < rows,
-            "{seeds:?}: {bad_rows} of {rows} dataset rows: {stdout}"
-        );
-        let summary: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(dir.path().join("summary.json")).unwrap(),
-        )
+/// `run`'s defaults, training seed 4 and sampling seed 2 (issues 10, 11 and 22), one test
+/// each so that they run side by side. The path crosses no seam at any of them. The chosen
+/// network's dense poses along it are all feasible at the defaults, and at most 6 of the 59
+/// break a rule at the other seeds (the bound docs/design.md states: 1 at training
+/// seeds 4 to 6, 6 at sampling seed 2, all left of the obstacle near the path's start); its
+/// poses at the dataset rows mostly feasible (718 of 2030 break a rule without the
+/// clearance term, 177 with it at the defaults, under a fifth at the other seeds). What
+/// holds at every seed is the solver's: each dense point of the path gets an exact pose
+/// that breaks no rule.
+///
+/// `run` of mid-obstacle with `seeds`: at most `bound` dense poses with a violation, fewer
+/// than 1/`k` of the rows with one.
+fn mid_obstacle_at(seeds: &[&str], bound: usize, k: usize) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = bin()
+        .args([
+            "run",
+            "-q",
+            "--scenario",
+            "mid-obstacle",
+            "--backend",
+            "cpu",
+        ])
+        .args(["--area-targets", "0"])
+        .args(seeds)
+        .arg("--out")
+        .arg(dir.path())
+        .output()
         .unwrap();
-        assert_eq!(summary["path_crosses_seam"], false, "{seeds:?}");
-        assert_eq!(summary["coverage_pct"], 100.0, "{seeds:?}");
-        let path: Vec<String> = summary["scenario"]["path"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|p| format!("{},{}", p[0], p[1]))
-            .collect();
-        let solved = bin()
-            .args(["solve", "--quiet", "--step", "2", "--run"])
-            .arg(dir.path())
-            .args(["--path", &path.join(" ")])
-            .output()
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let [poses, violating, bad_rows, rows] = dense_line(&stdout);
+    assert_eq!(poses, 59, "{seeds:?}: {stdout}");
+    assert!(
+        violating <= bound,
+        "{seeds:?}: {violating} of {poses}: {stdout}"
+    );
+    assert_eq!(rows, 2030);
+    assert!(
+        bad_rows * k < rows,
+        "{seeds:?}: {bad_rows} of {rows} dataset rows: {stdout}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
             .unwrap();
-        assert!(solved.status.success());
-        let answers = String::from_utf8(solved.stdout).unwrap();
-        let statuses: Vec<&str> = answers
-            .lines()
-            .skip(1)
-            .map(|l| l.split(',').nth(5).unwrap())
-            .collect();
-        assert!(statuses.len() >= poses, "{}", statuses.len());
-        assert!(
-            statuses.iter().all(|s| *s == "exact"),
-            "{seeds:?}: {statuses:?}"
-        );
-    }
+    assert_eq!(summary["path_crosses_seam"], false, "{seeds:?}");
+    assert_eq!(summary["coverage_pct"], 100.0, "{seeds:?}");
+    let path: Vec<String> = summary["scenario"]["path"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| format!("{},{}", p[0], p[1]))
+        .collect();
+    let solved = bin()
+        .args(["solve", "--quiet", "--step", "2", "--run"])
+        .arg(dir.path())
+        .args(["--path", &path.join(" ")])
+        .output()
+        .unwrap();
+    assert!(solved.status.success());
+    let answers = String::from_utf8(solved.stdout).unwrap();
+    let statuses: Vec<&str> = answers
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(5).unwrap())
+        .collect();
+    assert!(statuses.len() >= poses, "{}", statuses.len());
+    assert!(
+        statuses.iter().all(|s| *s == "exact"),
+        "{seeds:?}: {statuses:?}"
+    );
+}
+
+#[test]
+fn mid_obstacle_at_the_defaults_keeps_the_dense_path_feasible() {
+    mid_obstacle_at(&[], 0, 8);
+}
+
+#[test]
+fn mid_obstacle_at_training_seed_4_keeps_the_dense_path_nearly_feasible() {
+    mid_obstacle_at(&["--train-seed", "4"], 6, 5);
+}
+
+#[test]
+fn mid_obstacle_at_sampling_seed_2_keeps_the_dense_path_nearly_feasible() {
+    mid_obstacle_at(&["--seed", "2"], 6, 5);
 }
 
 /// The clearance options are refused before any work; its default follows the end-point
@@ -324,16 +334,19 @@ fn clearance_options_are_checked_before_any_work() {
         &f,
         &out_dir,
     );
-    assert_refused(&out, &["--clearance-weight 5 needs --position-weight > 0"]);
+    assert_refused(
+        &out,
+        &["--clearance-weight 5: needs an end-point weight > 0"],
+    );
     let out = run(&["-q", "--clearance-margin", "-1"], &f, &out_dir);
     assert_refused(
         &out,
-        &["--clearance-margin must be a finite length > 0, not -1"],
+        &["--clearance-margin -1: must be a finite length > 0"],
     );
     let out = run(&["-q", "--clearance-weight", "inf"], &f, &out_dir);
     assert_refused(
         &out,
-        &["--clearance-weight must be a number in [0, 1000], not inf"],
+        &["--clearance-weight inf: must be a number in [0, 1000]"],
     );
     assert!(!out_dir.exists());
     let out = run(

@@ -503,10 +503,7 @@ fn bad_input_is_refused_in_one_line() {
         let mut all = vec!["--run", run_arg, "--out", out_file.to_str().unwrap()];
         all.extend(args);
         let out = solve_cli(&all, stdin);
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{all:?}: {err}");
-        assert!(err.contains(want), "{all:?}: {err}");
-        assert_eq!(err.lines().count(), 1, "{err}");
+        assert_refused(&out, &[want]);
         assert!(!out_file.exists(), "nothing written on bad input");
     }
     let out = solve_cli(

@@ -38,19 +38,31 @@ pub fn names(dir: &std::path::Path) -> Vec<String> {
     v
 }
 
-/// `generate` of the built-in `obstacle` on the CPU into `out`, quietly, to run or spawn.
+/// The built-in `obstacle` with pools of 300 (600 rows, as the built-in's): a whole
+/// `generate` in about a second, for the tests of folders, links and signals. Written once
+/// per test binary into cargo's scratch folder for integration tests.
+pub fn small_obstacle() -> &'static std::path::Path {
+    static FILE: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
+    FILE.get_or_init(|| {
+        let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"));
+        let f = dir.join("small-obstacle.toml");
+        let text = show("obstacle").replace("pool = 5000", "pool = 300");
+        assert!(text.contains("pool = 300"), "{text}");
+        // Each binary writes its own copy and renames it into place: whole, whoever wins.
+        let tmp = dir.join(format!(".small-obstacle-{}.toml", std::process::id()));
+        std::fs::write(&tmp, text).unwrap();
+        std::fs::rename(&tmp, &f).unwrap();
+        f
+    })
+}
+
+/// `generate` of [`small_obstacle`] on the CPU into `out`, quietly, to run or spawn.
 pub fn generate_cmd(out: &std::path::Path) -> Command {
     let mut c = bin();
-    c.args([
-        "generate",
-        "-q",
-        "--backend",
-        "cpu",
-        "-s",
-        "obstacle",
-        "--out",
-    ])
-    .arg(out);
+    c.args(["generate", "-q", "--backend", "cpu", "-s"])
+        .arg(small_obstacle())
+        .arg("--out")
+        .arg(out);
     c
 }
 
