@@ -98,11 +98,7 @@ pub fn path_crossings(
 mod tests {
     use super::*;
 
-    fn pose(b1: f32) -> Option<Angles> {
-        let mut a = [0.0; crate::scenario::MAX_LINKS];
-        a[0] = b1;
-        Some(a)
-    }
+    use crate::smoothing::first_angle as pose;
 
     #[test]
     fn crossings_name_the_segment_and_need_both_ways_round_a_corner() {

@@ -27,6 +27,15 @@ pub use start::{Score, StartChoice, choose_start};
 
 pub type Angles = [f32; MAX_LINKS];
 
+/// A best pose with first angle `b1` and every other 0, for the tests of seams and
+/// crossings.
+#[cfg(test)]
+pub(crate) fn first_angle(b1: f32) -> Option<Angles> {
+    let mut a = [0.0; MAX_LINKS];
+    a[0] = b1;
+    Some(a)
+}
+
 /// Per joint [lo, hi]: the range a tile's samples were filtered with (SPEC 7's allowed
 /// range), so refinement and repair sample exactly where survivors may lie.
 pub type Bounds = [[f32; 2]; MAX_LINKS];

@@ -47,11 +47,7 @@ pub fn seams(grid: &Grid, best: &[Option<Angles>], n: usize, delta: f64) -> Vec<
 mod tests {
     use super::*;
 
-    fn pose(b1: f32) -> Option<Angles> {
-        let mut a = [0.0; crate::scenario::MAX_LINKS];
-        a[0] = b1;
-        Some(a)
-    }
+    use crate::smoothing::first_angle as pose;
 
     #[test]
     fn a_seam_is_an_adjacent_pair_beyond_delta_and_nothing_else() {
