@@ -120,7 +120,7 @@ fn objective_line(s: &Scenario, w: f64, epochs: usize) -> String {
                 method is the one with the lowest training mse."
             .into();
     }
-    let l = s.arm.links.iter().sum::<f64>() / s.n_links() as f64;
+    let l = s.mean_link();
     format!(
         "Objective: the angles of the rows alone, then {e} more epochs on the angle residuals \
          (rad) plus the end-point residuals w (FK(net(x, y)) - (x, y)) / L with w = {w}, L = {l} \
