@@ -87,6 +87,7 @@ fn summary_json(g: &Generated, s: &Scenario, write_seconds: f64) -> serde_json::
     let mut scenario = serde_json::to_value(s).expect("a scenario serialises");
     scenario["fitness"] = serde_json::to_value(s.fitness()).expect("plain numbers");
     let mut out = GenerationSummary::of(g, s).json_fields();
+    let n_links = s.n_links();
     let rest = serde_json::json!({
         "budget_spent": g.budget_spent,
         "path_crosses_seam": g.path_crosses_seam(),
@@ -98,7 +99,8 @@ fn summary_json(g: &Generated, s: &Scenario, write_seconds: f64) -> serde_json::
             "chain": g.chain.as_ref().map(|c| serde_json::json!({
                 "tiles": c.links.iter().map(|l| {
                     let (col, row) = g.grid.col_row(l.tile);
-                    serde_json::json!({"tile_col": col, "tile_row": row, "segment": l.segment + 1, "piece": l.piece})
+                    let pose = l.sample.map(|c| c.beta[..n_links].to_vec());
+                    serde_json::json!({"tile_col": col, "tile_row": row, "segment": l.segment + 1, "piece": l.piece, "pose": pose})
                 }).collect::<Vec<_>>(),
                 "breaks": c.breaks.iter().map(|b| {
                     let (col, row) = g.grid.col_row(b.tile);

@@ -2,7 +2,7 @@
 //! computation, the smoothing invariant, the paper's counts, and determinism.
 
 use preselect::dataset;
-use preselect::generate::{Generated, generate};
+use preselect::generate::{Generated, StopReason, generate};
 use preselect::sampling::Backend;
 use preselect::sampling::cpu::CpuSampler;
 use preselect::scenario::{Grid, Order, Scenario, Start, builtin};
@@ -506,6 +506,11 @@ fn paper_counts() {
     assert_eq!(g.rows.len(), 1680);
     assert!(g.short_tiles().is_empty());
     assert!(!g.budget_spent, "every pool filled");
+    assert_eq!(g.stop.reason, StopReason::PoolsFull);
+    assert_eq!(
+        (g.stop.reached, g.stop.full, g.stop.least),
+        (240, 240, 5000)
+    );
     let pools = std::fs::read_to_string(dir.path().join("pools.csv")).unwrap();
     // The documented columns, written out here: a change to the writer's header fails.
     assert_eq!(
@@ -958,4 +963,32 @@ fn the_chain_is_unbroken_and_compatible_pairwise(f: &'static Fixture) {
             s.name
         );
     }
+}
+
+/// Our own long arm (16 links of 7, limits of 60 degrees): the pools at the edge of its
+/// reach fill so slowly that the budget of 10^9 samples ran out first, minutes after the
+/// data stopped changing. The stall rule ends generation early, and every reached tile
+/// still holds `keep` rows.
+#[test]
+fn the_stall_rule_ends_a_long_arm_early_with_every_reached_tile_full() {
+    let s = Scenario::from_toml_str(include_str!("scenarios/sixteen-link.toml")).unwrap();
+    let g = run(&s, 0);
+    assert_eq!(g.stop.reason, StopReason::Stalled, "{:?}", g.stop);
+    assert!(
+        g.generation_samples * 5 < s.sampling.budget,
+        "{} of {} samples",
+        g.generation_samples,
+        s.sampling.budget
+    );
+    assert!(
+        g.stop.full < g.stop.reached,
+        "some pools short: {:?}",
+        g.stop
+    );
+    let reached: Vec<_> = g.tiles.iter().filter(|t| t.active && t.reached()).collect();
+    for t in &reached {
+        assert_eq!(t.kept, s.smoothing.keep, "tile ({}, {})", t.col, t.row);
+    }
+    assert_eq!(g.coverage_pct(), 100.0);
+    assert_eq!(g.rows.len(), reached.len() * s.smoothing.keep);
 }

@@ -371,72 +371,133 @@ fn clearance_options_are_checked_before_any_work() {
     assert_eq!((info.position_weight, info.clearance_weight), (0.0, 0.0));
 }
 
-/// A start the user gives is obeyed and questioned: three sides of a floating rectangle,
-/// started at the path's first point, leaves the path crossing seams that `auto`'s chain
-/// does not; stderr and report.md say so, with the given start, the segments and the tile
-/// `auto` would start from, and summary.json records it.
-#[test]
-fn a_given_start_that_auto_beats_is_questioned() {
-    let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/scenarios/three-sides.toml"
-    ))
-    .unwrap()
-    .replace("start = \"auto\"", "start = [-26.0, 45.0]");
-    let scenario = dir.path().join("given-start.toml");
-    std::fs::write(&scenario, text).unwrap();
-    let out_dir = dir.path().join("out");
-    let out = run(
-        &["-q", "--runs", "1", "--methods", "br", "--epochs", "20"],
-        &scenario,
-        &out_dir,
-    );
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stderr}");
-    let line = stderr
+/// The largest path error of the best network of `method` ("br", "lm"), from stdout.
+fn best_path_error(stdout: &str, method: &str) -> f64 {
+    let line = stdout
         .lines()
-        .find(|l| l.contains("leaves the path crossing"))
-        .unwrap_or_else(|| panic!("no question on stderr: {stderr}"));
-    assert!(
-        line.starts_with("warning: the scenario's start (-26, 45) (tile (12, 5))"),
-        "{line}"
+        .find(|l| l.starts_with(&format!("best {method}: ")))
+        .unwrap_or_else(|| panic!("no best {method} line: {stdout}"));
+    let max = line.split("path error max ").nth(1).unwrap();
+    max.split(' ').next().unwrap().parse().unwrap()
+}
+
+/// Our own 10-link arm (links of 15, limits of 90 degrees) started, as a user would, at
+/// the path's first point, left of a floating rectangle: the path's poses are chosen
+/// jointly all the same, through the start's family, so the path crosses no seam, the start
+/// tile's best row is the chain's pose there, and both networks are within table I's
+/// 2.30 %. Before, the given start took the joint choice away, and the rows jumped between
+/// families (174 % on the issue's arm).
+#[test]
+fn a_start_at_the_paths_first_point_gets_the_joint_chain() {
+    let scenario = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/scenarios/ten-link-first-point.toml"
     );
-    assert!(
-        line.contains("`start = \"auto\"` would start from tile"),
-        "{line}"
+    let dir = tempfile::tempdir().unwrap();
+    let out = run(
+        &[
+            "-q",
+            "--runs",
+            "1",
+            "--area-targets",
+            "0",
+            "--backend",
+            "cpu",
+        ],
+        Path::new(scenario),
+        dir.path(),
     );
-    let report = std::fs::read_to_string(out_dir.join("report.md")).unwrap();
-    assert!(
-        report.contains(line.trim_start_matches("warning: ")),
-        "report.md lacks the question"
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
     );
+    assert!(out.status.success(), "{stderr}");
     let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out_dir.join("summary.json")).unwrap())
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
             .unwrap();
-    let q = &summary["start"]["question"];
-    assert_eq!(q["given"], serde_json::json!([-26.0, 45.0]));
-    let segments = q["seam_segments"].as_array().unwrap();
-    assert!(!segments.is_empty());
-    assert!(
-        q["auto_breaks"].as_u64().unwrap() < segments.len() as u64,
-        "{q}"
+    assert_eq!(summary["path_crosses_seam"], false, "{stderr}");
+    let start = &summary["start"];
+    let tile = (
+        start["tile_col"].as_u64().unwrap(),
+        start["tile_row"].as_u64().unwrap(),
     );
-    // Each segment named is one the path crosses a seam on.
-    let crossed: Vec<u64> = summary["path_crossings"]
+    assert_eq!(tile, (10, 4), "the given start's tile, (-40, 40)");
+    assert!(start["auto"].is_null());
+    let chain = &start["chain"];
+    assert_eq!(chain["breaks"].as_array().unwrap().len(), 0, "{chain}");
+    let pose: Vec<f32> = chain["tiles"]
         .as_array()
         .unwrap()
         .iter()
-        .filter(|c| c["kind"] == "seam")
-        .map(|c| c["segment"].as_u64().unwrap())
+        .find(|l| {
+            (
+                l["tile_col"].as_u64().unwrap(),
+                l["tile_row"].as_u64().unwrap(),
+            ) == tile
+        })
+        .expect("the chain passes through the start tile")["pose"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap() as f32)
         .collect();
-    for s in segments {
-        let s = s.as_u64().unwrap();
-        assert!(
-            crossed.contains(&(s - 1)),
-            "segment {s} not among {crossed:?} (0-based)"
-        );
+    assert_eq!(pose.len(), 10);
+    let data = std::fs::read_to_string(dir.path().join("dataset.csv")).unwrap();
+    let first: Vec<f32> = data
+        .lines()
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .find(|f| f[0] == "10" && f[1] == "4")
+        .unwrap()[4..14]
+        .iter()
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert_eq!(first, pose, "the start tile's best row is the chain's pose");
+    for method in ["br", "lm"] {
+        let e = best_path_error(&stdout, method);
+        assert!(e <= 2.30, "best {method}: {e} %: {stdout}");
     }
+    assert!(
+        stdout.contains(
+            "start tile: (10, 4), given by the scenario; the path's poses chosen jointly along"
+        ),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("generation stopped: every pool full"),
+        "{stdout}"
+    );
+    assert_eq!(dense_line(&stdout)[1], 0, "{stdout}");
+    let report = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    assert!(report.contains("| generation stopped | every pool full: "));
+    assert_eq!(summary["stop"]["reason"], "pools_full");
+    // What the start still changes, off the path, is questioned: stderr, report.md and
+    // summary.json agree, and say what the chain did on the path.
+    let line = stderr
+        .lines()
+        .find(|l| l.starts_with("warning: the scenario's start (-40, 40) (tile (10, 4)): "))
+        .unwrap_or_else(|| panic!("no question: {stderr}"));
+    assert!(
+        line.contains("the path's poses were chosen jointly along 24 tiles (0 break(s)), and the path crosses 0 seam(s)"),
+        "{line}"
+    );
+    assert!(report.contains(line.trim_start_matches("warning: ")));
+    let q = &start["question"];
+    assert_eq!(q["data"]["components"], summary["components"]);
+    assert_eq!(q["data"]["path_seams"], 0);
+    assert!(q["data"]["off_path_seams"].as_u64() <= summary["seams"].as_u64());
+    let (mine, auto) = (
+        q["first_component"].as_u64().unwrap(),
+        q["auto_first_component"].as_u64().unwrap(),
+    );
+    assert!(mine < auto, "{q}");
+    assert!(
+        line.contains(&format!("holds {mine} tiles, where")),
+        "{line}"
+    );
+    assert!(
+        line.ends_with(&format!("whose first component holds {auto}")),
+        "{line}"
+    );
 }
 
 /// Wrap, as shipped: the path's steps whose rows cut the pentagon between them are named on

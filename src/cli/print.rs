@@ -14,8 +14,13 @@ pub fn generation(g: &Generated, s: &Scenario) {
     }
     let (sc, sr) = g.grid.col_row(g.start);
     let how = match (&g.start_choice, &g.chain) {
-        (_, Some(c)) => format!(
+        (Some(_), Some(c)) => format!(
             "the path's first: its poses chosen jointly along {} tiles, {} break(s)",
+            c.links.len(),
+            c.breaks.len()
+        ),
+        (None, Some(c)) => format!(
+            "given by the scenario; the path's poses chosen jointly along {} tiles, through the family `auto` would start, {} break(s)",
             c.links.len(),
             c.breaks.len()
         ),

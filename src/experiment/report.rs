@@ -42,9 +42,13 @@ fn start_md(g: &Generated) -> String {
         format!("({c}, {row})")
     };
     if let Some(chain) = &g.chain {
+        let (first, family) = match g.start_choice {
+            Some(_) => ("the path's first", "the automatic start"),
+            None => ("given by the scenario", "`auto`'s start"),
+        };
         let _ = writeln!(
             r,
-            "Start tile {}, the path's first: the path's poses were chosen jointly along its {} tiles (one candidate per tile, consecutive ones compatible, summed fitness highest), through the family the automatic start grows; {} break(s), {} repair samples drawn.\n",
+            "Start tile {}, {first}: the path's poses were chosen jointly along its {} tiles (one candidate per tile, consecutive ones compatible, summed fitness highest), through the family {family} grows; {} break(s), {} repair samples drawn.\n",
             at(g.start),
             chain.links.len(),
             chain.breaks.len(),

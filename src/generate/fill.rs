@@ -1,7 +1,9 @@
 //! Generation (SPEC 3): rounds of samples from the joint limits into per-tile pools, until
-//! every active tile's pool is full or the budget is spent.
+//! every active tile's pool is full, more samples stop helping ([`super::stop`]) or the
+//! budget is spent.
 
 use super::GenerateError;
+use super::stop::{Before, Stop, StopReason};
 use crate::progress::Progress;
 use crate::sampling::{Backend, Draw, Params, SampleBatch, Tables, Ticket};
 use crate::scenario::{Grid, Scenario};
@@ -23,11 +25,15 @@ pub fn round_size(k: u32) -> u64 {
 pub(super) struct Filled {
     pub pools: Pools,
     pub drawn: u64,
-    pub budget_spent: bool,
+    pub stop: Stop,
     pub sampling_seconds: f64,
 }
 
 impl Filled {
+    pub fn budget_spent(&self) -> bool {
+        self.stop.reason == StopReason::BudgetSpent
+    }
+
     pub fn pooled(&self) -> Vec<usize> {
         self.pools.pools.iter().map(Pool::len).collect()
     }
@@ -68,7 +74,9 @@ pub(super) fn fill(
     let mut in_flight: VecDeque<(Ticket, u64)> = VecDeque::new();
     let mut next = 0u64;
     let mut round = 0;
-    while drawn < budget && !pools.all_full() {
+    let (keep, cap) = (s.smoothing.keep, s.sampling.pool);
+    let mut stalled = false;
+    while drawn < budget && !pools.all_full() && !stalled {
         if let Err(e) = super::go_on(progress) {
             for (ticket, _) in in_flight {
                 backend.discard(ticket);
@@ -101,8 +109,10 @@ pub(super) fn fill(
             .pop()
             .expect("one result per batch");
         sampling_seconds += t.elapsed().as_secs_f64();
+        let before = Before::of(&pools, keep);
         pools.file(&r);
         drawn += count;
+        stalled = drawn < budget && before.stalled(&pools, keep, cap, count);
         progress.advance(
             drawn,
             &format!("{}/{} tiles full", pools.full_count(), active_tiles),
@@ -112,8 +122,15 @@ pub(super) fn fill(
         backend.discard(ticket);
     }
     progress.finish();
+    let reason = if pools.all_full() {
+        StopReason::PoolsFull
+    } else if stalled {
+        StopReason::Stalled
+    } else {
+        StopReason::BudgetSpent
+    };
     Ok(Filled {
-        budget_spent: !pools.all_full(),
+        stop: Stop::of(reason, &pools, cap),
         pools,
         drawn,
         sampling_seconds,

@@ -80,20 +80,28 @@ impl Generated {
 impl StartQuestion {
     /// One sentence for stderr and report.md.
     pub fn line(&self) -> String {
-        let segments: Vec<String> = self.seam_segments.iter().map(|s| s.to_string()).collect();
+        let d = &self.data;
+        let path = match d.chain {
+            Some(c) => format!(
+                "the path's poses were chosen jointly along {} tiles ({} break(s)), and the path crosses {} seam(s)",
+                c.tiles, c.breaks, d.path_seams
+            ),
+            None => format!("the path crosses {} seam(s)", d.path_seams),
+        };
         format!(
-            "the scenario's start ({}, {}) (tile ({}, {})) leaves the path crossing {} seam(s), on segment(s) {}; `start = \"auto\"` would start from tile ({}, {}) (centre ({}, {})) and choose the path's poses jointly, with {} break(s)",
+            "the scenario's start ({}, {}) (tile ({}, {})): {path}; off the path, the area grown from it has {} component(s) and {} seam(s), and its first component (grown without repair, as `auto` scores starts) holds {} tiles, where `start = \"auto\"` would start from tile ({}, {}) (centre ({}, {})), whose first component holds {}",
             self.given[0],
             self.given[1],
             self.given_tile.0,
             self.given_tile.1,
-            self.seam_segments.len(),
-            segments.join(", "),
+            d.components,
+            d.off_path_seams,
+            self.first_component,
             self.auto_tile.0,
             self.auto_tile.1,
             self.auto_point[0],
             self.auto_point[1],
-            self.auto_breaks
+            self.auto_first_component,
         )
     }
 }

@@ -7,10 +7,12 @@ mod refine;
 mod repair;
 mod select;
 mod start;
+pub mod stop;
 pub mod summary;
 
 pub use fill::{ROUND, round_size};
 pub use select::{Row, Shortfall, TileReport, TileState};
+pub use stop::{Stop, StopReason};
 
 use crate::path::{Chain, Crossing};
 use crate::progress::Progress;
@@ -46,6 +48,8 @@ pub struct Generated {
     /// % of pooled and refinement samples that survived the final smoothing.
     pub final_survival_pct: f64,
     pub budget_spent: bool,
+    /// Why generation stopped, and how full the pools were.
+    pub stop: Stop,
     pub stages: StageSeconds,
     pub seed: u64,
     pub backend: String,
@@ -114,19 +118,40 @@ impl Generated {
     }
 }
 
-/// A start the scenario gives that `auto` beats: the given start left the path crossing
-/// seams, and `auto`'s chain would break fewer times.
+/// A start the scenario gives that `auto` beats on what the start still changes: the path's
+/// poses are chosen jointly from either, but the area grows from the start.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct StartQuestion {
     pub given: [f64; 2],
     pub given_tile: (usize, usize),
-    /// The path segments (1-based) where the data crosses a seam, in path order.
-    pub seam_segments: Vec<usize>,
-    /// The start tile `auto` would choose, and the tile's centre.
+    /// Tiles in the given start's first component, grown over the generation pools without
+    /// repair (as `auto` scores its candidates).
+    pub first_component: usize,
+    /// What the data grown from the given start holds.
+    pub data: GivenData,
+    /// The start tile `auto` would choose, the tile's centre and its first component.
     pub auto_tile: (usize, usize),
     pub auto_point: [f64; 2],
-    /// Where `auto`'s chain along the path would break.
-    pub auto_breaks: usize,
+    pub auto_first_component: usize,
+}
+
+/// What the data grown from a given start holds: the path's poses, the seams the path
+/// crosses, the area's components and its seams off the path.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct GivenData {
+    /// The path's chain, where one was laid.
+    pub chain: Option<ChainOutcome>,
+    /// Seams and unfilled tiles the path crosses.
+    pub path_seams: usize,
+    pub components: usize,
+    pub off_path_seams: usize,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct ChainOutcome {
+    /// Path tiles the chain chose a pose for, and where it broke.
+    pub tiles: usize,
+    pub breaks: usize,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -183,18 +208,8 @@ pub fn generate(
     let selected = select::select(s, &grid, &filled, &refined);
     let start_question = match s.smoothing.start {
         Start::Point(p) if s.smoothing.order != Order::Paper => {
-            let mut segments: Vec<usize> = selected
-                .crossings
-                .iter()
-                .filter(|c| matches!(c, Crossing::Seam { .. }))
-                .map(|c| c.segment() + 1)
-                .collect();
-            segments.dedup();
-            if segments.is_empty() {
-                None
-            } else {
-                start::question(s, &grid, backend, &filled, p, segments, progress)?
-            }
+            let data = GivenData::of(&refined, &selected);
+            start::question(s, &grid, &filled, p, data, progress)
         }
         _ => None,
     };
@@ -214,7 +229,8 @@ pub fn generate(
         feasible_fraction: filled.feasible_total() as f64 / filled.drawn.max(1) as f64,
         survival_pct: refined.survival_pct,
         final_survival_pct: refined.final_survival_pct,
-        budget_spent: filled.budget_spent,
+        budget_spent: filled.budget_spent(),
+        stop: filled.stop,
         stages,
         seed: s.sampling.seed,
         backend: backend.describe(),

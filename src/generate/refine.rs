@@ -56,21 +56,18 @@ pub(super) fn smooth_and_refine(
     out.smoothing_seconds += t.elapsed().as_secs_f64() - out.wall_seconds;
     let mut chain = None;
     let seams = |sm: &Smoothed| path_seams(s, grid, sm, rules.motion);
-    if let Some(c) = &start_choice
-        && rules.order != Order::Paper
+    if rules.order != Order::Paper
         && seams(&out.smoothed) > 0
+        && let Some(family) = family_tile(&rules, filled, start_choice.as_ref())
     {
         // Growth one tile at a time left a seam or an obstructed step on the path: choose the
-        // path's poses jointly and grow from them instead, if that leaves fewer.
+        // path's poses jointly, through the family `auto`'s start grows (whatever the start),
+        // and grow from them instead, if that leaves fewer.
         let t = Instant::now();
         let mut pools = filled.sorted();
-        let ch = path::plan(&rules, &s.path, &mut pools, c.chosen.tile, &mut repair)?;
+        let ch = path::plan(&rules, &s.path, &mut pools, family, &mut repair)?;
         super::go_on(progress)?;
-        if let Some((tile, sample)) = ch.first() {
-            let start = StartPose {
-                tile,
-                pose: Some(sample.beta),
-            };
+        if let Some(start) = chain_start(start, start_choice.is_some(), &ch) {
             let mut second = pass(pools, start, Some(&ch), &mut repair)?;
             super::go_on(progress)?;
             second.smoothing_seconds += t.elapsed().as_secs_f64() - second.wall_seconds;
@@ -96,6 +93,34 @@ pub(super) fn smooth_and_refine(
         sampling_seconds: out.refinement_sampling_seconds + repair.seconds,
         smoothing_seconds: out.smoothing_seconds,
         refinement_seconds: out.refinement_seconds,
+    })
+}
+
+/// The tile whose family the path's chain goes through: `auto`'s start, chosen here for a
+/// start the scenario gives (the chain does not depend on where growth begins). None
+/// without a candidate start.
+fn family_tile(rules: &Rules, filled: &Filled, choice: Option<&StartChoice>) -> Option<usize> {
+    match choice {
+        Some(c) => Some(c.chosen.tile),
+        None => smoothing::choose_start(rules, &filled.sorted()).map(|c| c.chosen.tile),
+    }
+}
+
+/// Where the smoothing starts once `chain` is laid: under `auto`, the chain's first pose;
+/// from a given start, its tile, with the chain's pose there where the path passes through
+/// it (growth from the chain joins a start off the path). None for a chain with no pose.
+fn chain_start(given: StartPose, auto: bool, chain: &Chain) -> Option<StartPose> {
+    let (tile, sample) = chain.first()?;
+    Some(if auto {
+        StartPose {
+            tile,
+            pose: Some(sample.beta),
+        }
+    } else {
+        StartPose {
+            tile: given.tile,
+            pose: chain.pose_in(given.tile).map(|s| s.beta),
+        }
     })
 }
 

@@ -151,7 +151,7 @@ pub(super) fn select(s: &Scenario, grid: &Grid, f: &Filled, r: &Refined) -> Sele
                 Shortfall::NothingFeasible
             } else if sm.pass[t] == TilePass::Emptied {
                 Shortfall::EmptiedBySmoothing
-            } else if f.budget_spent && pooled[t] < s.sampling.pool {
+            } else if f.budget_spent() && pooled[t] < s.sampling.pool {
                 Shortfall::BudgetSpent
             } else {
                 Shortfall::FewCompatible

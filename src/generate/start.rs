@@ -3,14 +3,17 @@
 //! that `auto` beats.
 
 use super::fill::Filled;
+use super::refine::Refined;
 use super::repair::{BackendRepair, RuleTables};
-use super::{GenerateError, StartQuestion};
-use crate::path::{self, Chain};
+use super::select::Selected;
+use super::{ChainOutcome, GenerateError, GivenData, StartQuestion};
+use crate::path::{self, Chain, Crossing};
 use crate::progress::Progress;
 use crate::sampling::{Backend, Params, kernel};
 use crate::scenario::{Grid, Order, Scenario, Start};
 use crate::smoothing::{self, Rules, StartChoice, StartPose};
 use crate::tiles::Sample;
+use std::collections::HashSet;
 
 /// The start: the scenario's point (its tile's best pose), or the best candidate under
 /// `auto` (a tile and the seed of one of its families).
@@ -69,32 +72,78 @@ pub(super) fn auto_chain(
     Ok(Some((c, chain)))
 }
 
-/// Under a start the scenario gives, when the data it grew crosses seams on the path: the
-/// start `auto` would choose, if its chain breaks fewer times. Laid on the generation pools
-/// with a repairer of its own, after the data is made, so the data does not depend on it.
+/// The fewest tiles by which `auto`'s first component must outgrow a given start's for the
+/// question to be put (and at least one active tile in 20).
+const QUESTION_MARGIN: usize = 1;
+
+/// Under a start the scenario gives, where the data it grew is not one seamless component:
+/// the start `auto` would choose, where its first component (grown over the generation
+/// pools without repair, as `auto` scores starts) holds clearly more tiles than the given
+/// start's. The path's poses are chosen jointly from
+/// either start; what the start still changes is what grows off the path. Asked after the
+/// data is made, so the data does not depend on it.
 pub(super) fn question(
     s: &Scenario,
     grid: &Grid,
-    backend: &mut Backend,
     filled: &Filled,
     given: [f64; 2],
-    seam_segments: Vec<usize>,
+    data: GivenData,
     progress: &dyn Progress,
-) -> Result<Option<StartQuestion>, GenerateError> {
-    let Some((c, chain)) = auto_chain(s, grid, backend, filled, progress)? else {
-        return Ok(None);
-    };
-    if chain.breaks.len() >= seam_segments.len() {
-        return Ok(None);
+) -> Option<StartQuestion> {
+    let mut params = Params::new(s, grid, s.sampling.seed);
+    params.flags |= kernel::FLAG_F6;
+    let tables = RuleTables::new(s, grid, &params);
+    let rules = tables.rules(s, grid, progress);
+    let pools = filled.sorted();
+    let tile = grid.tile_of(given[0], given[1]).expect("validated start");
+    let auto = smoothing::choose_start(&rules, &pools)?.chosen;
+    let mine = smoothing::start::score_of(&rules, &pools, tile);
+    let whole = data.components == 1 && data.off_path_seams == 0;
+    if whole
+        || auto.tile == tile
+        || auto.tiles < mine.tiles + QUESTION_MARGIN.max(grid.active_count() / 20)
+    {
+        return None;
     }
-    let tile = c.chosen.tile;
-    let r = grid.rect(tile);
-    Ok(Some(StartQuestion {
+    let r = grid.rect(auto.tile);
+    Some(StartQuestion {
         given,
-        given_tile: grid.col_row(grid.tile_of(given[0], given[1]).expect("validated start")),
-        seam_segments,
-        auto_tile: grid.col_row(tile),
+        given_tile: grid.col_row(tile),
+        first_component: mine.tiles,
+        data,
+        auto_tile: grid.col_row(auto.tile),
         auto_point: [(r[0] + r[2]) / 2.0, (r[1] + r[3]) / 2.0],
-        auto_breaks: chain.breaks.len(),
-    }))
+        auto_first_component: auto.tiles,
+    })
+}
+
+impl GivenData {
+    /// What the selected data grown from a given start holds.
+    pub(super) fn of(refined: &Refined, selected: &Selected) -> GivenData {
+        let on_path: HashSet<(usize, usize)> = selected
+            .crossings
+            .iter()
+            .filter_map(|c| match *c {
+                Crossing::Seam { a, b, .. } => Some((a.min(b), a.max(b))),
+                _ => None,
+            })
+            .collect();
+        GivenData {
+            chain: refined.chain.as_ref().map(|c| ChainOutcome {
+                tiles: c.links.len(),
+                breaks: c.breaks.len(),
+            }),
+            path_seams: selected
+                .crossings
+                .iter()
+                .filter(|c| c.breaks_family())
+                .count(),
+            components: refined.smoothed.components(),
+            off_path_seams: selected
+                .seams
+                .iter()
+                .filter(|m| !on_path.contains(&(m.a, m.b)))
+                .count(),
+        }
+    }
 }

@@ -3,7 +3,7 @@
 //! summary.json. Each rendering adds what only it shows (the start's story, the path's
 //! crossings, the scenario), but no number is computed or formatted twice.
 
-use super::Generated;
+use super::{Generated, Stop};
 use crate::scenario::Scenario;
 use std::fmt::Write;
 
@@ -37,6 +37,8 @@ pub struct GenerationSummary {
     pub coverage_pct: f64,
     pub components: usize,
     pub seams: usize,
+    pub stop: Stop,
+    pub pool: usize,
 }
 
 impl GenerationSummary {
@@ -70,11 +72,13 @@ impl GenerationSummary {
             coverage_pct: g.coverage_pct(),
             components: g.components(),
             seams: g.seams.len(),
+            stop: g.stop,
+            pool: s.sampling.pool,
         }
     }
 
     /// The lines printed before the start tile's.
-    pub fn head_lines(&self) -> [String; 4] {
+    pub fn head_lines(&self) -> [String; 5] {
         [
             format!(
                 "scenario {}: {} active tiles, backend {}",
@@ -89,6 +93,7 @@ impl GenerationSummary {
                 self.raw_samples_per_second / 1e6,
                 100.0 * self.feasible_fraction
             ),
+            self.stop.line(self.pool),
             format!(
                 "smoothing: {:.2} % of pooled samples survived the first pass, {:.2} % the last",
                 self.survival_pct, self.final_survival_pct
@@ -153,6 +158,16 @@ impl GenerationSummary {
         );
         let _ = writeln!(
             r,
+            "| generation stopped | {}: {} of {} reached pools full, the emptiest holds {} of {}, {:.1} % filled on average |",
+            self.stop.reason.as_str(),
+            self.stop.full,
+            self.stop.reached,
+            self.stop.least,
+            self.pool,
+            self.stop.mean_fill_pct
+        );
+        let _ = writeln!(
+            r,
             "| survival of the first smoothing | {:.2} % of pooled samples (paper: 1 to 3 %) |",
             self.survival_pct
         );
@@ -203,6 +218,7 @@ impl GenerationSummary {
             "coverage_pct": self.coverage_pct,
             "components": self.components,
             "seams": self.seams,
+            "stop": self.stop,
             "seed": self.seed,
             "backend": self.backend,
         });

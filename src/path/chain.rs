@@ -56,6 +56,15 @@ impl Chain {
             .iter()
             .find_map(|l| l.sample.map(|s| (l.tile, s)))
     }
+
+    /// The pose the chain chose in `tile` (its first visit), if the path passes through it
+    /// and the tile got one.
+    pub fn pose_in(&self, tile: usize) -> Option<Sample> {
+        self.links
+            .iter()
+            .find(|l| l.tile == tile)
+            .and_then(|l| l.sample)
+    }
 }
 
 /// A chain's worth so far: path tiles where it keeps to the preferred family, then summed

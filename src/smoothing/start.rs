@@ -59,6 +59,11 @@ pub fn choose_start(rules: &Rules, pools: &[Vec<Sample>]) -> Option<StartChoice>
     })
 }
 
+/// How a start at `tile` scores, as a candidate would.
+pub fn score_of(rules: &Rules, pools: &[Vec<Sample>], tile: usize) -> Score {
+    score(rules, pools, tile, centroid(rules))
+}
+
 /// Every path tile, and a lattice of others about 20 strong, that hold a sample.
 fn candidates(rules: &Rules, pools: &[Vec<Sample>]) -> Vec<usize> {
     let grid = rules.grid;
