@@ -96,6 +96,7 @@ fn summary_json(g: &Generated, s: &Scenario, write_seconds: f64) -> serde_json::
             "tile_col": g.grid.col_row(g.start).0,
             "tile_row": g.grid.col_row(g.start).1,
             "auto": g.start_choice,
+            "seeded_from_chain": g.start_seeded,
             "chain": g.chain.as_ref().map(|c| serde_json::json!({
                 "tiles": c.links.iter().map(|l| {
                     let (col, row) = g.grid.col_row(l.tile);

@@ -383,10 +383,10 @@ fn best_path_error(stdout: &str, method: &str) -> f64 {
 
 /// Our own 10-link arm (links of 15, limits of 90 degrees) started, as a user would, at
 /// the path's first point, left of a floating rectangle: the path's poses are chosen
-/// jointly all the same, through the start's family, so the path crosses no seam, the start
-/// tile's best row is the chain's pose there, and both networks are within table I's
-/// 2.30 %. Before, the given start took the joint choice away, and the rows jumped between
-/// families (174 % on the arm).
+/// jointly all the same, through the family `auto` would start, the start tile is grown
+/// from the chain's pose there (its best row), the path crosses no seam, and both networks
+/// are within table I's 2.30 %. Before, the given start took the joint choice away: the
+/// path crossed a seam and the best BR network missed it by 5.65 %.
 #[test]
 fn a_start_at_the_paths_first_point_gets_the_joint_chain() {
     let scenario = concat!(
@@ -423,6 +423,9 @@ fn a_start_at_the_paths_first_point_gets_the_joint_chain() {
     );
     assert_eq!(tile, (10, 4), "the given start's tile, (-40, 40)");
     assert!(start["auto"].is_null());
+    // Growth from the chain's pose in the start tile crossed no seam, so the chain gave
+    // the start its pose and was not laid.
+    assert_eq!(start["seeded_from_chain"], true);
     let chain = &start["chain"];
     assert_eq!(chain["breaks"].as_array().unwrap().len(), 0, "{chain}");
     let pose: Vec<f32> = chain["tiles"]
@@ -458,7 +461,7 @@ fn a_start_at_the_paths_first_point_gets_the_joint_chain() {
     }
     assert!(
         stdout.contains(
-            "start tile: (10, 4), given by the scenario; the path's poses chosen jointly along"
+            "start tile: (10, 4), given by the scenario, grown from the pose the path's chain chose there (chosen jointly along 24 tiles"
         ),
         "{stdout}"
     );
@@ -477,7 +480,7 @@ fn a_start_at_the_paths_first_point_gets_the_joint_chain() {
         .find(|l| l.starts_with("warning: the scenario's start (-40, 40) (tile (10, 4)): "))
         .unwrap_or_else(|| panic!("no question: {stderr}"));
     assert!(
-        line.contains("the path's poses were chosen jointly along 24 tiles (0 break(s)), and the path crosses 0 seam(s)"),
+        line.contains("the path's poses were chosen jointly along 24 tiles (0 break(s); the start grown from the chain's pose there), and the path crosses 0 seam(s)"),
         "{line}"
     );
     assert!(report.contains(line.trim_start_matches("warning: ")));

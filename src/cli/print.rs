@@ -19,6 +19,11 @@ pub fn generation(g: &Generated, s: &Scenario) {
             c.links.len(),
             c.breaks.len()
         ),
+        (None, Some(c)) if g.start_seeded => format!(
+            "given by the scenario, grown from the pose the path's chain chose there (chosen jointly along {} tiles, through the family `auto` would start, {} break(s); not laid)",
+            c.links.len(),
+            c.breaks.len()
+        ),
         (None, Some(c)) => format!(
             "given by the scenario; the path's poses chosen jointly along {} tiles, through the family `auto` would start, {} break(s)",
             c.links.len(),

@@ -54,6 +54,12 @@ fn start_md(g: &Generated) -> String {
             chain.breaks.len(),
             chain.drawn
         );
+        if g.start_seeded {
+            let _ = writeln!(
+                r,
+                "The chain was not laid: the given start's tile was grown from the chain's pose there, which left fewer seams on the path.\n"
+            );
+        }
     }
     match &g.start_choice {
         Some(c) => {

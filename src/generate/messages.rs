@@ -83,8 +83,15 @@ impl StartQuestion {
         let d = &self.data;
         let path = match d.chain {
             Some(c) => format!(
-                "the path's poses were chosen jointly along {} tiles ({} break(s)), and the path crosses {} seam(s)",
-                c.tiles, c.breaks, d.path_seams
+                "the path's poses were chosen jointly along {} tiles ({} break(s); {}), and the path crosses {} seam(s)",
+                c.tiles,
+                c.breaks,
+                if c.laid {
+                    "laid before the area grew"
+                } else {
+                    "the start grown from the chain's pose there"
+                },
+                d.path_seams
             ),
             None => format!("the path crosses {} seam(s)", d.path_seams),
         };

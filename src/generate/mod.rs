@@ -60,9 +60,12 @@ pub struct Generated {
     /// The start tile, and how it was chosen under `start = "auto"`.
     pub start: usize,
     pub start_choice: Option<StartChoice>,
-    /// The path's poses chosen jointly, where they were laid (under `auto`, where growth
-    /// alone crossed a seam on the path).
+    /// The path's poses chosen jointly, where growth alone crossed a seam on the path: laid
+    /// before the area grew, or (`start_seeded`) only giving a given start its pose.
     pub chain: Option<Chain>,
+    /// A given start grown from the pose the path's chain chose in its tile, the chain
+    /// itself not laid (growth from there left fewer seams on the path).
+    pub start_seeded: bool,
     /// A given start that `auto` beats on the path.
     pub start_question: Option<StartQuestion>,
     /// The final smoothing: survivors by origin, references, what the pass did per tile.
@@ -152,6 +155,8 @@ pub struct ChainOutcome {
     /// Path tiles the chain chose a pose for, and where it broke.
     pub tiles: usize,
     pub breaks: usize,
+    /// Laid before the area grew; false: it only gave the start tile its pose.
+    pub laid: bool,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -239,6 +244,7 @@ pub fn generate(
         start: refined.smoothed.start,
         start_choice: refined.start_choice,
         chain: refined.chain,
+        start_seeded: refined.seeded,
         start_question,
         seams: selected.seams,
         crossings: selected.crossings,

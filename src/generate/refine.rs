@@ -18,8 +18,12 @@ use std::time::Instant;
 pub(super) struct Refined {
     pub smoothed: Smoothed,
     pub start_choice: Option<StartChoice>,
-    /// The path's chain, where it was laid (under `auto`, where growth alone crossed a seam).
+    /// The path's chain, where it was kept (where growth alone crossed a seam): laid, or
+    /// (`seeded`) only giving a given start its pose.
     pub chain: Option<Chain>,
+    /// A given start grown from the pose the path's chain chose in its tile, the chain
+    /// itself not laid.
+    pub seeded: bool,
     pub survival_pct: f64,
     pub final_survival_pct: f64,
     pub refinement_samples: u64,
@@ -54,29 +58,46 @@ pub(super) fn smooth_and_refine(
     let mut out = pass(filled.sorted(), start, None, &mut repair)?;
     super::go_on(progress)?;
     out.smoothing_seconds += t.elapsed().as_secs_f64() - out.wall_seconds;
-    let mut chain = None;
+    let (mut chain, mut seeded) = (None, false);
     let seams = |sm: &Smoothed| path_seams(s, grid, sm, rules.motion);
     if rules.order != Order::Paper
         && seams(&out.smoothed) > 0
         && let Some(family) = family_tile(&rules, filled, start_choice.as_ref())
     {
         // Growth one tile at a time left a seam or an obstructed step on the path: choose the
-        // path's poses jointly, through the family `auto`'s start grows (whatever the start),
-        // and grow from them instead, if that leaves fewer.
+        // path's poses jointly, through the family `auto`'s start grows (whatever the start).
         let t = Instant::now();
         let mut pools = filled.sorted();
         let ch = path::plan(&rules, &s.path, &mut pools, family, &mut repair)?;
         super::go_on(progress)?;
-        if let Some(start) = chain_start(start, start_choice.is_some(), &ch) {
-            let mut second = pass(pools, start, Some(&ch), &mut repair)?;
+        // A given start on the path first grows again alone, from the chain's pose in its
+        // tile: the family `auto` grows, grown as `auto`'s own start grows it. Where that
+        // leaves no seam the chain is not laid (laid where growth works, it moves seams
+        // next to the path).
+        if start_choice.is_none()
+            && let Some(pose) = ch.pose_in(start.tile)
+        {
+            let t = Instant::now();
+            let from = StartPose {
+                tile: start.tile,
+                pose: Some(pose.beta),
+            };
+            let again = pass(pools.clone(), from, None, &mut repair)?;
             super::go_on(progress)?;
-            second.smoothing_seconds += t.elapsed().as_secs_f64() - second.wall_seconds;
-            if seams(&second.smoothed) < seams(&out.smoothed) {
-                second.smoothing_seconds += out.smoothing_seconds;
-                second.refinement_seconds += out.refinement_seconds;
-                second.refinement_samples += out.refinement_samples;
-                out = second;
+            seeded = take_fewer(&mut out, again, t, &seams);
+        }
+        if seeded {
+            chain = Some(ch.clone());
+        }
+        // Otherwise grow from the chain, if that leaves fewer.
+        if seams(&out.smoothed) > 0
+            && let Some(start) = chain_start(start, start_choice.is_some(), &ch)
+        {
+            let second = pass(pools, start, Some(&ch), &mut repair)?;
+            super::go_on(progress)?;
+            if take_fewer(&mut out, second, t, &seams) {
                 chain = Some(ch);
+                seeded = false;
             }
         }
     }
@@ -85,6 +106,7 @@ pub(super) fn smooth_and_refine(
         smoothed: out.smoothed,
         start_choice,
         chain,
+        seeded,
         survival_pct: out.survival_pct,
         refinement_samples: out.refinement_samples,
         repair_samples: repair.drawn,
@@ -94,6 +116,25 @@ pub(super) fn smooth_and_refine(
         smoothing_seconds: out.smoothing_seconds,
         refinement_seconds: out.refinement_seconds,
     })
+}
+
+/// Takes `candidate` (begun at `t`) for `out` if it leaves fewer seams on the path, its
+/// seconds and refinement samples added to `out`'s.
+fn take_fewer(
+    out: &mut Passes,
+    mut candidate: Passes,
+    t: Instant,
+    seams: &dyn Fn(&Smoothed) -> usize,
+) -> bool {
+    candidate.smoothing_seconds += t.elapsed().as_secs_f64() - candidate.wall_seconds;
+    if seams(&candidate.smoothed) >= seams(&out.smoothed) {
+        return false;
+    }
+    candidate.smoothing_seconds += out.smoothing_seconds;
+    candidate.refinement_seconds += out.refinement_seconds;
+    candidate.refinement_samples += out.refinement_samples;
+    *out = candidate;
+    true
 }
 
 /// The tile whose family the path's chain goes through: `auto`'s start, chosen here for a
@@ -245,4 +286,53 @@ fn refinement_round(
     merged.file(&r);
     let sorted = merged.pools.iter().map(|p| p.sorted().to_vec()).collect();
     Ok((sorted, r.samples))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::smoothing::Link;
+
+    fn chain(tiles: &[(usize, Option<f32>)]) -> Chain {
+        let links = tiles
+            .iter()
+            .map(|&(tile, b)| Link {
+                segment: 0,
+                tile,
+                sample: b.map(|b| Sample::of_joints(tile as u64, 1.0, &[b])),
+                piece: 0,
+            })
+            .collect();
+        Chain {
+            links,
+            ..Chain::default()
+        }
+    }
+
+    #[test]
+    fn a_laid_chain_starts_auto_at_its_first_pose_and_a_given_start_at_its_own_tile() {
+        let ch = chain(&[(3, None), (4, Some(0.5)), (5, Some(0.7))]);
+        let given = StartPose {
+            tile: 5,
+            pose: None,
+        };
+        let auto = chain_start(given, true, &ch).unwrap();
+        assert_eq!((auto.tile, auto.pose.map(|p| p[0])), (4, Some(0.5)));
+        // On the path: the given tile, with the chain's pose there.
+        let on = chain_start(given, false, &ch).unwrap();
+        assert_eq!((on.tile, on.pose.map(|p| p[0])), (5, Some(0.7)));
+        // Off the path: the given tile, its own best pose; growth from the chain joins it.
+        let off = chain_start(
+            StartPose {
+                tile: 9,
+                pose: None,
+            },
+            false,
+            &ch,
+        )
+        .unwrap();
+        assert_eq!((off.tile, off.pose), (9, None));
+        // A chain without a pose starts nothing.
+        assert!(chain_start(given, false, &chain(&[(3, None)])).is_none());
+    }
 }

@@ -90,6 +90,9 @@ pub(super) fn question(
     data: GivenData,
     progress: &dyn Progress,
 ) -> Option<StartQuestion> {
+    if data.components == 1 && data.off_path_seams == 0 {
+        return None;
+    }
     let mut params = Params::new(s, grid, s.sampling.seed);
     params.flags |= kernel::FLAG_F6;
     let tables = RuleTables::new(s, grid, &params);
@@ -98,11 +101,8 @@ pub(super) fn question(
     let tile = grid.tile_of(given[0], given[1]).expect("validated start");
     let auto = smoothing::choose_start(&rules, &pools)?.chosen;
     let mine = smoothing::start::score_of(&rules, &pools, tile);
-    let whole = data.components == 1 && data.off_path_seams == 0;
-    if whole
-        || auto.tile == tile
-        || auto.tiles < mine.tiles + QUESTION_MARGIN.max(grid.active_count() / 20)
-    {
+    let margin = QUESTION_MARGIN.max(grid.active_count() / 20);
+    if auto.tile == tile || auto.tiles < mine.tiles + margin {
         return None;
     }
     let r = grid.rect(auto.tile);
@@ -132,6 +132,7 @@ impl GivenData {
             chain: refined.chain.as_ref().map(|c| ChainOutcome {
                 tiles: c.links.len(),
                 breaks: c.breaks.len(),
+                laid: !refined.seeded,
             }),
             path_seams: selected
                 .crossings

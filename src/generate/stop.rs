@@ -6,7 +6,7 @@
 
 use crate::tiles::Pools;
 
-/// The short pools' `keep`-th best fitness must rise, summed, by at least this share of
+/// The short pools' `keep`-th best fitness must rise, summed, by more than this share of
 /// their summed spread (best minus worst) over a round for the round to count as helping.
 pub const STALL_RISE: f32 = 0.01;
 
@@ -127,7 +127,7 @@ impl Before {
     /// stopped helping: no tile reached for the first time, none below `keep` samples that
     /// would come to `keep` within [`STALL_HORIZON`], at most one reached pool in
     /// [`STALL_SHORT_SHARE`] short and most of those in the long tail, and the short pools'
-    /// `keep`-th best fitness risen, summed, by less than [`STALL_RISE`] of their summed
+    /// `keep`-th best fitness risen, summed, by at most [`STALL_RISE`] of their summed
     /// spread.
     pub fn stalled(&self, pools: &Pools, keep: usize, cap: usize, count: u64) -> bool {
         if count < super::fill::ROUND {
@@ -138,7 +138,7 @@ impl Before {
             && t.nearing_keep == 0
             && t.short * STALL_SHORT_SHARE <= t.reached
             && t.tail * 2 > t.short
-            && t.rise < STALL_RISE as f64 * t.spread
+            && t.rise <= STALL_RISE as f64 * t.spread
     }
 
     fn tally(&self, pools: &Pools, keep: usize, cap: usize, ahead: f64) -> Tally {

@@ -116,6 +116,9 @@ pub(super) fn smooth<R: Repair>(
         None => {
             let first = pose.unwrap_or(p.candidates[start][0].beta);
             p.seed(start, first, 0)?;
+            if let Some(given) = pose {
+                p.put_first(start, given);
+            }
             (vec![start], 1)
         }
     };
@@ -163,6 +166,15 @@ impl<R: Repair> Pass<'_, '_, R> {
         self.out.component[s] = Some(component);
         self.out.pass[s] = TilePass::Kept;
         Ok(())
+    }
+
+    /// A start's own pose (a given start's, from the path's chain) as its tile's best row,
+    /// where it is one of the rows.
+    fn put_first(&mut self, t: usize, pose: Angles) {
+        let rows = &mut self.out.tiles[t];
+        if let Some(i) = rows.iter().position(|r| r.beta == pose) {
+            rows[..=i].rotate_right(1);
+        }
     }
 
     /// Lays the chain's tiles: each keeps its chosen pose as its best row, the rest of its
