@@ -471,7 +471,7 @@ fn a_start_at_the_paths_first_point_gets_the_joint_chain() {
     );
     assert_eq!(dense_line(&stdout)[1], 0, "{stdout}");
     let report = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
-    assert!(report.contains("| generation stopped | every pool full: "));
+    assert!(report.contains("| generation stopped | every pool full; "));
     assert_eq!(summary["stop"]["reason"], "pools_full");
     // What the start still changes, off the path, is questioned: stderr, report.md and
     // summary.json agree, and say what the chain did on the path.

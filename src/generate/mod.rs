@@ -66,7 +66,7 @@ pub struct Generated {
     /// A given start grown from the pose the path's chain chose in its tile, the chain
     /// itself not laid (growth from there left fewer seams on the path).
     pub start_seeded: bool,
-    /// A given start that `auto` beats on the path.
+    /// A given start that `auto` beats off the path.
     pub start_question: Option<StartQuestion>,
     /// The final smoothing: survivors by origin, references, what the pass did per tile.
     pub smoothed: Smoothed,
@@ -142,7 +142,7 @@ pub struct StartQuestion {
 /// crosses, the area's components and its seams off the path.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 pub struct GivenData {
-    /// The path's chain, where one was laid.
+    /// The path's chain, where one was kept (laid, or giving the start its pose).
     pub chain: Option<ChainOutcome>,
     /// Seams and unfilled tiles the path crosses.
     pub path_seams: usize,
@@ -214,7 +214,8 @@ pub fn generate(
     let start_question = match s.smoothing.start {
         Start::Point(p) if s.smoothing.order != Order::Paper => {
             let data = GivenData::of(&refined, &selected);
-            start::question(s, &grid, &filled, p, data, progress)
+            let auto = refined.given_auto.as_ref();
+            start::question(s, &grid, &filled, p, data, auto, progress)
         }
         _ => None,
     };

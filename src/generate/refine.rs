@@ -24,6 +24,8 @@ pub(super) struct Refined {
     /// A given start grown from the pose the path's chain chose in its tile, the chain
     /// itself not laid.
     pub seeded: bool,
+    /// Under a given start, the start `auto` would choose, where the chain needed it.
+    pub given_auto: Option<StartChoice>,
     pub survival_pct: f64,
     pub final_survival_pct: f64,
     pub refinement_samples: u64,
@@ -58,17 +60,18 @@ pub(super) fn smooth_and_refine(
     let mut out = pass(filled.sorted(), start, None, &mut repair)?;
     super::go_on(progress)?;
     out.smoothing_seconds += t.elapsed().as_secs_f64() - out.wall_seconds;
-    let (mut chain, mut seeded) = (None, false);
+    let (mut chain, mut seeded, mut given_auto) = (None, false, None);
     let seams = |sm: &Smoothed| path_seams(s, grid, sm, rules.motion);
     if rules.order != Order::Paper
         && seams(&out.smoothed) > 0
-        && let Some(family) = family_tile(&rules, filled, start_choice.as_ref())
+        && let Some(auto) = auto_choice(&rules, filled, start_choice.as_ref())
     {
         // Growth one tile at a time left a seam or an obstructed step on the path: choose the
         // path's poses jointly, through the family `auto`'s start grows (whatever the start).
         let t = Instant::now();
         let mut pools = filled.sorted();
-        let ch = path::plan(&rules, &s.path, &mut pools, family, &mut repair)?;
+        let ch = path::plan(&rules, &s.path, &mut pools, auto.chosen.tile, &mut repair)?;
+        given_auto = start_choice.is_none().then_some(auto);
         super::go_on(progress)?;
         // A given start on the path first grows again alone, from the chain's pose in its
         // tile: the family `auto` grows, grown as `auto`'s own start grows it. Where that
@@ -86,9 +89,7 @@ pub(super) fn smooth_and_refine(
             super::go_on(progress)?;
             seeded = take_fewer(&mut out, again, t, &seams);
         }
-        if seeded {
-            chain = Some(ch.clone());
-        }
+        chain = seeded.then(|| ch.clone());
         // Otherwise grow from the chain, if that leaves fewer.
         if seams(&out.smoothed) > 0
             && let Some(start) = chain_start(start, start_choice.is_some(), &ch)
@@ -107,6 +108,7 @@ pub(super) fn smooth_and_refine(
         start_choice,
         chain,
         seeded,
+        given_auto,
         survival_pct: out.survival_pct,
         refinement_samples: out.refinement_samples,
         repair_samples: repair.drawn,
@@ -137,14 +139,12 @@ fn take_fewer(
     true
 }
 
-/// The tile whose family the path's chain goes through: `auto`'s start, chosen here for a
-/// start the scenario gives (the chain does not depend on where growth begins). None
-/// without a candidate start.
-fn family_tile(rules: &Rules, filled: &Filled, choice: Option<&StartChoice>) -> Option<usize> {
-    match choice {
-        Some(c) => Some(c.chosen.tile),
-        None => smoothing::choose_start(rules, &filled.sorted()).map(|c| c.chosen.tile),
-    }
+/// `auto`'s start, whose family the path's chain goes through: the start's own under
+/// `auto`, chosen here for a start the scenario gives (the chain does not depend on where
+/// growth begins). None without a candidate start.
+fn auto_choice(rules: &Rules, filled: &Filled, own: Option<&StartChoice>) -> Option<StartChoice> {
+    own.cloned()
+        .or_else(|| smoothing::choose_start(rules, &filled.sorted()))
 }
 
 /// Where the smoothing starts once `chain` is laid: under `auto`, the chain's first pose;

@@ -72,22 +72,19 @@ pub(super) fn auto_chain(
     Ok(Some((c, chain)))
 }
 
-/// The fewest tiles by which `auto`'s first component must outgrow a given start's for the
-/// question to be put (and at least one active tile in 20).
-const QUESTION_MARGIN: usize = 1;
-
 /// Under a start the scenario gives, where the data it grew is not one seamless component:
-/// the start `auto` would choose, where its first component (grown over the generation
-/// pools without repair, as `auto` scores starts) holds clearly more tiles than the given
-/// start's. The path's poses are chosen jointly from
-/// either start; what the start still changes is what grows off the path. Asked after the
-/// data is made, so the data does not depend on it.
+/// the start `auto` would choose (`auto`, where the chain already chose it), where its
+/// first component (grown over the generation pools without repair, as `auto` scores
+/// starts) holds more tiles than the given start's, by at least one active tile in 20. The
+/// path's poses are chosen jointly from either start; what the start still changes is what
+/// grows off the path. Asked after the data is made, so the data does not depend on it.
 pub(super) fn question(
     s: &Scenario,
     grid: &Grid,
     filled: &Filled,
     given: [f64; 2],
     data: GivenData,
+    auto: Option<&StartChoice>,
     progress: &dyn Progress,
 ) -> Option<StartQuestion> {
     if data.components == 1 && data.off_path_seams == 0 {
@@ -99,10 +96,12 @@ pub(super) fn question(
     let rules = tables.rules(s, grid, progress);
     let pools = filled.sorted();
     let tile = grid.tile_of(given[0], given[1]).expect("validated start");
-    let auto = smoothing::choose_start(&rules, &pools)?.chosen;
+    let auto = match auto {
+        Some(c) => c.chosen,
+        None => smoothing::choose_start(&rules, &pools)?.chosen,
+    };
     let mine = smoothing::start::score_of(&rules, &pools, tile);
-    let margin = QUESTION_MARGIN.max(grid.active_count() / 20);
-    if auto.tile == tile || auto.tiles < mine.tiles + margin {
+    if auto.tile == tile || auto.tiles < mine.tiles + (grid.active_count() / 20).max(1) {
         return None;
     }
     let r = grid.rect(auto.tile);

@@ -66,10 +66,10 @@ impl Stop {
         }
     }
 
-    /// One line for stdout and report.md.
-    pub fn line(&self, cap: usize) -> String {
+    /// The reason and the pools' fill, for stdout's line and report.md's row.
+    pub fn describe(&self, cap: usize) -> String {
         format!(
-            "generation stopped: {}; {} of {} reached pools full, the emptiest holds {} of {}, {:.1} % filled on average",
+            "{}; {} of {} reached pools full, the emptiest holds {} of {}, {:.1} % filled on average",
             self.reason.as_str(),
             self.full,
             self.reached,

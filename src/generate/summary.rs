@@ -93,7 +93,7 @@ impl GenerationSummary {
                 self.raw_samples_per_second / 1e6,
                 100.0 * self.feasible_fraction
             ),
-            self.stop.line(self.pool),
+            format!("generation stopped: {}", self.stop.describe(self.pool)),
             format!(
                 "smoothing: {:.2} % of pooled samples survived the first pass, {:.2} % the last",
                 self.survival_pct, self.final_survival_pct
@@ -158,13 +158,8 @@ impl GenerationSummary {
         );
         let _ = writeln!(
             r,
-            "| generation stopped | {}: {} of {} reached pools full, the emptiest holds {} of {}, {:.1} % filled on average |",
-            self.stop.reason.as_str(),
-            self.stop.full,
-            self.stop.reached,
-            self.stop.least,
-            self.pool,
-            self.stop.mean_fill_pct
+            "| generation stopped | {} |",
+            self.stop.describe(self.pool)
         );
         let _ = writeln!(
             r,
