@@ -25,10 +25,16 @@ pub struct Sample {
     pub stream: u32,
     pub index: u64,
     pub beta: [f32; MAX_LINKS],
-    pub end: [f32; 2],
+    /// The end point (z = 0 for a planar arm).
+    pub end: [f32; 3],
 }
 
 impl Sample {
+    /// The end point in the plane (a planar arm's whole end point).
+    pub fn end_xy(&self) -> [f32; 2] {
+        [self.end[0], self.end[1]]
+    }
+
     pub fn origin(&self) -> Origin {
         match self.stream {
             0 => Origin::Generated,
@@ -70,7 +76,7 @@ impl Sample {
             stream: 0,
             index,
             beta,
-            end: [0.0, 0.0],
+            end: [0.0; 3],
         }
     }
 }

@@ -10,6 +10,7 @@ use preselect::sampling::gpu::{
     BINDINGS, BindingKind, GpuCandidate, Job, ProbeOut, SAMPLES_PER_INVOCATION, SHADER,
     SHADER_FILES, WG_SIZE, shader_header,
 };
+use preselect::sampling::spatial::gpu::{SPATIAL_SHADER_FILES, spatial_header, spatial_shader};
 use std::mem::{offset_of, size_of};
 
 fn module() -> naga::Module {
@@ -47,8 +48,13 @@ fn every_shader_file_is_joined_into_the_kernel() {
         })
         .collect();
     on_disk.sort();
-    let mut joined: Vec<String> = SHADER_FILES.iter().map(|(f, _)| f.to_string()).collect();
+    let mut joined: Vec<String> = SHADER_FILES
+        .iter()
+        .chain(SPATIAL_SHADER_FILES)
+        .map(|(f, _)| f.to_string())
+        .collect();
     joined.sort();
+    joined.dedup();
     assert_eq!(
         on_disk,
         joined,
@@ -63,9 +69,15 @@ fn every_shader_file_is_joined_into_the_kernel() {
         whole += text;
     }
     assert_eq!(whole, *SHADER);
+    let mut spatial = spatial_header();
+    for (file, text) in SPATIAL_SHADER_FILES {
+        let disk = std::fs::read_to_string(dir.join(file)).expect("readable");
+        assert_eq!(&disk, text, "{file}: the built-in text is the file on disk");
+        spatial += text;
+    }
+    assert_eq!(spatial, spatial_shader());
 }
 
-/// (member name, offset) and span of a named WGSL struct.
 fn wgsl_struct(m: &naga::Module, name: &str) -> (Vec<(String, u32)>, u32) {
     for (_, ty) in m.types.iter() {
         if ty.name.as_deref() == Some(name)
@@ -319,4 +331,62 @@ fn the_binding_table_is_the_shaders() {
         .collect();
     table.sort();
     assert_eq!(reflected, table);
+}
+
+#[test]
+fn the_spatial_kernel_parses_and_validates_with_the_rust_layout() {
+    let src = spatial_shader();
+    let module = naga::front::wgsl::parse_str(&src)
+        .unwrap_or_else(|e| panic!("{}", e.emit_to_string_with_path(&src, "the spatial kernel")));
+    Validator::new(ValidationFlags::all(), Capabilities::empty())
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("the spatial kernel: {}", e.emit_to_string(&src)));
+    use preselect::sampling::spatial::gpu::{SpatialJob, SpatialProbeOut};
+    use preselect::sampling::spatial::kernel::SpatialParams;
+    check_layout!(
+        module,
+        "SpatialParams",
+        SpatialParams,
+        [
+            n_joints,
+            n_boxes,
+            n_spheres,
+            n_capsules,
+            dims,
+            flags,
+            origin,
+            inv_voxel,
+            floor,
+            approach_cos,
+            clearance_cap,
+            w_sum,
+            w_min,
+            w_bend,
+            seed_lo,
+            seed_hi,
+            approach_axis,
+            tool,
+            allowed,
+            radii,
+            limits,
+            bend,
+            origins,
+            tip,
+            boxes,
+            spheres,
+            capsules,
+        ]
+    );
+    check_layout!(
+        module,
+        "SpatialJob",
+        SpatialJob,
+        [first_lo, first_hi, stream, count]
+    );
+    check_layout!(
+        module,
+        "SpatialProbeOut",
+        SpatialProbeOut,
+        [verdict, voxel, fitness, pad, q, end]
+    );
 }

@@ -390,7 +390,8 @@ pub struct SolveArgs {
 
 #[derive(clap::Args)]
 pub struct BenchArgs {
-    /// Scenario: a built-in name or a TOML file.
+    /// Scenario: a built-in name or a TOML file. A spatial one (panda, iiwa7, a URDF
+    /// scenario) measures the spatial kernel on the CPU at every vector width.
     #[arg(long, short, default_value = "obstacle-refined")]
     pub scenario: String,
     /// Executors to measure besides the CPU: auto (any wgpu adapter, software ones included,

@@ -9,7 +9,9 @@ use super::{config, print};
 use anyhow::{Context, Result};
 use preselect::progress::Progress;
 use preselect::sampling::Backend;
-use preselect::scenario::{BUILTIN_NAMES, Scenario, builtin};
+use preselect::scenario::{
+    AnyScenario, BUILTIN_NAMES, SPATIAL_BUILTIN_NAMES, builtin, spatial_builtin,
+};
 use preselect::{dataset, experiment, io};
 use std::path::Path;
 use std::time::Instant;
@@ -78,8 +80,16 @@ pub fn generate(a: &GenerateArgs) -> Result<Exit> {
 pub fn bench(a: &BenchArgs) -> Result<Exit> {
     let c = config::bench(a)?;
     let progress = Bars::new(c.quiet);
-    let report = preselect::bench::bench(&c.scenario, &c.options, &progress)?;
-    print!("{}", report.table());
+    match &c.scenario {
+        AnyScenario::Planar(s) => {
+            let report = preselect::bench::bench(s, &c.options, &progress)?;
+            print!("{}", report.table());
+        }
+        AnyScenario::Spatial(s) => {
+            let report = preselect::bench::spatial::bench_spatial(s, &c.options);
+            print!("{}", report.table());
+        }
+    }
     Ok(Exit::Done)
 }
 
@@ -107,11 +117,18 @@ pub fn scenarios() -> Result<Exit> {
         let s = builtin(name).expect("listed built-in");
         println!("{name:<18} {}", s.description);
     }
+    for name in SPATIAL_BUILTIN_NAMES {
+        let s = spatial_builtin(name).expect("listed built-in");
+        println!("{name:<18} (spatial) {}", s.file.description);
+    }
     Ok(Exit::Done)
 }
 
 pub fn show(name: &str) -> Result<Exit> {
-    print!("{}", Scenario::resolve(name)?.to_toml());
+    match AnyScenario::resolve(name)? {
+        AnyScenario::Planar(s) => print!("{}", s.to_toml()),
+        AnyScenario::Spatial(s) => print!("{}", s.to_toml()),
+    }
     Ok(Exit::Done)
 }
 

@@ -141,7 +141,7 @@ pub fn eval(a: &EvalArgs) -> Result<Eval> {
 }
 
 pub struct Bench {
-    pub scenario: Scenario,
+    pub scenario: preselect::scenario::AnyScenario,
     pub options: BenchOptions,
     pub quiet: bool,
 }
@@ -156,7 +156,7 @@ pub fn bench(a: &BenchArgs) -> Result<Bench> {
     };
     options.check().map_err(refused)?;
     Ok(Bench {
-        scenario: Scenario::resolve(&a.scenario)?,
+        scenario: preselect::scenario::AnyScenario::resolve(&a.scenario)?,
         options: BenchOptions {
             threads: threads(a.threads)?,
             ..options

@@ -56,12 +56,12 @@ pub(super) fn draw(
     for tile in &g.smoothed.tiles {
         for smp in tile {
             match smp.origin() {
-                Origin::Generated => survived.push(smp.end),
-                Origin::Refined(_) | Origin::Repaired => refined.push(smp.end),
+                Origin::Generated => survived.push(smp.end_xy()),
+                Origin::Refined(_) | Origin::Repaired => refined.push(smp.end_xy()),
             }
         }
     }
-    let selected: Vec<[f32; 2]> = g.rows.iter().map(|r| r.sample.end).collect();
+    let selected: Vec<[f32; 2]> = g.rows.iter().map(|r| r.sample.end_xy()).collect();
     render::generator_png(&f("generator.png"), s, grid, &survived, &refined, &selected)?;
     let links = &s.arm.links;
     let path_poses: Vec<Vec<[f64; 2]>> = nets[chosen]

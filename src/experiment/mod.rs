@@ -213,7 +213,11 @@ pub fn run(
         &format!("checking poses every {DENSE_STEP} units along the path"),
     );
     let t = Instant::now();
-    let ends: Vec<[f64; 2]> = g.rows.iter().map(|r| r.sample.end.map(f64::from)).collect();
+    let ends: Vec<[f64; 2]> = g
+        .rows
+        .iter()
+        .map(|r| r.sample.end_xy().map(f64::from))
+        .collect();
     let (chosen, mut dense, dense_of_best) = check::choose(s, &nets, &best, &ends);
     check::attribute(&mut dense, &g);
     timed(&mut stages, "dense check", t);

@@ -213,54 +213,102 @@ impl CpuSampler {
 
     pub fn run(&self, t: &Tables, batch: &SampleBatch) -> BatchResult {
         let n = t.params.n();
-        let tiles = t.active.len();
-        // Work items: (first key index, count, source box or None for the joint limits).
-        let items: Vec<(u64, u64, Option<u32>)> = match batch.draw {
-            Draw::Range { first, count } => (0..count.div_ceil(CHUNK))
-                .map(|c| (first + c * CHUNK, CHUNK.min(count - c * CHUNK), None))
-                .collect(),
-            Draw::Boxes { sources, per_tile } => sources
-                .iter()
-                .flat_map(|&tile| {
-                    let per = per_tile as u64;
-                    (0..per.div_ceil(CHUNK)).map(move |c| {
-                        (
-                            tile as u64 * per + c * CHUNK,
-                            CHUNK.min(per - c * CHUNK),
-                            Some(tile),
-                        )
-                    })
-                })
-                .collect(),
-        };
         // The SIMD lanes pre-test F2 against it, so only lanes that may be active reach
         // the scalar kernel.
         let active_box = active_box(t.active, t.params.cols);
         let limits: Vec<JointBox> = (0..n).map(|i| [0.0, t.params.limit(i), 0.0, 0.0]).collect();
-        // One result per piece of work rayon splits off (a few per thread), not per chunk:
-        // each holds two counters per tile, and per chunk a round of 2^24 samples on 450 000
-        // tiles held 3.7 GB of them. Collected in order and concatenated once: a rayon
-        // reduce would copy the candidate vectors at every level of its tree.
-        let parts: Vec<BatchResult> = self.pool.install(|| {
-            items
-                .par_iter()
-                .fold(
-                    || BatchResult::empty(tiles),
-                    |mut acc, &(first, count, source)| {
-                        let src = match source {
-                            None => &limits[..],
-                            Some(tile) => &t.boxes[tile as usize * n..tile as usize * n + n],
-                        };
-                        let stream = batch.stream;
-                        self.kernel
-                            .run(t, active_box, stream, first, count, src, &mut acc);
-                        acc
-                    },
-                )
-                .collect()
-        });
-        BatchResult::concat(parts, tiles)
+        fold_items(
+            &self.pool,
+            &work_items(&batch.draw),
+            t.active.len(),
+            |acc, item| {
+                let src = item.draws_from(&limits, t.boxes, n);
+                self.kernel.run(
+                    t,
+                    active_box,
+                    batch.stream,
+                    item.first,
+                    item.count,
+                    src,
+                    acc,
+                );
+            },
+        )
     }
+}
+
+/// A piece of a batch for one rayon task: key indices `first .. first + count`, drawn from
+/// the joint limits (`source` None) or from the allowed box of tile `source`.
+#[derive(Clone, Copy, Debug)]
+pub struct WorkItem {
+    pub first: u64,
+    pub count: u64,
+    pub source: Option<u32>,
+}
+
+impl WorkItem {
+    /// The boxes the item draws from: `limits`, or its tile's n boxes among `boxes`.
+    pub fn draws_from<'a>(
+        &self,
+        limits: &'a [JointBox],
+        boxes: &'a [JointBox],
+        n: usize,
+    ) -> &'a [JointBox] {
+        match self.source {
+            None => limits,
+            Some(tile) => &boxes[tile as usize * n..tile as usize * n + n],
+        }
+    }
+}
+
+/// A batch's draws cut into [`WorkItem`]s of at most [`CHUNK`] samples.
+pub fn work_items(draw: &Draw) -> Vec<WorkItem> {
+    match *draw {
+        Draw::Range { first, count } => (0..count.div_ceil(CHUNK))
+            .map(|c| WorkItem {
+                first: first + c * CHUNK,
+                count: CHUNK.min(count - c * CHUNK),
+                source: None,
+            })
+            .collect(),
+        Draw::Boxes { sources, per_tile } => sources
+            .iter()
+            .flat_map(|&tile| {
+                let per = per_tile as u64;
+                (0..per.div_ceil(CHUNK)).map(move |c| WorkItem {
+                    first: tile as u64 * per + c * CHUNK,
+                    count: CHUNK.min(per - c * CHUNK),
+                    source: Some(tile),
+                })
+            })
+            .collect(),
+    }
+}
+
+/// Runs `f` over `items` on `pool` into results over `tiles` tiles. One result per piece
+/// of work rayon splits off (a few per thread), not per item: each holds two counters per
+/// tile, and per item a round of 2^24 samples on 450 000 tiles held 3.7 GB of them.
+/// Collected in order and concatenated once: a rayon reduce would copy the candidate
+/// vectors at every level of its tree.
+pub fn fold_items(
+    pool: &rayon::ThreadPool,
+    items: &[WorkItem],
+    tiles: usize,
+    f: impl Fn(&mut BatchResult, WorkItem) + Sync + Send,
+) -> BatchResult {
+    let parts: Vec<BatchResult> = pool.install(|| {
+        items
+            .par_iter()
+            .fold(
+                || BatchResult::empty(tiles),
+                |mut acc, &item| {
+                    f(&mut acc, item);
+                    acc
+                },
+            )
+            .collect()
+    });
+    BatchResult::concat(parts, tiles)
 }
 
 /// Files one sample whose kinematics are known: counts, feasibility, fitness, threshold.
@@ -284,7 +332,7 @@ fn file(t: &Tables, stream: u32, index: u64, tile: i32, pose: &Pose, acc: &mut B
             stream,
             index,
             beta: pose.beta,
-            end: [pose.px[n - 1], pose.py[n - 1]],
+            end: [pose.px[n - 1], pose.py[n - 1], 0.0],
         });
     }
 }
@@ -358,7 +406,7 @@ pub mod vector {
 
     /// W lanes of `angle_from_bits`.
     #[inline(always)]
-    fn angle<const W: usize>(bits: U<W>, center: F<W>, half: F<W>) -> F<W> {
+    pub fn angle<const W: usize>(bits: U<W>, center: F<W>, half: F<W>) -> F<W> {
         let v = (bits >> 8).to_int();
         let v = F::from_int(v - I::splat(1 << 23)) * F::splat(1.0 / (1u32 << 23) as f32);
         v.mul_add(half, center)
@@ -367,20 +415,27 @@ pub mod vector {
     /// W lanes of `arm::sin_cos`, the quadrant chosen by bit operations.
     #[inline(always)]
     pub fn sin_cos<const W: usize>(a: F<W>) -> (F<W>, F<W>) {
-        let k = a.mul_add(F::splat(TWO_OVER_PI), F::splat(0.5)).floor();
+        sin_cos_by::<W, true>(a)
+    }
+
+    /// W lanes of `arm::sin_cos_by`: its multiply-adds fused (`FUSED`, `arm::Fused`) or
+    /// rounded twice (`arm::Rounded`).
+    #[inline(always)]
+    pub fn sin_cos_by<const W: usize, const FUSED: bool>(a: F<W>) -> (F<W>, F<W>) {
+        let m = |a: F<W>, b: F<W>, c: F<W>| if FUSED { a.mul_add(b, c) } else { a * b + c };
+        let sp = F::splat;
+        let k = m(a, sp(TWO_OVER_PI), sp(0.5)).floor();
         let nk = -k;
-        let mut r = nk.mul_add(F::splat(PIO2_HI), a);
-        r = nk.mul_add(F::splat(PIO2_MID), r);
-        r = nk.mul_add(F::splat(PIO2_LO), r);
+        let mut r = m(nk, sp(PIO2_HI), a);
+        r = m(nk, sp(PIO2_MID), r);
+        r = m(nk, sp(PIO2_LO), r);
         let z = r * r;
-        let s = F::splat(S3)
-            .mul_add(z, F::splat(S2))
-            .mul_add(z, F::splat(S1))
-            .mul_add(z * r, r);
-        let c = F::splat(C3)
-            .mul_add(z, F::splat(C2))
-            .mul_add(z, F::splat(C1))
-            .mul_add(z * z, F::splat(-0.5).mul_add(z, F::splat(1.0)));
+        let s = m(m(m(sp(S3), z, sp(S2)), z, sp(S1)), z * r, r);
+        let c = m(
+            m(m(sp(C3), z, sp(C2)), z, sp(C1)),
+            z * z,
+            m(sp(-0.5), z, sp(1.0)),
+        );
         let q = k.whole_to_int();
         let swap = (q & I::splat(1)).simd_eq(I::splat(1));
         let (s, c) = (swap.select(c, s), swap.select(s, c));

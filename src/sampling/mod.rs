@@ -11,6 +11,7 @@ pub mod kernel;
 pub mod lanes;
 pub mod passes;
 pub mod reevaluate;
+pub mod spatial;
 pub mod stream;
 
 use crate::scenario::MAX_LINKS;
@@ -63,7 +64,8 @@ pub struct Candidate {
     pub stream: u32,
     pub index: u64,
     pub beta: [f32; MAX_LINKS],
-    pub end: [f32; 2],
+    /// The end point (z = 0 for a planar arm).
+    pub end: [f32; 3],
 }
 
 #[derive(Clone, Debug, Default)]

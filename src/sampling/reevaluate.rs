@@ -93,7 +93,7 @@ fn check(
             stream: batch.stream,
             index,
             beta: o.pose.beta,
-            end: [o.pose.px[n - 1], o.pose.py[n - 1]],
+            end: [o.pose.px[n - 1], o.pose.py[n - 1], 0.0],
         }),
         disagreed: !agree,
         fitness_rel,

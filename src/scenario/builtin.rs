@@ -31,6 +31,36 @@ const USER_SCENARIOS: [(&str, &str); 5] = [
     ("ten-link", include_str!("../../scenarios/ten-link.toml")),
 ];
 
+/// The spatial built-ins (SPEC 11): real robots, read from the URDF files of `robots/`.
+pub const SPATIAL_BUILTIN_NAMES: [&str; 2] = ["panda", "iiwa7"];
+
+const SPATIAL_SCENARIOS: [(&str, &str); 2] = [
+    ("panda", include_str!("../../scenarios/panda.toml")),
+    ("iiwa7", include_str!("../../scenarios/iiwa7.toml")),
+];
+
+/// The robots the spatial built-ins name, under the paths their files give.
+pub const ROBOTS: [(&str, &str); 2] = [
+    (
+        "../robots/panda.urdf",
+        include_str!("../../robots/panda.urdf"),
+    ),
+    (
+        "../robots/iiwa7.urdf",
+        include_str!("../../robots/iiwa7.urdf"),
+    ),
+];
+
+/// A spatial built-in by name.
+pub fn spatial_builtin(name: &str) -> Option<spatial::SpatialScenario> {
+    let (_, text) = SPATIAL_SCENARIOS.iter().find(|(n, _)| *n == name)?;
+    let robots = spatial::UrdfSource::Embedded(&ROBOTS);
+    Some(
+        spatial::SpatialScenario::from_toml_str(text, &robots)
+            .expect("a built-in spatial scenario is valid"),
+    )
+}
+
 /// The 13-point path shared by all built-ins: every table I point and (-20, 70).
 const PAPER_PATH: [[f64; 2]; 13] = [
     [0.0, 40.0],

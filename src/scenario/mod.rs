@@ -4,9 +4,10 @@
 
 mod builtin;
 mod grid;
+pub mod spatial;
 mod validate;
 
-pub use builtin::{BUILTIN_NAMES, builtin};
+pub use builtin::{BUILTIN_NAMES, ROBOTS, SPATIAL_BUILTIN_NAMES, builtin, spatial_builtin};
 pub use grid::{Grid, clipped_area};
 pub use validate::{MAX_HELD_SAMPLES, MAX_MAGNITUDE, ScenarioError};
 
@@ -272,36 +273,102 @@ fn excerpt(s: &str, max: usize) -> String {
     }
 }
 
+/// TOML text as `T`, its error on one line: "line L, column C: message" rather than toml's
+/// multi-line snippet.
+pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, ScenarioError> {
+    toml::from_str(text).map_err(|e| {
+        let at = e.span().map(|sp| {
+            let before = &text[..sp.start.min(text.len())];
+            let line = before.matches('\n').count() + 1;
+            let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+            let col = before.len() - line_start + 1;
+            let src = text[line_start..].lines().next().unwrap_or("").trim();
+            format!("line {line}, column {col} (`{}`): ", excerpt(src, 80))
+        });
+        ScenarioError::Toml(format!("{}{}", at.unwrap_or_default(), e.message().trim()))
+    })
+}
+
+/// Whether a scenario text names a URDF arm (`[arm] urdf = ...`): a spatial scenario.
+pub fn is_spatial(text: &str) -> bool {
+    toml::from_str::<toml::Table>(text).is_ok_and(|t| {
+        t.get("arm")
+            .and_then(|a| a.as_table())
+            .is_some_and(|a| a.contains_key("urdf"))
+    })
+}
+
+fn toml_name(text: &str) -> String {
+    toml::from_str::<toml::Table>(text)
+        .ok()
+        .and_then(|t| t.get("name").and_then(|n| n.as_str().map(String::from)))
+        .unwrap_or_default()
+}
+
+/// A planar or a spatial scenario, as a name or a file gives it.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AnyScenario {
+    Planar(Box<Scenario>),
+    Spatial(Box<spatial::SpatialScenario>),
+}
+
+impl AnyScenario {
+    /// A built-in name (planar or spatial), or else a path to a TOML file; a spatial
+    /// file's URDF is read relative to the file's folder.
+    pub fn resolve(name_or_path: &str) -> Result<Self, ScenarioError> {
+        if let Some(s) = builtin(name_or_path) {
+            return Ok(Self::Planar(Box::new(s)));
+        }
+        if let Some(s) = spatial_builtin(name_or_path) {
+            return Ok(Self::Spatial(Box::new(s)));
+        }
+        let p = Path::new(name_or_path);
+        if !p.exists() {
+            return Err(ScenarioError::Unknown(name_or_path.to_string()));
+        }
+        let text = read_scenario_file(p)?;
+        if !is_spatial(&text) {
+            return Scenario::from_toml_str(&text)
+                .map(|s| Self::Planar(Box::new(s)))
+                .map_err(|e| e.in_file(p));
+        }
+        let dir = p.parent().unwrap_or(Path::new("."));
+        spatial::SpatialScenario::from_toml_str(&text, &spatial::UrdfSource::Folder(dir))
+            .map(|s| Self::Spatial(Box::new(s)))
+            .map_err(|e| e.in_file(p))
+    }
+}
+
+/// A scenario file's text, refused past [`MAX_FILE_BYTES`].
+fn read_scenario_file(path: &Path) -> Result<String, ScenarioError> {
+    let cannot =
+        |e: std::io::Error| ScenarioError::Io(format!("cannot read {}: {e}", path.display()));
+    let size = std::fs::metadata(path).map_err(cannot)?.len();
+    if size > MAX_FILE_BYTES {
+        return Err(ScenarioError::Io(format!(
+            "{}: {size} bytes; a scenario file is at most {MAX_FILE_BYTES} bytes",
+            path.display()
+        )));
+    }
+    std::fs::read_to_string(path).map_err(cannot)
+}
+
 impl Scenario {
     /// Parses TOML text and validates it.
     pub fn from_toml_str(text: &str) -> Result<Self, ScenarioError> {
-        let s: Scenario = toml::from_str(text).map_err(|e| {
-            // One line: "line L, column C: message" rather than toml's multi-line snippet.
-            let at = e.span().map(|sp| {
-                let before = &text[..sp.start.min(text.len())];
-                let line = before.matches('\n').count() + 1;
-                let line_start = before.rfind('\n').map_or(0, |i| i + 1);
-                let col = before.len() - line_start + 1;
-                let src = text[line_start..].lines().next().unwrap_or("").trim();
-                format!("line {line}, column {col} (`{}`): ", excerpt(src, 80))
-            });
-            ScenarioError::Toml(format!("{}{}", at.unwrap_or_default(), e.message().trim()))
+        let s: Scenario = parse_toml(text).map_err(|e| {
+            if is_spatial(text) {
+                ScenarioError::Spatial(toml_name(text))
+            } else {
+                e
+            }
         })?;
         s.validate()?;
         Ok(s)
     }
 
     pub fn from_file(path: &Path) -> Result<Self, ScenarioError> {
-        let cannot =
-            |e: std::io::Error| ScenarioError::Io(format!("cannot read {}: {e}", path.display()));
-        let size = std::fs::metadata(path).map_err(cannot)?.len();
-        if size > MAX_FILE_BYTES {
-            return Err(ScenarioError::Io(format!(
-                "{}: {size} bytes; a scenario file is at most {MAX_FILE_BYTES} bytes",
-                path.display()
-            )));
-        }
-        let text = std::fs::read_to_string(path).map_err(cannot)?;
+        let text = read_scenario_file(path)?;
         Self::from_toml_str(&text).map_err(|e| e.in_file(path))
     }
 
@@ -309,6 +376,9 @@ impl Scenario {
     pub fn resolve(name_or_path: &str) -> Result<Self, ScenarioError> {
         if let Some(s) = builtin(name_or_path) {
             return Ok(s);
+        }
+        if SPATIAL_BUILTIN_NAMES.contains(&name_or_path) {
+            return Err(ScenarioError::Spatial(name_or_path.to_string()));
         }
         let p = Path::new(name_or_path);
         if p.exists() {

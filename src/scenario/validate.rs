@@ -21,6 +21,17 @@ pub enum ScenarioError {
         names = BUILTIN_NAMES.join(", ")
     )]
     Unknown(String),
+    #[error(
+        "`{0}` is a spatial scenario (an arm read from a URDF): this version reads, validates \
+         and samples it (`preselect scenario show`, `preselect bench`), but cannot yet \
+         generate, train or solve on it"
+    )]
+    Spatial(String),
+    #[error("arm.urdf `{file}`: {error}")]
+    Urdf {
+        file: String,
+        error: spatial::UrdfError,
+    },
     #[error("{file}: {inner}")]
     InFile {
         file: String,
@@ -54,7 +65,11 @@ const MAX_REPAIR: u32 = 10_000_000;
 /// 5000 asked for 7.5e8.
 pub const MAX_HELD_SAMPLES: u64 = 100_000_000;
 
-fn bad(field: impl Into<String>, value: impl std::fmt::Debug, rule: &str) -> ScenarioError {
+pub(super) fn bad(
+    field: impl Into<String>,
+    value: impl std::fmt::Debug,
+    rule: &str,
+) -> ScenarioError {
     ScenarioError::Invalid {
         field: field.into(),
         value: format!("{value:?}"),
@@ -62,7 +77,7 @@ fn bad(field: impl Into<String>, value: impl std::fmt::Debug, rule: &str) -> Sce
     }
 }
 
-fn finite(field: &str, v: f64) -> Result<(), ScenarioError> {
+pub(super) fn finite(field: &str, v: f64) -> Result<(), ScenarioError> {
     if v.is_finite() {
         Ok(())
     } else {
@@ -70,7 +85,7 @@ fn finite(field: &str, v: f64) -> Result<(), ScenarioError> {
     }
 }
 
-fn positive(field: &str, v: f64) -> Result<(), ScenarioError> {
+pub(super) fn positive(field: &str, v: f64) -> Result<(), ScenarioError> {
     finite(field, v)?;
     if v > 0.0 {
         Ok(())
@@ -79,7 +94,7 @@ fn positive(field: &str, v: f64) -> Result<(), ScenarioError> {
     }
 }
 
-fn range(field: &str, r: [f64; 2]) -> Result<(), ScenarioError> {
+pub(super) fn range(field: &str, r: [f64; 2]) -> Result<(), ScenarioError> {
     finite(&format!("{field}[0]"), r[0])?;
     finite(&format!("{field}[1]"), r[1])?;
     if r[0] < r[1] {
@@ -109,7 +124,7 @@ fn point_in_area(field: &str, p: [f64; 2], a: &Area) -> Result<(), ScenarioError
 pub const MAX_MAGNITUDE: f64 = 1e6;
 
 /// A finite number of sane size.
-fn magnitude(field: &str, v: f64) -> Result<(), ScenarioError> {
+pub(super) fn magnitude(field: &str, v: f64) -> Result<(), ScenarioError> {
     finite(field, v)?;
     if v.abs() > MAX_MAGNITUDE {
         return Err(bad(
@@ -327,69 +342,16 @@ impl Scenario {
     }
 
     fn check_sampling_and_smoothing(&self) -> Result<(), ScenarioError> {
-        let s = &self.sampling;
-        if s.pool == 0 {
-            return Err(bad("sampling.pool", s.pool, "must be at least 1"));
-        }
-        if s.pool > MAX_POOL {
-            return Err(bad(
-                "sampling.pool",
-                s.pool,
-                &format!("at most {MAX_POOL} samples per tile"),
-            ));
-        }
-        if s.budget == 0 {
-            return Err(bad("sampling.budget", s.budget, "must be at least 1"));
-        }
         let m = &self.smoothing;
-        positive("smoothing.delta", m.delta)?;
-        if m.keep == 0 {
-            return Err(bad("smoothing.keep", m.keep, "must be at least 1"));
-        }
-        if m.keep > s.pool {
-            return Err(bad(
-                "smoothing.keep",
-                m.keep,
-                &format!("must not exceed sampling.pool ({})", s.pool),
-            ));
-        }
+        check_counts(&self.sampling, m.delta, m.keep, m.repair)?;
         if let Start::Point(p) = m.start {
             point_in_area("smoothing.start", p, &self.area)?;
-        }
-        if m.repair > MAX_REPAIR {
-            return Err(bad(
-                "smoothing.repair",
-                m.repair,
-                &format!("at most {MAX_REPAIR} samples per tile and reference"),
-            ));
         }
         Ok(())
     }
 
     fn check_refinement(&self) -> Result<(), ScenarioError> {
-        let r = &self.refinement;
-        if r.rounds > MAX_ROUNDS {
-            return Err(bad(
-                "refinement.rounds",
-                r.rounds,
-                &format!("at most {MAX_ROUNDS} rounds (the paper's second gave little)"),
-            ));
-        }
-        if r.rounds > 0 && r.per_tile == 0 {
-            return Err(bad(
-                "refinement.per_tile",
-                0,
-                "must be at least 1 when rounds > 0",
-            ));
-        }
-        if r.per_tile > MAX_PER_TILE {
-            return Err(bad(
-                "refinement.per_tile",
-                r.per_tile,
-                &format!("at most {MAX_PER_TILE} samples per tile and round"),
-            ));
-        }
-        Ok(())
+        check_refinement(&self.refinement)
     }
 
     /// Rules of the tile grid: some active tile, one the arm can reach, the start in one.
@@ -468,8 +430,74 @@ impl Scenario {
     }
 }
 
+/// Pool, budget, delta, keep and repair: the rules planar and spatial scenarios share.
+pub(super) fn check_counts(
+    s: &Sampling,
+    delta: f64,
+    keep: usize,
+    repair: u32,
+) -> Result<(), ScenarioError> {
+    if s.pool == 0 {
+        return Err(bad("sampling.pool", s.pool, "must be at least 1"));
+    }
+    if s.pool > MAX_POOL {
+        return Err(bad(
+            "sampling.pool",
+            s.pool,
+            &format!("at most {MAX_POOL} samples per tile"),
+        ));
+    }
+    if s.budget == 0 {
+        return Err(bad("sampling.budget", s.budget, "must be at least 1"));
+    }
+    positive("smoothing.delta", delta)?;
+    if keep == 0 {
+        return Err(bad("smoothing.keep", keep, "must be at least 1"));
+    }
+    if keep > s.pool {
+        return Err(bad(
+            "smoothing.keep",
+            keep,
+            &format!("must not exceed sampling.pool ({})", s.pool),
+        ));
+    }
+    if repair > MAX_REPAIR {
+        return Err(bad(
+            "smoothing.repair",
+            repair,
+            &format!("at most {MAX_REPAIR} samples per tile and reference"),
+        ));
+    }
+    Ok(())
+}
+
+pub(super) fn check_refinement(r: &Refinement) -> Result<(), ScenarioError> {
+    if r.rounds > MAX_ROUNDS {
+        return Err(bad(
+            "refinement.rounds",
+            r.rounds,
+            &format!("at most {MAX_ROUNDS} rounds (the paper's second gave little)"),
+        ));
+    }
+    if r.rounds > 0 && r.per_tile == 0 {
+        return Err(bad(
+            "refinement.per_tile",
+            0,
+            "must be at least 1 when rounds > 0",
+        ));
+    }
+    if r.per_tile > MAX_PER_TILE {
+        return Err(bad(
+            "refinement.per_tile",
+            r.per_tile,
+            &format!("at most {MAX_PER_TILE} samples per tile and round"),
+        ));
+    }
+    Ok(())
+}
+
 /// A scenario's name names its output folder: a plain file name, not a path.
-fn check_name(name: &str) -> Result<(), ScenarioError> {
+pub(super) fn check_name(name: &str) -> Result<(), ScenarioError> {
     let ok_chars = name
         .chars()
         .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.');

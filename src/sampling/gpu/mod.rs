@@ -25,16 +25,16 @@ mod probe;
 mod readback;
 mod schedule;
 
-pub use adapter::{AdapterSummary, find_adapter, instance};
+pub use adapter::{AdapterSummary, Device, find_adapter, instance};
 pub use layout::ProbeOut;
 pub use layout::{
     BINDINGS, Binding, BindingKind, GpuCandidate, Job, SAMPLES_PER_INVOCATION, WG_SIZE,
 };
 pub use pipelines::{SHADER, SHADER_FILES, shader_header};
+pub use readback::submit_and_read;
 pub use schedule::Returned;
 
 use super::SamplingError;
-use adapter::Device;
 use buffers::{Slot, TableBuffers};
 use layout::BufferSizes;
 use pipelines::Pipelines;

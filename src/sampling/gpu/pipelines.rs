@@ -26,6 +26,7 @@ macro_rules! shader_files {
 
 shader_files!(
     "stream.wgsl",
+    "trig.wgsl",
     "arm.wgsl",
     "geometry.wgsl",
     "kernel.wgsl",

@@ -1,8 +1,12 @@
-//! Forward kinematics of the planar chain (SPEC section 1, paper eq. 1-2).
+//! Forward kinematics of the planar chain (SPEC section 1, paper eq. 1-2); the spatial
+//! chain's is [`spatial`], over the rigid transforms of [`frame`].
 //!
 //! Two precisions: [`forward_f32`] is the sampler's (twin of `fk` in `shaders/arm.wgsl`,
 //! using the shared polynomial [`sin_cos`] so CPU and GPU agree bit for bit); [`forward`] is
 //! f64 with the standard library's trigonometry, for evaluation and readjustment.
+
+pub mod frame;
+pub mod spatial;
 
 /// Positions p_0..p_n (p_0 = origin) for relative joint angles `beta` (radians).
 pub fn forward(links: &[f64], beta: &[f64]) -> Vec<[f64; 2]> {
@@ -87,16 +91,44 @@ pub const C3: f32 = 2.443_315_7e-5;
 /// that a GPU compiler has nothing to contract and both executors round identically.
 #[inline(always)]
 pub fn sin_cos(a: f32) -> (f32, f32) {
-    let k = a.mul_add(TWO_OVER_PI, 0.5).floor();
-    let mut r = (-k).mul_add(PIO2_HI, a);
-    r = (-k).mul_add(PIO2_MID, r);
-    r = (-k).mul_add(PIO2_LO, r);
+    sin_cos_by::<Fused>(a)
+}
+
+/// How a multiply-add rounds: fused (once, the planar kernel's) or rounded after the
+/// multiply and after the add (the spatial kernel's: lavapipe computes WGSL's fma() so, and
+/// a plain multiply and add round so everywhere).
+pub trait Madd {
+    fn madd(a: f32, b: f32, c: f32) -> f32;
+}
+
+pub struct Fused;
+pub struct Rounded;
+
+impl Madd for Fused {
+    #[inline(always)]
+    fn madd(a: f32, b: f32, c: f32) -> f32 {
+        a.mul_add(b, c)
+    }
+}
+
+impl Madd for Rounded {
+    #[inline(always)]
+    fn madd(a: f32, b: f32, c: f32) -> f32 {
+        a * b + c
+    }
+}
+
+/// [`sin_cos`] with its multiply-adds rounded as `M` rounds them.
+#[inline(always)]
+pub fn sin_cos_by<M: Madd>(a: f32) -> (f32, f32) {
+    let m = M::madd;
+    let k = m(a, TWO_OVER_PI, 0.5).floor();
+    let mut r = m(-k, PIO2_HI, a);
+    r = m(-k, PIO2_MID, r);
+    r = m(-k, PIO2_LO, r);
     let z = r * r;
-    let s = S3.mul_add(z, S2).mul_add(z, S1).mul_add(z * r, r);
-    let c = C3
-        .mul_add(z, C2)
-        .mul_add(z, C1)
-        .mul_add(z * z, (-0.5f32).mul_add(z, 1.0));
+    let s = m(m(m(S3, z, S2), z, S1), z * r, r);
+    let c = m(m(m(C3, z, C2), z, C1), z * z, m(-0.5, z, 1.0));
     match (k as i32) & 3 {
         0 => (s, c),
         1 => (c, -s),

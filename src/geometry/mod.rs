@@ -3,7 +3,10 @@
 //! [`segment_meets_polygon`] for a whole arm in `arm_meets_polygon`, whose Rust twin is in
 //! `sampling/kernel.rs`). Every multiply-add is an explicit fma so a GPU compiler cannot
 //! contract it differently; the property tests in `tests/geometry.rs` hold them to an exact
-//! reference. And [`AboveBox`], F4's region, for the sampler and the checker alike.
+//! reference. And [`AboveBox`], F4's region, for the sampler and the checker alike. The
+//! spatial arm's capsules are [`capsule`]'s.
+
+pub mod capsule;
 
 pub type P2 = [f32; 2];
 

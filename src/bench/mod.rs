@@ -1,5 +1,8 @@
 //! `preselect bench`: raw samples per second of the GPU and the CPU executors measured in the
-//! same run, and the whole generate of a scenario on each; a table on stdout.
+//! same run, and the whole generate of a scenario on each; a table on stdout. A spatial
+//! scenario's kernel is measured by [`spatial`].
+
+pub mod spatial;
 
 use crate::error::{Num, Opt, OptionError};
 use crate::generate::{self, GenerateError, Generated};

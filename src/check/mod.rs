@@ -1,7 +1,10 @@
 //! Feasibility of a given pose (SPEC section 9): joint limits, self-crossing, obstacle and
 //! approach from above, every violation listed rather than the first. The predicates are
 //! the sampler's own (`geometry.rs`), on the f64 pose rounded to f32, so "feasible" means
-//! the same thing to the generator and to the evaluation.
+//! the same thing to the generator and to the evaluation. A spatial arm's S1-S5 are
+//! [`spatial`]'s, in f64.
+
+pub mod spatial;
 
 use crate::arm;
 use crate::geometry::{
