@@ -1,5 +1,5 @@
 """A vectorised numpy reference of the spatial sampling kernel, to set raw samples/s
-against the Rust kernel's: this is the reference for `preselect bench --spatial`.
+against the Rust kernel's: this is the reference for `preselect bench -s NAME` (bench/spatial-vs-numpy.sh runs both).
 
     python bench/spatial_numpy.py SCENARIO.toml [--seconds S | --samples N] [--batch N]
         [--dtype f32|f64] [--no-fold] [--no-keep-heap] [--seed K] [--json] [--profile]
@@ -476,23 +476,21 @@ class Kernel:
         self.inv_voxel = float(dt.type(1.0 / sc.voxel))
         self.table = sc.active_table
         n = sc.n
-        r = sc.radii.astype(dt)
-        self.r = r
-        self.r_moving = r[1:][:, None]  # c_1..c_n, (n, 1)
         if sc.floor is not None:
             self.floor_reach = (sc.floor + sc.radii[1:]).astype(dt)[:, None]
-        self.boxes = [(tuple(np.array([v], dt) for v in b[0]), tuple(np.array([v], dt) for v in b[1]),
-                       (b[0][:, None] - sc.radii[1:][None, :]).T.astype(dt)[..., None],
-                       (b[1][:, None] + sc.radii[1:][None, :]).T.astype(dt)[..., None])
-                      for b in sc.boxes]  # lo, hi; per capsule k and axis: lo - r_k, hi + r_k
-        self.r2_moving = (sc.radii[1:] ** 2).astype(dt)
-        self.spheres = [(tuple(float(dt.type(x)) for x in c), ((sc.radii[1:] + R) ** 2).astype(dt)[:, None])
-                        for c, R in sc.spheres]
-        self.capsules = []
-        for a, b, R in sc.capsules:
-            d = b - a
-            self.capsules.append((tuple(float(dt.type(x)) for x in a), tuple(float(dt.type(x)) for x in d),
-                                  float(dt.type(d @ d)), ((sc.radii[1:] + R) ** 2).astype(dt)[:, None]))
+        rm = sc.radii[1:]  # c_1..c_n
+        const = lambda v: tuple(float(dt.type(x)) for x in v)  # noqa: E731
+        # Boxes: lo, hi (each component an array of one), and per capsule k and axis
+        # lo - r_k and hi + r_k, (n, 3, 1), for the bounds filter.
+        self.boxes = [(tuple(np.array([v], dt) for v in b[0]),
+                       tuple(np.array([v], dt) for v in b[1]),
+                       (b[0][None, :] - rm[:, None]).astype(dt)[..., None],
+                       (b[1][None, :] + rm[:, None]).astype(dt)[..., None])
+                      for b in sc.boxes]
+        self.r2_moving = (rm ** 2).astype(dt)
+        self.spheres = [(const(c), ((rm + R) ** 2).astype(dt)[:, None]) for c, R in sc.spheres]
+        self.capsules = [(const(a), const(b - a), float(dt.type((b - a) @ (b - a))),
+                          ((rm + R) ** 2).astype(dt)[:, None]) for a, b, R in sc.capsules]
         I = np.array([i for i, _ in sc.pairs], int)
         J = np.array([j for _, j in sc.pairs], int)
         self.I, self.J = I, J
@@ -921,7 +919,8 @@ def main() -> int:
     if feasible:
         print(f"fitness         best {best:.4f}, mean {fit_sum / feasible:.4f}")
     if prof:
-        print("ms per batch    " + ", ".join(f"{k} {v / batches * 1e3:.2f}" for k, v in prof.items()))
+        per = ", ".join(f"{k} {v / batches * 1e3:.2f}" for k, v in prof.items())
+        print(f"ms per batch    {per}")
     if a.json:
         print(json.dumps({
             "scenario": sc.name, "samples": samples, "seconds": round(elapsed, 4),

@@ -1,6 +1,6 @@
 // One spatial sample, start to end: twin of src/sampling/spatial/kernel.rs (SpatialParams,
 // draw, compose, turn_z, fk, voxel_of, outside_approach, below_floor, meets_obstacle,
-// self_contact, feasibility, clearance, fitness), the same functions under the same
+// midpoint, self_contact, feasibility, clearance, fitness), the same functions under the same
 // names, the same f32 operations in the same order: plain multiplies and adds, no fma()
 // (capsule.wgsl says why). Joined after stream.wgsl, trig.wgsl and capsule.wgsl, with a
 // header of the constants shared with the Rust (src/sampling/spatial/gpu.rs).
@@ -45,6 +45,7 @@ struct SpatialParams {
     tool: vec4<f32>,
     allowed: array<vec4<u32>, MAX_CAPSULES_4>,
     radii: array<vec4<f32>, MAX_CAPSULES_4>,
+    halves: array<vec4<f32>, MAX_CAPSULES_4>,
     limits: array<vec4<f32>, MAX_JOINTS_1>,
     bend: array<vec4<f32>, MAX_JOINTS_1>,
     origins: array<Mat34, MAX_JOINTS>,
@@ -95,6 +96,10 @@ fn source_box(src: i32, i: u32) -> vec4<f32> {
 
 fn radius(k: u32) -> f32 {
     return params.radii[k / 4u][k % 4u];
+}
+
+fn half(k: u32) -> f32 {
+    return params.halves[k / 4u][k % 4u];
 }
 
 fn allowed(i: u32, j: u32) -> bool {
@@ -221,13 +226,23 @@ fn meets_obstacle() -> bool {
     return false;
 }
 
+fn midpoint(k: u32) -> vec3<f32> {
+    return (pts[k] + pts[k + 1u]) * 0.5;
+}
+
 fn self_contact() -> bool {
     for (var i = 0u; i <= N_LINKS; i++) {
+        let mi = midpoint(i);
         for (var j = i + 2u; j <= N_LINKS; j++) {
             if allowed(i, j) {
                 continue;
             }
             let reach = radius(i) + radius(j);
+            let far = (half(i) + half(j)) + reach;
+            let g = mi - midpoint(j);
+            if dot3(g, g) >= far * far {
+                continue;
+            }
             let d2 = seg_seg_dist2(pts[i], pts[i + 1u], pts[j], pts[j + 1u]);
             if d2 < reach * reach {
                 return true;

@@ -368,6 +368,7 @@ fn the_spatial_kernel_parses_and_validates_with_the_rust_layout() {
             tool,
             allowed,
             radii,
+            halves,
             limits,
             bend,
             origins,

@@ -5,6 +5,7 @@
 
 use preselect::arm::spatial::SpatialArm;
 use preselect::check::spatial::SpatialChecker;
+use preselect::sampling::cpu::Kernel;
 use preselect::sampling::spatial::cpu::{SpatialSampler, SpatialTables};
 use preselect::sampling::spatial::kernel::{self, SpatialParams, SpatialVerdict};
 use preselect::sampling::{Draw, SampleBatch};
@@ -271,7 +272,7 @@ fn the_f32_kernel_follows_the_f64_kinematics() {
 
 // ---------------------------------------------------------------- the sampler
 
-fn run(s: &SpatialScenario, lanes: usize, count: u64) -> preselect::sampling::BatchResult {
+fn run(s: &SpatialScenario, kernel: Kernel, count: u64) -> preselect::sampling::BatchResult {
     let grid = s.grid();
     let p = SpatialParams::new(s, &grid, 3);
     let active: Vec<u32> = grid.active.iter().map(|&a| a as u32).collect();
@@ -286,35 +287,52 @@ fn run(s: &SpatialScenario, lanes: usize, count: u64) -> preselect::sampling::Ba
         stream: 0,
         draw: Draw::Range { first: 5, count },
     };
-    SpatialSampler::new(2).with_lanes(lanes).run(&t, &batch)
+    let sampler = SpatialSampler::new(2).with_lanes(kernel.lanes());
+    assert_eq!(
+        sampler.kernel(),
+        kernel,
+        "the sampler runs the kernel asked for"
+    );
+    sampler.run(&t, &batch)
 }
 
-#[test]
-fn every_simd_width_is_the_scalar_kernel_sample_for_sample() {
+/// `kernel`'s results on every scenario equal the scalar kernel's, sample for sample.
+fn same_as_scalar(kernel: Kernel) {
     for s in scenarios() {
-        let mut scalar = run(&s, 1, 1 << 16);
+        let mut scalar = run(&s, Kernel::Scalar, 1 << 16);
         scalar.candidates.sort_by_key(|c| c.index);
         assert!(
             scalar.candidates.len() > 100,
             "{}: too few survivors",
             s.name()
         );
-        for lanes in [8, 16] {
-            let mut v = run(&s, lanes, 1 << 16);
-            v.candidates.sort_by_key(|c| c.index);
-            assert_eq!(v.samples, scalar.samples);
-            assert_eq!(v.landed, scalar.landed, "{} x{lanes}", s.name());
-            assert_eq!(v.feasible, scalar.feasible, "{} x{lanes}", s.name());
-            assert_eq!(v.candidates.len(), scalar.candidates.len());
-            for (a, b) in v.candidates.iter().zip(&scalar.candidates) {
-                assert_eq!(a.fitness.to_bits(), b.fitness.to_bits(), "{}", s.name());
-                assert_eq!(
-                    (a.index, a.tile, a.beta, a.end),
-                    (b.index, b.tile, b.beta, b.end)
-                );
-            }
+        let mut v = run(&s, kernel, 1 << 16);
+        v.candidates.sort_by_key(|c| c.index);
+        let at = format!("{} on {}", s.name(), kernel.name());
+        assert_eq!(v.samples, scalar.samples, "{at}");
+        assert_eq!(v.landed, scalar.landed, "{at}");
+        assert_eq!(v.feasible, scalar.feasible, "{at}");
+        assert_eq!(v.candidates.len(), scalar.candidates.len(), "{at}");
+        for (a, b) in v.candidates.iter().zip(&scalar.candidates) {
+            assert_eq!(a.fitness.to_bits(), b.fitness.to_bits(), "{at}");
+            assert_eq!(
+                (a.index, a.tile, a.beta, a.end),
+                (b.index, b.tile, b.beta, b.end)
+            );
         }
     }
+}
+
+#[test]
+#[cfg_attr(not(cpu_avx2), ignore = "this CPU lacks AVX2 and FMA")]
+fn the_avx2_lanes_are_the_scalar_kernel_sample_for_sample() {
+    same_as_scalar(Kernel::Avx2x8);
+}
+
+#[test]
+#[cfg_attr(not(cpu_avx512), ignore = "this CPU lacks AVX-512")]
+fn the_avx512_lanes_are_the_scalar_kernel_sample_for_sample() {
+    same_as_scalar(Kernel::Avx512x16);
 }
 
 #[test]
@@ -357,4 +375,158 @@ fn every_kept_sample_passes_s1_to_s5_in_f64_and_every_verdict_is_counted() {
             s.name()
         );
     }
+}
+
+// ---------------------------------------------------------------- smoothing over voxels
+
+/// Voxel pools of `keep`-sized interest filled by `rounds` of 2^20 samples from the limits.
+fn voxel_pools(s: &SpatialScenario, cap: usize, rounds: u64) -> Vec<Vec<preselect::tiles::Sample>> {
+    let grid = s.grid();
+    let p = SpatialParams::new(s, &grid, 1);
+    let active: Vec<u32> = grid.active.iter().map(|&a| a as u32).collect();
+    let mut pools = preselect::tiles::Pools::new(&grid.active, cap);
+    let sampler = SpatialSampler::new(2);
+    for k in 0..rounds {
+        let thresholds = pools.thresholds();
+        let t = SpatialTables {
+            params: &p,
+            active: &active,
+            boxes: &[],
+            thresholds: &thresholds,
+        };
+        let batch = SampleBatch {
+            stream: 0,
+            draw: Draw::Range {
+                first: k << 20,
+                count: 1 << 20,
+            },
+        };
+        pools.file(&sampler.run(&t, &batch));
+    }
+    pools.pools.iter().map(|p| p.sorted().to_vec()).collect()
+}
+
+#[test]
+fn smoothing_grows_through_voxel_faces_with_every_joint_within_delta() {
+    use preselect::generate::SpatialRepair;
+    use preselect::scenario::Order;
+    use preselect::smoothing::{Rules, StartPose, Stop, choose_start, seams, smooth};
+    let s = spatial_builtin("panda").expect("panda");
+    let grid = s.grid();
+    assert!(grid.layers > 1);
+    let n = s.n_joints();
+    let pools = voxel_pools(&s, 40, 8);
+    let limits: Vec<[f32; 2]> = s
+        .limits
+        .iter()
+        .map(|&[lo, hi]| [lo as f32, hi as f32])
+        .collect();
+    let reachable = vec![true; grid.len()];
+    let delta = 0.5;
+    let rules = Rules {
+        grid: &grid,
+        n,
+        delta,
+        keep: 5,
+        limits: &limits,
+        order: Order::BreadthFirst,
+        path: &[],
+        repair: 20_000,
+        reachable: &reachable,
+        motion: None,
+        near_path: &[],
+        stop: Stop::default(),
+    };
+    let choice = choose_start(&rules, &pools).expect("a voxel holds samples");
+    let start = StartPose {
+        tile: choice.chosen.tile,
+        pose: None,
+    };
+    let sampler = SpatialSampler::new(2);
+    let mut repair = SpatialRepair::new(&sampler, &s, &grid);
+    let t = std::time::Instant::now();
+    let sm = smooth(&rules, pools.clone(), start, None, &mut repair)
+        .expect("the CPU sampler does not fail")
+        .expect("the start holds samples");
+    let seconds = t.elapsed().as_secs_f64();
+    let near = |a: usize, b: usize| {
+        let (x, y) = (grid.cell(a), grid.cell(b));
+        (0..3).map(|k| x[k].abs_diff(y[k])).sum::<usize>() == 1
+    };
+    let (mut filled, mut through_z) = (0, 0);
+    for t in 0..grid.len() {
+        let rows = &sm.tiles[t];
+        if rows.is_empty() {
+            continue;
+        }
+        filled += 1;
+        assert!(grid.active[t], "voxel {t} inactive but filled");
+        let parent = sm.parent[t].expect("a filled voxel has a reference");
+        if parent == t {
+            continue;
+        }
+        assert!(
+            near(t, parent),
+            "voxel {t}'s reference {parent} is not a face neighbour"
+        );
+        through_z += (grid.cell(t)[2] != grid.cell(parent)[2]) as usize;
+        let reference = sm.tiles[parent][0].beta;
+        for r in rows {
+            for i in 0..n {
+                let d = (r.beta[i] as f64 - reference[i] as f64).abs();
+                assert!(d <= delta, "voxel {t} joint {i}: {d} from its reference");
+            }
+        }
+    }
+    // Seams, recomputed here over every face-adjacent pair of filled voxels.
+    let best = sm.best_rows();
+    let found = seams(&grid, &best, n, delta);
+    let mut expected = 0;
+    for a in 0..grid.len() {
+        for b in a + 1..grid.len() {
+            let (Some(x), Some(y)) = (best[a], best[b]) else {
+                continue;
+            };
+            if near(a, b) && (0..n).any(|i| (x[i] as f64 - y[i] as f64).abs() > delta) {
+                expected += 1;
+                assert!(
+                    found.iter().any(|s| (s.a, s.b) == (a, b)),
+                    "seam {a}-{b} missed"
+                );
+            }
+        }
+    }
+    assert_eq!(found.len(), expected);
+    let full = (0..grid.len())
+        .filter(|&t| sm.tiles[t].len() >= rules.keep)
+        .count();
+    eprintln!(
+        "panda: {filled} of {} active voxels filled ({full} with keep rows), {through_z} \
+         through a z face, {} components, {} seams, {} repair samples, {seconds:.1} s",
+        grid.active_count(),
+        sm.components(),
+        found.len(),
+        repair.drawn
+    );
+    assert!(
+        filled * 2 > grid.active_count(),
+        "the pass reached few voxels"
+    );
+    assert!(
+        sm.components() * 20 < filled,
+        "{} components for {filled} voxels: repair did not join them",
+        sm.components()
+    );
+    assert!(
+        through_z > 0,
+        "no reference across a z face: not a 3-D pass"
+    );
+}
+
+#[test]
+fn the_papers_order_is_refused_over_voxels() {
+    let urdf = TWO_LINKS.replace("KIND", "revolute").replace("MIMIC", "");
+    let text = scenario_text("a", "d", "").replace("keep = 2", "keep = 2\norder = \"paper\"");
+    let e = refusal(&urdf, &text);
+    assert!(e.contains("smoothing.order"), "{e}");
 }

@@ -9,10 +9,12 @@ mod select;
 mod start;
 pub mod stop;
 pub mod summary;
+mod voxel_repair;
 
 pub use fill::{ROUND, round_size};
 pub use select::{Row, Shortfall, TileReport, TileState};
 pub use stop::{Stop, StopReason};
+pub use voxel_repair::SpatialRepair;
 
 use crate::path::{Chain, Crossing};
 use crate::progress::Progress;

@@ -104,18 +104,6 @@ impl BackendRepair<'_> {
         out
     }
 
-    /// The k-th box to draw in: around the aimed pose, then the whole allowed box.
-    fn stage_box(bounds: &Bounds, aim: &[f64], k: usize) -> Bounds {
-        let Some(&h) = REPAIR_HALF_WIDTHS.get(k) else {
-            return *bounds;
-        };
-        let mut b = *bounds;
-        for (i, a) in aim.iter().enumerate() {
-            b[i] = [b[i][0].max((a - h) as f32), b[i][1].min((a + h) as f32)];
-        }
-        b
-    }
-
     /// Feasible samples of one batch drawn inside `b` that land in `tile`.
     fn draw(&mut self, tile: usize, b: &Bounds, count: u32) -> Result<Vec<Sample>, SamplingError> {
         let stream = self.next_stream;
@@ -137,6 +125,45 @@ impl BackendRepair<'_> {
     }
 }
 
+/// The k-th box to draw in: around the aimed pose, then the whole allowed box.
+fn stage_box(bounds: &Bounds, aim: &[f64], k: usize) -> Bounds {
+    let Some(&h) = REPAIR_HALF_WIDTHS.get(k) else {
+        return *bounds;
+    };
+    let mut b = *bounds;
+    for (i, a) in aim.iter().enumerate() {
+        b[i] = [b[i][0].max((a - h) as f32), b[i][1].min((a + h) as f32)];
+    }
+    b
+}
+
+/// Repair's draws, whatever the arm: batches in boxes widening round `aim` (the pose that
+/// puts the end point in the tile), then in the whole allowed box with batches doubling,
+/// until `need` samples that `accept` takes have come or `budget` are drawn. `draw` gives
+/// a batch's feasible samples that land in the tile. Returns those taken and the draws.
+pub(crate) fn staged<E>(
+    bounds: &Bounds,
+    aim: &[f64],
+    need: usize,
+    budget: u32,
+    accept: &dyn Fn(&Sample) -> bool,
+    mut draw: impl FnMut(&Bounds, u32) -> Result<Vec<Sample>, E>,
+) -> Result<(Vec<Sample>, u32), E> {
+    let (mut found, mut drawn, mut chunk) = (Vec::new(), 0u32, REPAIR_CHUNK);
+    let mut k = 0;
+    while found.len() < need && drawn < budget {
+        let count = chunk.min(budget - drawn);
+        let b = stage_box(bounds, aim, k);
+        found.extend(draw(&b, count)?.into_iter().filter(|s| accept(s)));
+        drawn += count;
+        if k >= REPAIR_HALF_WIDTHS.len() {
+            chunk = chunk.saturating_mul(2);
+        }
+        k += 1;
+    }
+    Ok((found, drawn))
+}
+
 impl Repair for BackendRepair<'_> {
     type Error = SamplingError;
 
@@ -152,22 +179,9 @@ impl Repair for BackendRepair<'_> {
         let t = Instant::now();
         let budget = budget.min(self.limit.saturating_sub(self.drawn).min(u32::MAX as u64) as u32);
         let aim = self.aim(tile, bounds, from);
-        let (mut found, mut drawn, mut chunk) = (Vec::new(), 0u32, REPAIR_CHUNK);
-        let mut k = 0;
-        while found.len() < need && drawn < budget {
-            let count = chunk.min(budget - drawn);
-            let b = Self::stage_box(bounds, &aim, k);
-            found.extend(
-                self.draw(tile, &b, count)?
-                    .into_iter()
-                    .filter(|s| accept(s)),
-            );
-            drawn += count;
-            if k >= REPAIR_HALF_WIDTHS.len() {
-                chunk = chunk.saturating_mul(2);
-            }
-            k += 1;
-        }
+        let (found, drawn) = staged(bounds, &aim, need, budget, accept, |b, count| {
+            self.draw(tile, b, count)
+        })?;
         self.seconds += t.elapsed().as_secs_f64();
         self.drawn += drawn as u64;
         self.drawn_per_tile[tile] += drawn as u64;
@@ -178,7 +192,7 @@ impl Repair for BackendRepair<'_> {
 
 /// What the passes' [`Rules`] borrow, built once per generation.
 pub(super) struct RuleTables {
-    limits: Vec<f32>,
+    limits: Vec<[f32; 2]>,
     path: Vec<usize>,
     reachable: Vec<bool>,
     motion: Option<Motion>,
@@ -189,7 +203,9 @@ impl RuleTables {
     pub(super) fn new(s: &Scenario, grid: &Grid, params: &Params) -> Self {
         let path = path_tiles(grid, &s.path);
         Self {
-            limits: (0..s.n_links()).map(|i| params.limit(i)).collect(),
+            limits: (0..s.n_links())
+                .map(|i| [-params.limit(i), params.limit(i)])
+                .collect(),
             near_path: near_path(grid, &path),
             path,
             reachable: grid.within_reach(s.reach()),
@@ -262,7 +278,9 @@ mod tests {
         let mut params = plain;
         params.flags |= kernel::FLAG_F6;
         let n = s.n_links();
-        let limits: Vec<f32> = (0..n).map(|i| params.limit(i)).collect();
+        let limits: Vec<[f32; 2]> = (0..n)
+            .map(|i| [-params.limit(i), params.limit(i)])
+            .collect();
         let mut backend = Backend::Cpu(CpuSampler::new(2));
         let mut r = BackendRepair {
             backend: &mut backend,

@@ -485,7 +485,7 @@ mod tests {
     }
 
     fn chain_of(grid: &Grid, path: &[[f64; 2]], pools: &mut [Vec<Sample>]) -> Chain {
-        let limits = [3.0f32; 7];
+        let limits = [[-3.0f32, 3.0]; 7];
         let rules = Rules::for_test(grid, &limits);
         choose(&rules, path, pools, &[], &mut NoRepair).expect("infallible")
     }

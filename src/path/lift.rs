@@ -214,7 +214,8 @@ mod tests {
         let s = builtin("obstacle-refined").expect("built-in");
         let grid = Grid::new(&s);
         let m = Motion::for_scenario(&s).expect("an obstacle");
-        let limits = [120f32.to_radians(); 7];
+        let limit = 120f32.to_radians();
+        let limits = [[-limit, limit]; 7];
         let rules = Rules {
             motion: Some(&m),
             ..Rules::for_test(&grid, &limits)
@@ -222,8 +223,7 @@ mod tests {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
         let pool: Vec<Sample> = (0..4000u64)
             .map(|index| {
-                let beta: [f32; 7] =
-                    std::array::from_fn(|_| rng.random_range(-limits[0]..limits[0]));
+                let beta: [f32; 7] = std::array::from_fn(|_| rng.random_range(-limit..limit));
                 Sample::of_joints(index, 0.0, &beta)
             })
             .collect();

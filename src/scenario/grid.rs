@@ -1,6 +1,11 @@
-//! The tile grid of the working area and its active mask (SPEC section 2).
+//! The grid of the working area and its active mask: square tiles of a planar area (SPEC
+//! section 2) or cubic voxels of a spatial one (SPEC 11), one type, so that every stage
+//! over the grid (pools, smoothing, seams, selection) is one implementation. A planar grid
+//! has one layer.
 
 use super::Scenario;
+use super::spatial::{Shape, SpatialScenario};
+use crate::geometry::capsule::{capsule_meets_box, point_box_dist2};
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Grid {
@@ -9,7 +14,11 @@ pub struct Grid {
     pub side: f64,
     pub cols: usize,
     pub rows: usize,
-    /// Row-major: index = row * cols + col.
+    /// Layers along z: 1 for a planar area.
+    pub layers: usize,
+    /// The lowest layer's z (0 for a planar area).
+    pub z_min: f64,
+    /// Index = (layer * rows + row) * cols + col.
     pub active: Vec<bool>,
 }
 
@@ -44,8 +53,43 @@ impl Grid {
             side: a.tile,
             cols,
             rows,
+            layers: 1,
+            z_min: 0.0,
             active,
         }
+    }
+
+    /// The voxels of a spatial scenario: active where they lie in the active box and meet
+    /// no obstacle with positive volume.
+    pub fn voxels(s: &SpatialScenario) -> Self {
+        let a = &s.file.area;
+        let count =
+            |[lo, hi]: [f64; 2]| (((hi - lo) / a.voxel) - ALIGN_EPS).ceil().max(1.0) as usize;
+        let mut g = Grid {
+            x_min: a.x[0],
+            y_min: a.y[0],
+            side: a.voxel,
+            cols: count(a.x),
+            rows: count(a.y),
+            layers: count(a.z),
+            z_min: a.z[0],
+            active: Vec::new(),
+        };
+        let region = s.file.active.unwrap_or(super::spatial::Cuboid {
+            x: a.x,
+            y: a.y,
+            z: a.z,
+        });
+        let (rlo, rhi) = (region.lo(), region.hi());
+        let eps = ALIGN_EPS * a.voxel.max(1.0);
+        g.active = (0..g.len())
+            .map(|v| {
+                let [lo, hi] = g.bounds(v);
+                let inside = (0..3).all(|k| lo[k] >= rlo[k] - eps && hi[k] <= rhi[k] + eps);
+                inside && !s.obstacles.iter().any(|o| overlaps(o, lo, hi))
+            })
+            .collect();
+        g
     }
 
     /// A unit test's grid: `cols` by `rows` tiles of free's size and origin, all active.
@@ -57,7 +101,7 @@ impl Grid {
     }
 
     pub fn len(&self) -> usize {
-        self.cols * self.rows
+        self.cols * self.rows * self.layers
     }
 
     pub fn is_empty(&self) -> bool {
@@ -68,8 +112,61 @@ impl Grid {
         row * self.cols + col
     }
 
+    /// Column and row of a tile (of a voxel: within its layer).
     pub fn col_row(&self, index: usize) -> (usize, usize) {
-        (index % self.cols, index / self.cols)
+        (index % self.cols, (index / self.cols) % self.rows)
+    }
+
+    /// Column, row and layer.
+    pub fn cell(&self, index: usize) -> [usize; 3] {
+        let (c, r) = self.col_row(index);
+        [c, r, index / (self.cols * self.rows)]
+    }
+
+    pub fn index3(&self, [c, r, l]: [usize; 3]) -> usize {
+        (l * self.rows + r) * self.cols + c
+    }
+
+    /// The cells sharing a side with one (an edge in the plane, a face in space), in the
+    /// order -x, +x, -y, +y, -z, +z, where they lie in the grid.
+    pub fn neighbours(&self, index: usize) -> impl Iterator<Item = usize> + '_ {
+        let cell = self.cell(index);
+        let dims = [self.cols, self.rows, self.layers];
+        (0..6).filter_map(move |d| {
+            let (k, up) = (d / 2, d % 2 == 1);
+            let mut n = cell;
+            if up && cell[k] + 1 < dims[k] {
+                n[k] += 1;
+            } else if !up && cell[k] > 0 {
+                n[k] -= 1;
+            } else {
+                return None;
+            }
+            Some(self.index3(n))
+        })
+    }
+
+    /// The voxel containing a point, if it lies in the grid.
+    pub fn voxel_of(&self, p: [f64; 3]) -> Option<usize> {
+        let mins = [self.x_min, self.y_min, self.z_min];
+        let dims = [self.cols, self.rows, self.layers];
+        let mut c = [0usize; 3];
+        for k in 0..3 {
+            let f = ((p[k] - mins[k]) / self.side).floor();
+            if f < 0.0 || f >= dims[k] as f64 {
+                return None;
+            }
+            c[k] = f as usize;
+        }
+        Some(self.index3(c))
+    }
+
+    /// [low corner, high corner] of a voxel.
+    pub fn bounds(&self, index: usize) -> [[f64; 3]; 2] {
+        let c = self.cell(index);
+        let mins = [self.x_min, self.y_min, self.z_min];
+        let lo: [f64; 3] = std::array::from_fn(|k| mins[k] + c[k] as f64 * self.side);
+        [lo, lo.map(|x| x + self.side)]
     }
 
     /// The tile containing a point, if it lies in the grid.
@@ -105,6 +202,26 @@ impl Grid {
 
     pub fn active_count(&self) -> usize {
         self.active.iter().filter(|&&a| a).count()
+    }
+
+    /// Active voxels whose box lies within `reach` of `centre` (a spatial arm's first
+    /// joint, about which everything beyond it turns).
+    pub fn voxels_within(&self, centre: [f64; 3], reach: f64) -> Vec<bool> {
+        (0..self.len())
+            .map(|v| {
+                let [lo, hi] = self.bounds(v);
+                self.active[v] && point_box_dist2(centre, lo, hi) <= reach * reach
+            })
+            .collect()
+    }
+}
+
+/// Whether an obstacle overlaps the open box (lo, hi) with positive volume.
+fn overlaps(o: &Shape, lo: [f64; 3], hi: [f64; 3]) -> bool {
+    match o {
+        Shape::Box(b) => (0..3).all(|k| b.lo()[k] < hi[k] && b.hi()[k] > lo[k]),
+        Shape::Sphere(s) => point_box_dist2(s.center, lo, hi) < s.radius * s.radius,
+        Shape::Capsule(c) => capsule_meets_box(c.a, c.b, c.radius, lo, hi),
     }
 }
 

@@ -191,10 +191,7 @@ impl<R: Repair> Pass<'_, '_, R> {
                 let o = &links[k];
                 (o.piece == l.piece).then_some(o.sample).flatten()
             };
-            let adjacent = |k: usize| {
-                let ((a, b), (c, d)) = (grid.col_row(links[k].tile), grid.col_row(l.tile));
-                a.abs_diff(c) + b.abs_diff(d) == 1
-            };
+            let adjacent = |k: usize| grid.neighbours(links[k].tile).any(|u| u == l.tile);
             let before = j.checked_sub(1).filter(|&k| adjacent(k)).and_then(same);
             let after = (j + 1 < links.len()).then(|| same(j + 1)).flatten();
             if before.is_none() && !laid.is_empty() {
@@ -354,7 +351,7 @@ mod tests {
             };
             let grid = grid_with(cols, rows, active);
             let path: Vec<usize> = (0..grid.len()).filter(|&t| grid.active[t] && t % 3 == 0).collect();
-            let limits = [1.0f32; 7];
+            let limits = [[-1.0f32, 1.0]; 7];
             let rules = Rules {
                 order: if breadth { Order::BreadthFirst } else { Order::PathFirst },
                 path: &path,
@@ -385,7 +382,7 @@ mod tests {
     fn path_first_fills_the_path_before_the_rest() {
         let grid = grid_with(6, 4, vec![true; 24]);
         let path = vec![0, 1, 2, 3, 9, 15];
-        let limits = [1.0f32; 7];
+        let limits = [[-1.0f32, 1.0]; 7];
         let rules = Rules {
             path: &path,
             ..Rules::for_test(&grid, &limits)

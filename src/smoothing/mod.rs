@@ -72,8 +72,8 @@ pub struct Rules<'a> {
     pub delta: f64,
     /// Rows per tile wanted: a tile with fewer survivors is short and repaired.
     pub keep: usize,
-    /// Joint limits, radians.
-    pub limits: &'a [f32],
+    /// Joint limits [lower, upper], radians.
+    pub limits: &'a [[f32; 2]],
     pub order: Order,
     /// Active tiles the path passes through, in path order.
     pub path: &'a [usize],
@@ -94,7 +94,7 @@ pub struct Rules<'a> {
 impl<'a> Rules<'a> {
     /// A unit test's rules: 7 joints, delta 0.5, one row per tile, path first, no path, no
     /// repair, no motion preference; each test sets what it is about.
-    pub(crate) fn for_test(grid: &'a Grid, limits: &'a [f32]) -> Self {
+    pub(crate) fn for_test(grid: &'a Grid, limits: &'a [[f32; 2]]) -> Self {
         Rules {
             grid,
             n: 7,
@@ -274,17 +274,17 @@ fn compatible_all(s: &Sample, refs: &[Angles], n: usize, delta: f64) -> bool {
 
 /// The range compatible with every reference: each angle within delta of each, clipped to
 /// the joint limits. None where it is empty. With one reference it is SPEC 7's box.
-pub fn bounds_of(refs: &[Angles], limits: &[f32], delta: f64) -> Option<Bounds> {
+pub fn bounds_of(refs: &[Angles], limits: &[[f32; 2]], delta: f64) -> Option<Bounds> {
     let mut b = [[0.0f32; 2]; MAX_LINKS];
-    for (i, &limit) in limits.iter().enumerate() {
+    for (i, &[lower, upper]) in limits.iter().enumerate() {
         let lo = refs
             .iter()
             .map(|r| r[i] as f64 - delta)
-            .fold(-limit as f64, f64::max) as f32;
+            .fold(lower as f64, f64::max) as f32;
         let hi = refs
             .iter()
             .map(|r| r[i] as f64 + delta)
-            .fold(limit as f64, f64::min) as f32;
+            .fold(upper as f64, f64::min) as f32;
         if lo > hi {
             return None;
         }
@@ -398,13 +398,7 @@ fn seeds(samples: &[Sample], keep: usize) -> Vec<Angles> {
     samples.iter().take(keep).map(|s| s.beta).collect()
 }
 
-/// Active 4-neighbours of a tile.
+/// Active neighbours of a tile (4 in the plane) or a voxel (6, through its faces).
 fn neighbours(grid: &Grid, t: usize) -> impl Iterator<Item = usize> + '_ {
-    let (c, r) = grid.col_row(t);
-    let (c, r) = (c as isize, r as isize);
-    [(c - 1, r), (c + 1, r), (c, r - 1), (c, r + 1)]
-        .into_iter()
-        .filter(|&(c, r)| c >= 0 && r >= 0 && (c as usize) < grid.cols && (r as usize) < grid.rows)
-        .map(|(c, r)| grid.index(c as usize, r as usize))
-        .filter(|&u| grid.active[u])
+    grid.neighbours(t).filter(|&u| grid.active[u])
 }

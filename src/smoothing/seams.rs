@@ -9,7 +9,7 @@ use crate::scenario::Grid;
 
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Seam {
-    /// 4-adjacent tiles, a < b, both holding rows.
+    /// Adjacent tiles (or voxels: sharing a face), a < b, both holding rows.
     pub a: usize,
     pub b: usize,
     /// The joint (0-based) whose best-row angles differ most, and by how much (radians).
@@ -22,10 +22,8 @@ pub fn seams(grid: &Grid, best: &[Option<Angles>], n: usize, delta: f64) -> Vec<
     let mut out = Vec::new();
     for a in 0..grid.len() {
         let Some(ba) = best[a] else { continue };
-        let (c, r) = grid.col_row(a);
-        let right = (c + 1 < grid.cols).then(|| grid.index(c + 1, r));
-        let up = (r + 1 < grid.rows).then(|| grid.index(c, r + 1));
-        for b in [right, up].into_iter().flatten() {
+        // The neighbours after it: +x, +y (and +z), each pair once.
+        for b in grid.neighbours(a).filter(|&b| b > a) {
             let Some(bb) = best[b] else { continue };
             if !compatible(&ba[..n], &bb[..n], delta) {
                 let (joint, difference) = (0..n)

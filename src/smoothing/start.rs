@@ -67,11 +67,15 @@ pub fn score_of(rules: &Rules, pools: &[Vec<Sample>], tile: usize) -> Score {
 /// Every path tile, and a lattice of others about 20 strong, that hold a sample.
 fn candidates(rules: &Rules, pools: &[Vec<Sample>]) -> Vec<usize> {
     let grid = rules.grid;
-    let step = ((grid.active_count() as f64 / 20.0).sqrt().round() as usize).max(1);
+    // A square lattice in the plane, a cubic one in space.
+    let dims = if grid.layers > 1 { 3 } else { 2 };
+    let per = grid.active_count() as f64 / 20.0;
+    let side = if dims == 3 { per.cbrt() } else { per.sqrt() };
+    let step = (side.round() as usize).max(1);
     let mut list: Vec<usize> = rules.path.to_vec();
     list.extend((0..grid.len()).filter(|&t| {
-        let (c, r) = grid.col_row(t);
-        grid.active[t] && c % step == step / 2 && r % step == step / 2
+        let cell = grid.cell(t);
+        grid.active[t] && cell[..dims].iter().all(|&c| c % step == step / 2)
     }));
     list.sort_unstable();
     list.dedup();
@@ -79,31 +83,34 @@ fn candidates(rules: &Rules, pools: &[Vec<Sample>]) -> Vec<usize> {
     list
 }
 
-fn centroid(rules: &Rules) -> [f64; 2] {
+fn centroid(rules: &Rules) -> [f64; 3] {
     let grid = rules.grid;
-    let (mut sum, mut count) = ([0.0, 0.0], 0.0);
+    let (mut sum, mut count) = ([0.0; 3], 0.0);
     for t in (0..grid.len()).filter(|&t| grid.active[t]) {
         let c = centre(rules, t);
-        sum = [sum[0] + c[0], sum[1] + c[1]];
+        sum = [sum[0] + c[0], sum[1] + c[1], sum[2] + c[2]];
         count += 1.0;
     }
-    [sum[0] / count, sum[1] / count]
+    sum.map(|v| v / count)
 }
 
-fn centre(rules: &Rules, t: usize) -> [f64; 2] {
-    let r = rules.grid.rect(t);
-    [(r[0] + r[2]) / 2.0, (r[1] + r[3]) / 2.0]
+fn centre(rules: &Rules, t: usize) -> [f64; 3] {
+    let [lo, hi] = rules.grid.bounds(t);
+    std::array::from_fn(|k| (lo[k] + hi[k]) / 2.0)
 }
 
 /// The first component grown from `start` over the pools, without repair.
-fn score(rules: &Rules, pools: &[Vec<Sample>], start: usize, centroid: [f64; 2]) -> Score {
+fn score(rules: &Rules, pools: &[Vec<Sample>], start: usize, centroid: [f64; 3]) -> Score {
     let best = family(rules, pools, start);
     let c = centre(rules, start);
     Score {
         tile: start,
         path_tiles: rules.path.iter().filter(|&&t| best[t].is_some()).count(),
         tiles: best.iter().flatten().count(),
-        centre_distance: ((c[0] - centroid[0]).powi(2) + (c[1] - centroid[1]).powi(2)).sqrt(),
+        centre_distance: ((c[0] - centroid[0]).powi(2)
+            + (c[1] - centroid[1]).powi(2)
+            + (c[2] - centroid[2]).powi(2))
+        .sqrt(),
     }
 }
 

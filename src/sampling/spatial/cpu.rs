@@ -204,18 +204,20 @@ mod vector {
 
     type M<const W: usize> = [[F<W>; 4]; 3];
 
-    /// `kernel::compose` lane by lane, `o` the same for every lane.
+    /// `kernel::compose` lane by lane, `o` the same for every lane: written out, so that the
+    /// twelve sums stay in registers.
     #[inline(always)]
     fn compose<const W: usize>(r: &M<W>, o: &[[f32; 4]; 3]) -> M<W> {
-        std::array::from_fn(|a| {
-            let row = r[a];
-            std::array::from_fn(|b| {
-                let v = row[0] * F::splat(o[0][b])
-                    + row[1] * F::splat(o[1][b])
-                    + row[2] * F::splat(o[2][b]);
-                if b == 3 { v + row[3] } else { v }
-            })
-        })
+        let s = F::<W>::splat;
+        let mut out = *r;
+        for a in 0..3 {
+            let [r0, r1, r2, r3] = r[a];
+            for b in 0..4 {
+                let v = r0 * s(o[0][b]) + r1 * s(o[1][b]) + r2 * s(o[2][b]);
+                out[a][b] = if b == 3 { v + r3 } else { v };
+            }
+        }
+        out
     }
 
     /// W lanes of `kernel::draw` then `kernel::fk`: the points p_0..p_n, e per lane.

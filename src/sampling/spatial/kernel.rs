@@ -11,8 +11,9 @@ use crate::geometry::capsule::{
 };
 use crate::sampling::kernel::JointBox;
 use crate::sampling::stream::{draw_angles, seed_key};
+use crate::scenario::Grid;
 use crate::scenario::spatial::{
-    MAX_CAPSULES, MAX_JOINTS, MAX_SPATIAL_OBSTACLES, Shape, SpatialScenario, VoxelGrid,
+    MAX_CAPSULES, MAX_JOINTS, MAX_SPATIAL_OBSTACLES, Shape, SpatialScenario,
 };
 
 /// Points of a pose: p_0 (the base), p_1..p_n (the joints), e (the end point).
@@ -91,6 +92,10 @@ pub struct SpatialParams {
     /// Bit j of word i: capsules i and j may touch (S2 skips them).
     pub allowed: [[u32; 4]; MAX_CAPSULES / 4],
     pub radii: [[f32; 4]; MAX_CAPSULES / 4],
+    /// Per capsule, at least half its segment's length (rigid: the same in every pose),
+    /// with the f32 kinematics' rounding as margin: S2 skips a pair whose midpoints are
+    /// farther apart than both halves and both radii.
+    pub halves: [[f32; 4]; MAX_CAPSULES / 4],
     /// Per joint: (centre, half range, lower, upper) of the limits.
     pub limits: [JointBox; MAX_JOINTS + 1],
     /// Per joint: (mid-range, 1 / half range, 0, 0), for least bending.
@@ -123,12 +128,12 @@ fn v4(p: [f64; 3], w: f64) -> [f32; 4] {
 }
 
 impl SpatialParams {
-    pub fn new(s: &SpatialScenario, grid: &VoxelGrid, seed: u64) -> Self {
+    pub fn new(s: &SpatialScenario, grid: &Grid, seed: u64) -> Self {
         let mut p: SpatialParams = bytemuck::Zeroable::zeroed();
         let n = s.n_joints();
         p.n_joints = n as u32;
-        p.dims = grid.dims.map(|d| d as u32);
-        p.origin = grid.min.map(|v| v as f32);
+        p.dims = [grid.cols, grid.rows, grid.layers].map(|d| d as u32);
+        p.origin = [grid.x_min, grid.y_min, grid.z_min].map(|v| v as f32);
         p.inv_voxel = (1.0 / grid.side) as f32;
         let f = &s.file.feasibility;
         if let Some(z) = f.floor {
@@ -153,8 +158,11 @@ impl SpatialParams {
         );
         [p.seed_lo, p.seed_hi] = seed_key(seed);
         p.tool = v4(s.file.arm.tool_offset, 0.0);
+        let rest = s.arm().points(&vec![0.0; n]);
         for i in 0..=n {
             p.radii[i / 4][i % 4] = s.radii[i] as f32;
+            let half = crate::arm::spatial::dist(rest[i], rest[i + 1]) / 2.0;
+            p.halves[i / 4][i % 4] = (half * (1.0 + 1e-5) + 1e-6) as f32;
             for j in 0..=n {
                 if s.contact_allowed(i, j) {
                     p.allowed[i / 4][i % 4] |= 1 << j;
@@ -194,6 +202,10 @@ impl SpatialParams {
 
     pub fn radius(&self, k: usize) -> f32 {
         self.radii[k / 4][k % 4]
+    }
+
+    pub fn half(&self, k: usize) -> f32 {
+        self.halves[k / 4][k % 4]
     }
 
     pub fn allowed(&self, i: usize, j: usize) -> bool {
@@ -329,16 +341,34 @@ pub fn meets_obstacle(p: &SpatialParams, pose: &SpatialPose) -> bool {
     false
 }
 
-/// S2: capsules i and j >= i + 2 that are not allowed to touch meet.
+/// The midpoint of capsule k's segment.
+#[inline(always)]
+fn midpoint(pose: &SpatialPose, k: usize) -> V3<f32> {
+    let (a, b) = (pose.p[k], pose.p[k + 1]);
+    [
+        (a[0] + b[0]) * 0.5,
+        (a[1] + b[1]) * 0.5,
+        (a[2] + b[2]) * 0.5,
+    ]
+}
+
+/// S2: capsules i and j >= i + 2 that are not allowed to touch meet. A pair whose midpoints
+/// lie farther apart than both half lengths and both radii cannot, and is skipped.
 #[inline(always)]
 pub fn self_contact(p: &SpatialParams, pose: &SpatialPose) -> bool {
     let n = p.n();
     for i in 0..=n {
+        let mi = midpoint(pose, i);
         for j in i + 2..=n {
             if p.allowed(i, j) {
                 continue;
             }
             let reach = p.radius(i) + p.radius(j);
+            let far = p.half(i) + p.half(j) + reach;
+            let g = sub3(mi, midpoint(pose, j));
+            if dot3(g, g) >= far * far {
+                continue;
+            }
             let d2 = seg_seg_dist2(pose.p[i], pose.p[i + 1], pose.p[j], pose.p[j + 1]);
             if d2 < reach * reach {
                 return true;

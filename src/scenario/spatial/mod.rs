@@ -4,10 +4,8 @@
 
 pub mod urdf;
 mod validate;
-mod voxels;
 
 pub use urdf::{Chain, ChainJoint, UrdfError, UrdfJoint};
-pub use voxels::VoxelGrid;
 
 use super::{Order, Refinement, Sampling, ScenarioError};
 use crate::arm::spatial::SpatialArm;
@@ -328,7 +326,8 @@ impl SpatialScenario {
         toml::to_string(&f).expect("a scenario always serialises")
     }
 
-    pub fn grid(&self) -> VoxelGrid {
-        VoxelGrid::new(self)
+    /// The voxel grid of the area.
+    pub fn grid(&self) -> super::Grid {
+        super::Grid::voxels(self)
     }
 }

@@ -35,6 +35,13 @@ pub(super) fn check(file: SpatialFile, chain: Chain) -> Result<SpatialScenario, 
     }
     let m = &file.smoothing;
     check_counts(&file.sampling, m.delta, m.keep, m.repair)?;
+    if m.order == Order::Paper {
+        return Err(bad(
+            "smoothing.order",
+            "paper",
+            "the paper's order walks the rows and columns of a plane; use \"path-first\" or \"breadth-first\" over voxels",
+        ));
+    }
     if let Some(p) = m.start {
         point_in_area("smoothing.start", p, &file.area)?;
     }
