@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates README's three pictures in docs/img/ from a fresh `run` on the default
+# Regenerates README's pictures in docs/img/ from a fresh `run` on the default
 # scenario: results.png and arm.png as `run` draws them, viewer.png as headless Chromium
 # shows viewer.html (Debian's `chromium`; PRESELECT_BROWSER names another).
 # Usage: bash docs/figures.sh   (from anywhere; writes only docs/img/ and outputs/)
@@ -19,4 +19,7 @@ trap 'rm -rf "$profile"' EXIT
     --disable-background-networking --disable-component-update --disable-sync \
     --hide-scrollbars --user-data-dir="$profile" --window-size=1200,700 \
     --screenshot="$PWD/docs/img/viewer.png" "file://$PWD/$out/viewer.html" 2>/dev/null
-echo "docs/img/: results.png, arm.png, viewer.png from $out"
+# The Panda's voxels smoothed with repair, and the rows at its path points (tests/spatial.rs).
+PRESELECT_VIEWS_PNG="$PWD/docs/img/panda-views.png" cargo test --release --locked --test spatial \
+    smoothing_grows_through_voxel_faces_with_every_joint_within_delta -- --exact --quiet
+echo "docs/img/: results.png, arm.png, viewer.png from $out; panda-views.png from tests/spatial.rs"

@@ -13,11 +13,14 @@ fn scenarios_lists_every_built_in() {
     let out = bin().arg("scenarios").output().unwrap();
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
-    for name in BUILTIN_NAMES {
+    for name in BUILTIN_NAMES
+        .iter()
+        .chain(&preselect::scenario::SPATIAL_BUILTIN_NAMES)
+    {
         // The whole first word: `obstacle-fine` must not stand in for `obstacle`.
         assert!(
             text.lines()
-                .any(|l| l.split_whitespace().next() == Some(name)),
+                .any(|l| l.split_whitespace().next() == Some(*name)),
             "{name} missing from\n{text}"
         );
     }

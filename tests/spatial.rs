@@ -8,9 +8,11 @@ use preselect::check::spatial::SpatialChecker;
 use preselect::sampling::cpu::Kernel;
 use preselect::sampling::spatial::cpu::{SpatialSampler, SpatialTables};
 use preselect::sampling::spatial::kernel::{self, SpatialParams, SpatialVerdict};
-use preselect::sampling::{Draw, SampleBatch};
+use preselect::sampling::{BatchResult, Draw, SampleBatch};
+use preselect::scenario::Grid;
 use preselect::scenario::spatial::{SpatialScenario, UrdfSource};
 use preselect::scenario::{AnyScenario, ROBOTS, ScenarioError, spatial_builtin};
+use preselect::tiles::{Pools, Sample};
 use rand::{RngExt, SeedableRng, rngs::StdRng};
 
 fn own() -> SpatialScenario {
@@ -123,6 +125,22 @@ fn every_refusal_names_its_joint_or_link_on_one_line() {
     let two = scenario_text("a", "d", "").replace("link_radius = 0.01", "link_radius = [0.1, 0.1]");
     let e = refusal(&urdf, &two);
     assert!(e.contains("arm.link_radius") && e.contains("(4)"), "{e}");
+}
+
+#[test]
+fn a_spatial_scenario_shown_loads_back_equal() {
+    for name in preselect::scenario::SPATIAL_BUILTIN_NAMES {
+        let s = spatial_builtin(name).expect("built-in");
+        let back = SpatialScenario::from_toml_str(&s.to_toml(), &UrdfSource::Embedded(&ROBOTS))
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        // The file with its fitness weights made explicit, as `show` writes them.
+        let mut explicit = s.file.clone();
+        explicit.fitness = Some(s.fitness());
+        assert_eq!(back.file, explicit);
+        assert_eq!(back.chain, s.chain);
+        assert_eq!(back.radii, s.radii);
+        assert_eq!(back.fitness(), s.fitness());
+    }
 }
 
 #[test]
@@ -272,28 +290,40 @@ fn the_f32_kernel_follows_the_f64_kinematics() {
 
 // ---------------------------------------------------------------- the sampler
 
-fn run(s: &SpatialScenario, kernel: Kernel, count: u64) -> preselect::sampling::BatchResult {
-    let grid = s.grid();
-    let p = SpatialParams::new(s, &grid, 3);
+/// Samples `first .. first + count` from the joint limits, the pools at `thresholds`.
+fn draw_range(
+    sampler: &SpatialSampler,
+    p: &SpatialParams,
+    grid: &Grid,
+    thresholds: &[f32],
+    first: u64,
+    count: u64,
+) -> BatchResult {
     let active: Vec<u32> = grid.active.iter().map(|&a| a as u32).collect();
-    let thresholds = vec![f32::NEG_INFINITY; grid.len()];
     let t = SpatialTables {
-        params: &p,
+        params: p,
         active: &active,
         boxes: &[],
-        thresholds: &thresholds,
+        thresholds,
     };
     let batch = SampleBatch {
         stream: 0,
-        draw: Draw::Range { first: 5, count },
+        draw: Draw::Range { first, count },
     };
+    sampler.run(&t, &batch)
+}
+
+fn run(s: &SpatialScenario, kernel: Kernel, count: u64) -> BatchResult {
+    let grid = s.grid();
+    let p = SpatialParams::new(s, &grid, 3);
     let sampler = SpatialSampler::new(2).with_lanes(kernel.lanes());
     assert_eq!(
         sampler.kernel(),
         kernel,
         "the sampler runs the kernel asked for"
     );
-    sampler.run(&t, &batch)
+    let open = vec![f32::NEG_INFINITY; grid.len()];
+    draw_range(&sampler, &p, &grid, &open, 5, count)
 }
 
 /// `kernel`'s results on every scenario equal the scalar kernel's, sample for sample.
@@ -379,29 +409,15 @@ fn every_kept_sample_passes_s1_to_s5_in_f64_and_every_verdict_is_counted() {
 
 // ---------------------------------------------------------------- smoothing over voxels
 
-/// Voxel pools of `keep`-sized interest filled by `rounds` of 2^20 samples from the limits.
-fn voxel_pools(s: &SpatialScenario, cap: usize, rounds: u64) -> Vec<Vec<preselect::tiles::Sample>> {
+/// Voxel pools of `cap` samples filled by `rounds` of 2^20 samples from the limits.
+fn voxel_pools(s: &SpatialScenario, cap: usize, rounds: u64) -> Vec<Vec<Sample>> {
     let grid = s.grid();
     let p = SpatialParams::new(s, &grid, 1);
-    let active: Vec<u32> = grid.active.iter().map(|&a| a as u32).collect();
-    let mut pools = preselect::tiles::Pools::new(&grid.active, cap);
+    let mut pools = Pools::new(&grid.active, cap);
     let sampler = SpatialSampler::new(2);
     for k in 0..rounds {
-        let thresholds = pools.thresholds();
-        let t = SpatialTables {
-            params: &p,
-            active: &active,
-            boxes: &[],
-            thresholds: &thresholds,
-        };
-        let batch = SampleBatch {
-            stream: 0,
-            draw: Draw::Range {
-                first: k << 20,
-                count: 1 << 20,
-            },
-        };
-        pools.file(&sampler.run(&t, &batch));
+        let r = draw_range(&sampler, &p, &grid, &pools.thresholds(), k << 20, 1 << 20);
+        pools.file(&r);
     }
     pools.pools.iter().map(|p| p.sorted().to_vec()).collect()
 }
@@ -521,6 +537,76 @@ fn smoothing_grows_through_voxel_faces_with_every_joint_within_delta() {
         through_z > 0,
         "no reference across a z face: not a 3-D pass"
     );
+    views_of(&s, &grid, &sm.tiles, rules.keep);
+}
+
+/// The three views of the smoothed voxels, with the pose of each path point's voxel: the
+/// picture's size, and known points where they must land.
+fn views_of(s: &SpatialScenario, grid: &Grid, rows: &[Vec<Sample>], keep: usize) {
+    use preselect::render::TileShade;
+    use preselect::render::views::{SpatialFigure, VIEWS, layout_of, spatial_view, views_image};
+    let shades: Vec<TileShade> = (0..grid.len())
+        .map(|t| match rows[t].len() {
+            _ if !grid.active[t] => TileShade::Inactive,
+            0 => TileShade::Unreachable,
+            k if k < keep => TileShade::Short,
+            _ => TileShade::Component(0),
+        })
+        .collect();
+    let arm = s.arm();
+    let n = s.n_joints();
+    let poses: Vec<Vec<[f64; 3]>> = s
+        .file
+        .path
+        .iter()
+        .filter_map(|&p| grid.voxel_of(p))
+        .filter_map(|v| rows[v].first())
+        .map(|r| arm.points(&r.beta[..n].iter().map(|&b| b as f64).collect::<Vec<_>>()))
+        .collect();
+    assert_eq!(
+        poses.len(),
+        s.file.path.len(),
+        "every path point's voxel holds a row"
+    );
+    let fig = SpatialFigure {
+        title: s.name(),
+        grid,
+        shades: &shades,
+        obstacles: &s.obstacles,
+        floor: s.file.feasibility.floor,
+        path: &s.file.path,
+        poses: &poses,
+        radii: &s.radii,
+    };
+    let img = views_image(&fig);
+    // docs/figures.sh names README's copy; else the picture goes to the temporary folder.
+    let out = std::env::var_os("PRESELECT_VIEWS_PNG").map_or_else(
+        || std::env::temp_dir().join(format!("{}-views.png", s.name())),
+        std::path::PathBuf::from,
+    );
+    img.save(&out).expect("a PNG");
+    eprintln!("wrote {}", out.display());
+    let bare = views_image(&SpatialFigure { poses: &[], ..fig });
+    let bare_view = spatial_view(&layout_of(0), &SpatialFigure { poses: &[], ..fig }, 0, 1);
+    let widths: u32 = (0..VIEWS.len()).map(|k| layout_of(k).width).sum();
+    assert_eq!((img.width(), img.height()), (widths, layout_of(0).height));
+    // Without the poses, the box's centre seen from above is the obstacle's grey; the first
+    // path point seen from the front is the path's red.
+    let preselect::scenario::spatial::Shape::Box(b) = s.obstacles[0] else {
+        panic!("panda's obstacle is a box")
+    };
+    let centre = [(b.x[0] + b.x[1]) / 2.0, (b.y[0] + b.y[1]) / 2.0];
+    let (px, py) = bare_view.pixel(centre).expect("in view");
+    let c = bare.get_pixel(px, py).0;
+    assert!(
+        c[0] < 150 && c[1] < 150 && c[2] < 150,
+        "box centre from above: {c:?}"
+    );
+    let p = s.file.path[0];
+    let front = spatial_view(&layout_of(1), &fig, 0, 2);
+    let (px, py) = front.pixel([p[0], p[2]]).expect("in view");
+    let c = img.get_pixel(px + layout_of(0).width, py).0;
+    assert!(c[0] > 150 && c[1] < 100, "path point from the front: {c:?}");
 }
 
 #[test]

@@ -9,6 +9,7 @@
 mod arm;
 mod plot;
 mod text;
+pub mod views;
 
 pub use arm::{MAX_GIF_FRAMES, arm_gif, arm_png, frame_indices};
 pub use plot::{

@@ -130,6 +130,8 @@ pub struct Plot {
     layout: Layout,
     title: String,
     legend: Vec<(LegendKey, String)>,
+    /// The horizontal and vertical axes' names.
+    axes: [&'static str; 2],
     pixmap: Pixmap,
 }
 
@@ -262,8 +264,14 @@ impl Plot {
             layout,
             title: title.into(),
             legend: Vec::new(),
+            axes: ["x", "y"],
             pixmap,
         }
+    }
+
+    /// Names the axes (x and y unless set).
+    pub fn set_axes(&mut self, names: [&'static str; 2]) {
+        self.axes = names;
     }
 
     pub fn view(&self) -> &View {
@@ -441,9 +449,10 @@ impl Plot {
         self.stroke_px(ticks_path.finish(), AXIS, 1.0, 1.0);
 
         let below_ticks = b + tick_len + 4.0 + (GLYPH * ts) as f32 + 6.0;
-        self.text("x", (l + r) / 2.0, below_ticks, ls, TEXT, [0.5, 0.0]);
+        let [h, v] = self.axes;
+        self.text(h, (l + r) / 2.0, below_ticks, ls, TEXT, [0.5, 0.0]);
         let left_of_ticks = l - tick_len - 4.0 - widest as f32 - 8.0;
-        self.text("y", left_of_ticks, (t + b) / 2.0, ls, TEXT, [1.0, 0.5]);
+        self.text(v, left_of_ticks, (t + b) / 2.0, ls, TEXT, [1.0, 0.5]);
         let title = std::mem::take(&mut self.title);
         let tscale = self.layout.title_scale;
         self.text(&title, (l + r) / 2.0, t / 2.0, tscale, TEXT, [0.5, 0.5]);
