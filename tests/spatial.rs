@@ -5,6 +5,8 @@
 
 use preselect::arm::spatial::SpatialArm;
 use preselect::check::spatial::SpatialChecker;
+use preselect::generate::fill_voxels;
+use preselect::progress::Silent;
 use preselect::sampling::cpu::Kernel;
 use preselect::sampling::spatial::cpu::{SpatialSampler, SpatialTables};
 use preselect::sampling::spatial::kernel::{self, SpatialParams, SpatialVerdict};
@@ -12,7 +14,7 @@ use preselect::sampling::{BatchResult, Draw, SampleBatch};
 use preselect::scenario::Grid;
 use preselect::scenario::spatial::{SpatialScenario, UrdfSource};
 use preselect::scenario::{AnyScenario, ROBOTS, ScenarioError, spatial_builtin};
-use preselect::tiles::{Pools, Sample};
+use preselect::tiles::Sample;
 use rand::{RngExt, SeedableRng, rngs::StdRng};
 
 fn own() -> SpatialScenario {
@@ -409,29 +411,26 @@ fn every_kept_sample_passes_s1_to_s5_in_f64_and_every_verdict_is_counted() {
 
 // ---------------------------------------------------------------- smoothing over voxels
 
-/// Voxel pools of `cap` samples filled by `rounds` of 2^20 samples from the limits.
-fn voxel_pools(s: &SpatialScenario, cap: usize, rounds: u64) -> Vec<Vec<Sample>> {
-    let grid = s.grid();
-    let p = SpatialParams::new(s, &grid, 1);
-    let mut pools = Pools::new(&grid.active, cap);
-    let sampler = SpatialSampler::new(2);
-    for k in 0..rounds {
-        let r = draw_range(&sampler, &p, &grid, &pools.thresholds(), k << 20, 1 << 20);
-        pools.file(&r);
-    }
-    pools.pools.iter().map(|p| p.sorted().to_vec()).collect()
-}
-
 #[test]
 fn smoothing_grows_through_voxel_faces_with_every_joint_within_delta() {
     use preselect::generate::SpatialRepair;
     use preselect::scenario::Order;
     use preselect::smoothing::{Rules, StartPose, Stop, choose_start, seams, smooth};
-    let s = spatial_builtin("panda").expect("panda");
+    let mut s = spatial_builtin("panda").expect("panda");
+    (s.file.sampling.pool, s.file.sampling.budget) = (40, 1 << 23);
     let grid = s.grid();
     assert!(grid.layers > 1);
     let n = s.n_joints();
-    let pools = voxel_pools(&s, 40, 8);
+    let sampler = SpatialSampler::new(2);
+    // Generation's own rounds and stopping rule, over the voxels.
+    let generated =
+        fill_voxels(&s, &grid, &sampler, &Silent).expect("the CPU sampler does not fail");
+    assert_eq!(generated.drawn, 1 << 23, "{:?}", generated.stop.reason);
+    let pools = generated.sorted();
+    let reached = (0..grid.len())
+        .filter(|&t| generated.pools.feasible[t] > 0)
+        .count();
+    let full = (0..grid.len()).filter(|&t| pools[t].len() == 40).count();
     let limits: Vec<[f32; 2]> = s
         .limits
         .iter()
@@ -458,7 +457,6 @@ fn smoothing_grows_through_voxel_faces_with_every_joint_within_delta() {
         tile: choice.chosen.tile,
         pose: None,
     };
-    let sampler = SpatialSampler::new(2);
     let mut repair = SpatialRepair::new(&sampler, &s, &grid);
     let t = std::time::Instant::now();
     let sm = smooth(&rules, pools.clone(), start, None, &mut repair)
@@ -513,12 +511,13 @@ fn smoothing_grows_through_voxel_faces_with_every_joint_within_delta() {
         }
     }
     assert_eq!(found.len(), expected);
-    let full = (0..grid.len())
+    let kept = (0..grid.len())
         .filter(|&t| sm.tiles[t].len() >= rules.keep)
         .count();
     eprintln!(
-        "panda: {filled} of {} active voxels filled ({full} with keep rows), {through_z} \
-         through a z face, {} components, {} seams, {} repair samples, {seconds:.1} s",
+        "panda: generation reached {reached} voxels and filled {full} pools of 40; the pass \
+         filled {filled} of {} active voxels ({kept} with keep rows), {through_z} through a z \
+         face, {} components, {} seams, {} repair samples, {seconds:.1} s",
         grid.active_count(),
         sm.components(),
         found.len(),

@@ -5,8 +5,12 @@
 use super::GenerateError;
 use super::stop::{Before, Stop, StopReason};
 use crate::progress::Progress;
-use crate::sampling::{Backend, Draw, Params, SampleBatch, Tables, Ticket};
-use crate::scenario::{Grid, Scenario};
+use crate::sampling::spatial::{SpatialParams, SpatialSampler, SpatialTables};
+use crate::sampling::{
+    Backend, BatchResult, Draw, Params, SampleBatch, SamplingError, Tables, Ticket,
+};
+use crate::scenario::spatial::SpatialScenario;
+use crate::scenario::{Grid, Sampling, Scenario};
 use crate::tiles::{Pool, Pools, Sample};
 use std::collections::VecDeque;
 use std::time::Instant;
@@ -22,7 +26,7 @@ pub fn round_size(k: u32) -> u64 {
 }
 
 /// The pools after generation.
-pub(super) struct Filled {
+pub struct Filled {
     pub pools: Pools,
     pub drawn: u64,
     pub stop: Stop,
@@ -30,7 +34,7 @@ pub(super) struct Filled {
 }
 
 impl Filled {
-    pub fn budget_spent(&self) -> bool {
+    pub(super) fn budget_spent(&self) -> bool {
         self.stop.reason == StopReason::BudgetSpent
     }
 
@@ -52,18 +56,154 @@ impl Filled {
     }
 }
 
+/// What generation's rounds need of an executor, whatever the arm: rounds submitted ahead
+/// (a GPU computes while the host files), collected in order with the pools' fresh
+/// thresholds, or discarded unfiled.
+pub(crate) trait Rounds {
+    type Ticket;
+    /// Rounds of [`ROUND`] samples worth submitting ahead of the one being filed.
+    fn ahead(&self) -> usize;
+    fn submit(
+        &mut self,
+        thresholds: &[f32],
+        batch: SampleBatch,
+    ) -> Result<Self::Ticket, SamplingError>;
+    fn collect(
+        &mut self,
+        ticket: Self::Ticket,
+        thresholds: &[f32],
+    ) -> Result<BatchResult, SamplingError>;
+    fn discard(&mut self, ticket: Self::Ticket);
+}
+
+/// A planar arm's rounds on the run's backend.
+struct PlanarRounds<'a> {
+    backend: &'a mut Backend,
+    params: Params,
+    active: Vec<u32>,
+}
+
+impl Rounds for PlanarRounds<'_> {
+    type Ticket = Ticket;
+
+    fn ahead(&self) -> usize {
+        self.backend.rounds_ahead(ROUND)
+    }
+
+    fn submit(&mut self, thresholds: &[f32], batch: SampleBatch) -> Result<Ticket, SamplingError> {
+        let tables = Tables {
+            params: &self.params,
+            active: &self.active,
+            boxes: &[],
+            thresholds,
+        };
+        self.backend.submit(&tables, &[batch])
+    }
+
+    fn collect(
+        &mut self,
+        ticket: Ticket,
+        thresholds: &[f32],
+    ) -> Result<BatchResult, SamplingError> {
+        Ok(self
+            .backend
+            .collect(ticket, thresholds)?
+            .pop()
+            .expect("one result per batch"))
+    }
+
+    fn discard(&mut self, ticket: Ticket) {
+        self.backend.discard(ticket);
+    }
+}
+
+/// A spatial arm's rounds on the spatial CPU sampler: each runs when submitted.
+struct SpatialRounds<'a> {
+    sampler: &'a SpatialSampler,
+    params: SpatialParams,
+    active: Vec<u32>,
+}
+
+impl Rounds for SpatialRounds<'_> {
+    type Ticket = BatchResult;
+
+    fn ahead(&self) -> usize {
+        1
+    }
+
+    fn submit(
+        &mut self,
+        thresholds: &[f32],
+        batch: SampleBatch,
+    ) -> Result<BatchResult, SamplingError> {
+        let tables = SpatialTables {
+            params: &self.params,
+            active: &self.active,
+            boxes: &[],
+            thresholds,
+        };
+        Ok(self.sampler.run(&tables, &batch))
+    }
+
+    fn collect(&mut self, done: BatchResult, _: &[f32]) -> Result<BatchResult, SamplingError> {
+        Ok(done)
+    }
+
+    fn discard(&mut self, _: BatchResult) {}
+}
+
 pub(super) fn fill(
     s: &Scenario,
     grid: &Grid,
     backend: &mut Backend,
     progress: &dyn Progress,
 ) -> Result<Filled, GenerateError> {
-    let params = Params::new(s, grid, s.sampling.seed);
-    let active: Vec<u32> = grid.active.iter().map(|&a| a as u32).collect();
+    let mut rounds = PlanarRounds {
+        backend,
+        params: Params::new(s, grid, s.sampling.seed),
+        active: grid.active.iter().map(|&a| a as u32).collect(),
+    };
     // Tiles beyond the arm's reach are unreachable before sampling starts: no pool waits.
-    let mut pools = Pools::new(&grid.within_reach(s.reach()), s.sampling.pool);
+    let reach = grid.within_reach(s.reach());
+    fill_rounds(&mut rounds, &reach, &s.sampling, s.smoothing.keep, progress)
+}
+
+/// Generation's rounds over a spatial scenario's voxels, on the spatial CPU sampler: the
+/// planar rounds, pools and stopping rule.
+pub fn fill_voxels(
+    s: &SpatialScenario,
+    grid: &Grid,
+    sampler: &SpatialSampler,
+    progress: &dyn Progress,
+) -> Result<Filled, GenerateError> {
+    let mut rounds = SpatialRounds {
+        sampler,
+        params: SpatialParams::new(s, grid, s.file.sampling.seed),
+        active: grid.active.iter().map(|&a| a as u32).collect(),
+    };
+    let first = s.arm().points(&vec![0.0; s.n_joints()])[1];
+    let reach = grid.voxels_within(first, s.arm().reach_from_first_joint());
+    fill_rounds(
+        &mut rounds,
+        &reach,
+        &s.file.sampling,
+        s.file.smoothing.keep,
+        progress,
+    )
+}
+
+/// Rounds of samples from the joint limits into the pools of the tiles in `reach`, until
+/// every pool is full, more samples stop helping, or the budget is spent.
+fn fill_rounds<R: Rounds>(
+    exec: &mut R,
+    reach: &[bool],
+    sampling: &Sampling,
+    keep: usize,
+    progress: &dyn Progress,
+) -> Result<Filled, GenerateError> {
+    let mut pools = Pools::new(reach, sampling.pool);
     let mut sampling_seconds = 0.0;
-    let budget = s.sampling.budget;
+    let budget = sampling.budget;
     progress.start("sampling", "samples", budget);
     let mut drawn = 0u64;
     let active_tiles = pools.active.iter().filter(|&&a| a).count();
@@ -71,43 +211,33 @@ pub(super) fn fill(
     // files; a round past the stop is discarded unfiled, so every executor files the same
     // rounds. Thresholds only rise, so a round submitted early returns a superset of its
     // candidates, cut to the fresh thresholds when it is collected.
-    let mut in_flight: VecDeque<(Ticket, u64)> = VecDeque::new();
+    let mut in_flight: VecDeque<(R::Ticket, u64)> = VecDeque::new();
     let mut next = 0u64;
     let mut round = 0;
-    let (keep, cap) = (s.smoothing.keep, s.sampling.pool);
+    let cap = sampling.pool;
     let mut stalled = false;
     while drawn < budget && !pools.all_full() && !stalled {
         if let Err(e) = super::go_on(progress) {
             for (ticket, _) in in_flight {
-                backend.discard(ticket);
+                exec.discard(ticket);
             }
             return Err(e);
         }
-        while in_flight.len() < backend.rounds_ahead(ROUND) && next < budget {
+        while in_flight.len() < exec.ahead() && next < budget {
             let count = round_size(round).min(budget - next);
             round += 1;
-            let thresholds = pools.thresholds();
-            let tables = Tables {
-                params: &params,
-                active: &active,
-                boxes: &[],
-                thresholds: &thresholds,
-            };
             let batch = SampleBatch {
                 stream: 0,
                 draw: Draw::Range { first: next, count },
             };
             let t = Instant::now();
-            in_flight.push_back((backend.submit(&tables, &[batch])?, count));
+            in_flight.push_back((exec.submit(&pools.thresholds(), batch)?, count));
             sampling_seconds += t.elapsed().as_secs_f64();
             next += count;
         }
         let (ticket, count) = in_flight.pop_front().expect("a round in flight");
         let t = Instant::now();
-        let r = backend
-            .collect(ticket, &pools.thresholds())?
-            .pop()
-            .expect("one result per batch");
+        let r = exec.collect(ticket, &pools.thresholds())?;
         sampling_seconds += t.elapsed().as_secs_f64();
         let before = Before::of(&pools, keep);
         pools.file(&r);
@@ -119,7 +249,7 @@ pub(super) fn fill(
         );
     }
     for (ticket, _) in in_flight {
-        backend.discard(ticket);
+        exec.discard(ticket);
     }
     progress.finish();
     let reason = if pools.all_full() {

@@ -11,7 +11,7 @@ pub mod stop;
 pub mod summary;
 mod voxel_repair;
 
-pub use fill::{ROUND, round_size};
+pub use fill::{Filled, ROUND, fill_voxels, round_size};
 pub use select::{Row, Shortfall, TileReport, TileState};
 pub use stop::{Stop, StopReason};
 pub use voxel_repair::SpatialRepair;
