@@ -113,6 +113,11 @@ fn every_refusal_names_its_joint_or_link_on_one_line() {
     assert!(e.contains("`nope`") && e.contains("no link"), "{e}");
     let e = refusal(&urdf, &scenario_text("x", "d", ""));
     assert!(e.contains("`d`") && e.contains("`x`"), "not a chain: {e}");
+    let e = refusal(&urdf, &scenario_text("c", "c", ""));
+    assert!(
+        e.contains("`c` and `c`") && e.contains("no moving joint"),
+        "{e}"
+    );
     let narrowed = "joint_limits_deg = [[-50, 50], [-150, 50], [-10, 10]]";
     let e = refusal(&urdf, &scenario_text("a", "d", narrowed));
     assert!(

@@ -212,8 +212,3 @@ pub fn capsule_meets_box<T: Real>(a: V3<T>, b: V3<T>, r: T, lo: V3<T>, hi: V3<T>
     }
     false
 }
-
-/// Distance from point p to the box [lo, hi] (0 inside).
-pub fn point_box_distance<T: Real>(p: V3<T>, lo: V3<T>, hi: V3<T>) -> T {
-    point_box_dist2(p, lo, hi).sqrt()
-}

@@ -75,15 +75,20 @@ impl Verdict {
     /// The name of the verdict's constant in the shader: `SELF_CROSSING` for
     /// `SelfCrossing`.
     pub fn constant_name(self) -> String {
-        let mut name = String::new();
-        for (i, ch) in format!("{self:?}").chars().enumerate() {
-            if ch.is_ascii_uppercase() && i > 0 {
-                name.push('_');
-            }
-            name.push(ch.to_ascii_uppercase());
-        }
-        name
+        constant_name(&format!("{self:?}"))
     }
+}
+
+/// A Rust variant's name as a shader constant's: `SELF_CROSSING` for `SelfCrossing`.
+pub fn constant_name(variant: &str) -> String {
+    let mut name = String::new();
+    for (i, ch) in variant.chars().enumerate() {
+        if ch.is_ascii_uppercase() && i > 0 {
+            name.push('_');
+        }
+        name.push(ch.to_ascii_uppercase());
+    }
+    name
 }
 
 /// The scenario as the kernel sees it. Twin of `struct Params` in `shaders/kernel.wgsl`

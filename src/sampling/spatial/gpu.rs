@@ -9,7 +9,7 @@ use super::kernel::{
 };
 use crate::sampling::SamplingError;
 use crate::sampling::gpu::{Device, submit_and_read};
-use crate::sampling::kernel::JointBox;
+use crate::sampling::kernel::{JointBox, constant_name};
 use crate::scenario::MAX_LINKS;
 use crate::scenario::spatial::{MAX_CAPSULES, MAX_JOINTS, MAX_SPATIAL_OBSTACLES};
 use std::fmt::Write;
@@ -49,15 +49,7 @@ pub fn spatial_header() -> String {
         writeln!(h, "const {name}: u32 = {value}u;").expect("a String");
     }
     for v in SpatialVerdict::ORDER {
-        let name = match v {
-            SpatialVerdict::Area => "AREA",
-            SpatialVerdict::Refine => "REFINE",
-            SpatialVerdict::Approach => "APPROACH",
-            SpatialVerdict::Floor => "FLOOR",
-            SpatialVerdict::Obstacle => "OBSTACLE",
-            SpatialVerdict::SelfContact => "SELF_CONTACT",
-            SpatialVerdict::Feasible => "FEASIBLE",
-        };
+        let name = constant_name(&format!("{v:?}"));
         writeln!(h, "const {name}: u32 = {}u;", v as u32).expect("a String");
     }
     h + "\n"

@@ -41,8 +41,6 @@ pub struct Chain {
     pub tip: Frame,
     /// The fixed joints after the last moving one, as the URDF writes them.
     pub tip_fixed: Vec<([f64; 3], [f64; 3])>,
-    /// Moving links whose collision geometry is a mesh (ignored: capsules stand in).
-    pub meshes: usize,
 }
 
 /// Why a URDF cannot give a chain: one line naming the joint or the link.
@@ -92,9 +90,7 @@ pub fn read_chain(text: &str, base: &str, tip: &str) -> Result<Chain, UrdfError>
         }
     }
     let path = joints_between(&robot, base, tip)?;
-    let mut chain = fold(&path)?;
-    chain.meshes = mesh_links(&robot, &chain);
-    Ok(chain)
+    fold(&path, base, tip)
 }
 
 fn one_line(e: &impl std::fmt::Display) -> String {
@@ -136,8 +132,9 @@ fn joints_between<'a>(
     Ok(path)
 }
 
-/// The joints in normal form: fixed joints folded forward, each axis turned onto z.
-fn fold(path: &[&urdf_rs::Joint]) -> Result<Chain, UrdfError> {
+/// The joints from `base` to `tip` in normal form: fixed joints folded forward, each axis
+/// turned onto z.
+fn fold(path: &[&urdf_rs::Joint], base: &str, tip: &str) -> Result<Chain, UrdfError> {
     let mut joints = Vec::new();
     let mut pending = Frame::IDENTITY;
     let mut fixed = Vec::new();
@@ -193,11 +190,11 @@ fn fold(path: &[&urdf_rs::Joint]) -> Result<Chain, UrdfError> {
         });
     }
     if joints.is_empty() {
-        let (base, tip) = match (path.first(), path.last()) {
-            (Some(f), Some(l)) => (f.parent.link.clone(), l.child.link.clone()),
-            _ => (String::new(), String::new()),
-        };
-        return Err(UrdfError::NoJoint { base, tip });
+        // The same link, or joined by fixed joints only.
+        return Err(UrdfError::NoJoint {
+            base: base.into(),
+            tip: tip.into(),
+        });
     }
     if joints.len() > super::MAX_JOINTS {
         return Err(UrdfError::TooLong(joints.len()));
@@ -206,27 +203,10 @@ fn fold(path: &[&urdf_rs::Joint]) -> Result<Chain, UrdfError> {
         joints,
         tip: pending,
         tip_fixed: fixed,
-        meshes: 0,
     })
 }
 
 fn unit(a: [f64; 3]) -> Option<[f64; 3]> {
     let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
     (n.is_finite() && n > 1e-12).then(|| [a[0] / n, a[1] / n, a[2] / n])
-}
-
-/// Moving links whose only collision geometry is a mesh.
-fn mesh_links(robot: &urdf_rs::Robot, chain: &Chain) -> usize {
-    chain
-        .joints
-        .iter()
-        .filter(|j| {
-            robot.links.iter().any(|l| {
-                l.name == j.child
-                    && l.collision
-                        .iter()
-                        .any(|c| matches!(c.geometry, urdf_rs::Geometry::Mesh { .. }))
-            })
-        })
-        .count()
 }
